@@ -1,0 +1,9 @@
+//! rigid-tmin: minimum-time controls of mechanical systems, found and verified.
+//!
+//! The pipeline follows A. Obradović, "Optimal control of a rigid body system in a complex
+//! case" (1992): a mechanical system in canonical form (eq. 1) with bounded generalised forces
+//! (eq. 2) is brought to a target state (eq. 3) in minimum time. This crate reads such a problem
+//! ([`problem`]), expands it into explicit dynamics ([`model`]), derives the maximum-principle
+//! system symbolically ([`pmp`]: eqs. 4, 5, 8-10) and reports it ([`report`]).
+
+pub mod expr;
