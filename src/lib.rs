@@ -7,3 +7,5 @@
 //! system symbolically ([`pmp`]: eqs. 4, 5, 8-10) and reports it ([`report`]).
 
 pub mod expr;
+pub mod model;
+pub mod problem;

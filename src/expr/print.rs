@@ -56,11 +56,15 @@ impl Context {
             }
             Node::Sym(s) => (self.symbol_name(*s).to_string(), Level::Atom),
             Node::Sum { constant, terms } => {
+                // Positive terms first, then negative ones: `u3 - B3`, `1 + q1^2`, `x - 1`.
+                let k = constant.get();
                 let mut out = String::new();
-                if constant.get() != 0.0 {
-                    out.push_str(&format_number(constant.get()));
+                if k > 0.0 {
+                    out.push_str(&format_number(k));
                 }
-                for &(t, c) in terms.iter() {
+                let positive = terms.iter().filter(|(_, c)| c.get() > 0.0);
+                let negative = terms.iter().filter(|(_, c)| c.get() < 0.0);
+                for &(t, c) in positive.chain(negative) {
                     let c = c.get();
                     let body = self.scaled_string(t, c.abs());
                     if out.is_empty() {
@@ -71,6 +75,10 @@ impl Context {
                         out.push_str(if c < 0.0 { " - " } else { " + " });
                     }
                     out.push_str(&body);
+                }
+                if k < 0.0 {
+                    out.push_str(" - ");
+                    out.push_str(&format_number(-k));
                 }
                 (out, Level::Sum)
             }
@@ -169,7 +177,9 @@ mod tests {
         assert_eq!(roundtrip("x^(y+1)"), "x^(1 + y)");
         assert_eq!(roundtrip("-(x^2)^0.5"), "-sqrt(x^2)");
         assert_eq!(roundtrip("1e-20*x"), "1e-20*x");
-        assert_eq!(roundtrip("0.1*x - 3"), "-3 + 0.1*x");
+        assert_eq!(roundtrip("0.1*x - 3"), "0.1*x - 3");
+        assert_eq!(roundtrip("-B3 + u3"), "u3 - B3");
+        assert_eq!(roundtrip("-x - 1"), "-x - 1");
         assert_eq!(roundtrip("sin(-x)"), "sin(-x)");
         assert_eq!(roundtrip("(-x)^3"), "-x^3");
         assert_eq!(roundtrip("2^x"), "2^x");

@@ -1,0 +1,159 @@
+//! The explicit dynamics `ẋ = f(x, u)` of a problem, with exact Jacobians `∂f/∂x`, `∂f/∂u`
+//! and one compiled tape that evaluates all three at a point.
+//!
+//! In mechanics form `f` is the canonical system of paper eq. (1) (see [`mechanics`]); in
+//! general form it is the file's `[dynamics]`. Parameters stay symbolic in `f` (so printed
+//! equations read like the paper) and are bound to their values when the tape is compiled.
+//! Tape inputs are `[x₁..xₙ, u₁..uₘ]`.
+
+pub mod mechanics;
+
+use crate::expr::{Context, ExprId, SparseJacobian, SymbolId, Tape, TapeInput};
+use crate::problem::{Form, Problem, StateKind};
+use std::collections::HashMap;
+
+/// Explicit dynamics of a problem; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Owns `f` and its derivatives (extends the problem's context).
+    pub context: Context,
+    /// State symbols, in order.
+    pub states: Vec<SymbolId>,
+    /// Control symbols, in order.
+    pub controls: Vec<SymbolId>,
+    /// Parameter symbols with their values.
+    pub parameters: Vec<(SymbolId, f64)>,
+    /// `f(x, u)`, one expression per state.
+    pub rhs: Vec<ExprId>,
+    /// Structural non-zeros of `∂f/∂x`.
+    pub jacobian_states: SparseJacobian,
+    /// Structural non-zeros of `∂f/∂u`.
+    pub jacobian_controls: SparseJacobian,
+    tape: Tape,
+}
+
+/// Scratch space for [`Model::evaluate`], allocated once per thread of work.
+#[derive(Clone, Debug)]
+pub struct ModelWorkspace {
+    inputs: Vec<f64>,
+    work: Vec<f64>,
+    outputs: Vec<f64>,
+}
+
+impl Model {
+    /// Expands the problem's dynamics and compiles `f`, `∂f/∂x`, `∂f/∂u`.
+    pub fn new(problem: &Problem) -> Model {
+        let mut ctx = problem.context.clone();
+        let states: Vec<SymbolId> = problem.states.iter().map(|s| s.symbol).collect();
+        let controls: Vec<SymbolId> = problem.controls.iter().map(|c| c.symbol).collect();
+        let rhs = match &problem.form {
+            Form::Mechanics(m) => {
+                let coordinates: Vec<SymbolId> = problem
+                    .states
+                    .iter()
+                    .filter(|s| s.kind == StateKind::Coordinate)
+                    .map(|s| s.symbol)
+                    .collect();
+                let momenta: Vec<SymbolId> = problem
+                    .states
+                    .iter()
+                    .filter(|s| s.kind == StateKind::Momentum)
+                    .map(|s| s.symbol)
+                    .collect();
+                mechanics::canonical_equations(&mut ctx, m, &coordinates, &momenta)
+            }
+            Form::General { rhs } => rhs.clone(),
+        };
+        let jacobian_states = ctx.jacobian(&rhs, &states);
+        let jacobian_controls = ctx.jacobian(&rhs, &controls);
+        let parameters: Vec<(SymbolId, f64)> = problem
+            .parameters
+            .iter()
+            .map(|p| (p.symbol, p.value))
+            .collect();
+        let mut outputs = rhs.clone();
+        outputs.extend(&jacobian_states.entries);
+        outputs.extend(&jacobian_controls.entries);
+        let bindings = input_bindings(&states, &controls, &parameters);
+        let tape = ctx
+            .compile(&outputs, states.len() + controls.len(), &|s| {
+                bindings.get(&s).copied()
+            })
+            .expect("validation admits only declared symbols");
+        Model {
+            context: ctx,
+            states,
+            controls,
+            parameters,
+            rhs,
+            jacobian_states,
+            jacobian_controls,
+            tape,
+        }
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Number of controls.
+    pub fn n_controls(&self) -> usize {
+        self.controls.len()
+    }
+
+    /// A workspace for [`Model::evaluate`].
+    pub fn workspace(&self) -> ModelWorkspace {
+        ModelWorkspace {
+            inputs: vec![0.0; self.n_states() + self.n_controls()],
+            work: self.tape.workspace(),
+            outputs: vec![0.0; self.tape.n_outputs()],
+        }
+    }
+
+    /// Evaluates `f(x, u)` into `f`, and the non-zeros of `∂f/∂x` and `∂f/∂u` (in the order of
+    /// [`Model::jacobian_states`] and [`Model::jacobian_controls`]) into `jx` and `ju`.
+    pub fn evaluate(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        ws: &mut ModelWorkspace,
+        f: &mut [f64],
+        jx: &mut [f64],
+        ju: &mut [f64],
+    ) {
+        let n = self.n_states();
+        ws.inputs[..n].copy_from_slice(x);
+        ws.inputs[n..].copy_from_slice(u);
+        self.tape
+            .evaluate(&ws.inputs, &mut ws.work, &mut ws.outputs);
+        let nx = self.jacobian_states.entries.len();
+        f.copy_from_slice(&ws.outputs[..n]);
+        jx.copy_from_slice(&ws.outputs[n..n + nx]);
+        ju.copy_from_slice(&ws.outputs[n + nx..]);
+    }
+
+    /// The value binding of every symbol for evaluating model expressions at `(x, u)`.
+    pub fn point(&self, x: &[f64], u: &[f64]) -> HashMap<SymbolId, f64> {
+        let mut values: HashMap<SymbolId, f64> = self.parameters.iter().copied().collect();
+        values.extend(self.states.iter().copied().zip(x.iter().copied()));
+        values.extend(self.controls.iter().copied().zip(u.iter().copied()));
+        values
+    }
+}
+
+/// Tape bindings: states and controls from the input vector, parameters as constants.
+pub fn input_bindings(
+    states: &[SymbolId],
+    controls: &[SymbolId],
+    parameters: &[(SymbolId, f64)],
+) -> HashMap<SymbolId, TapeInput> {
+    let mut bindings: HashMap<SymbolId, TapeInput> = parameters
+        .iter()
+        .map(|&(s, v)| (s, TapeInput::Value(v)))
+        .collect();
+    for (k, &s) in states.iter().chain(controls).enumerate() {
+        bindings.insert(s, TapeInput::Slot(k));
+    }
+    bindings
+}

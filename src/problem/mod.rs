@@ -1,0 +1,208 @@
+//! Problem files: the TOML schema, its validation, and the validated [`Problem`].
+//!
+//! A problem is a minimum-time optimal control problem
+//! `min T  s.t.  ẋ = f(x, u),  u_min ≤ u ≤ u_max,  x(0) = x⁰,  xᵢ(T) = xᵢᵀ (i fixed)`,
+//! given either in the mechanics form of paper eq. (1) (`[mechanics]`: inverse metric `a^{ij}(q)`,
+//! potential `Π(q)`, generalised forces `Q_k(q, p, u)`), whose states are the coordinates then the
+//! momenta, or in a general form (`[dynamics]`: one right-hand side per state).
+//! See `docs/problem-format.md` for every key.
+
+mod error;
+mod schema;
+mod validate;
+
+pub use error::{ProblemError, SourceFile};
+pub use schema::Scalar;
+
+use crate::expr::{Context, ExprId, SymbolId};
+use indexmap::IndexMap;
+
+/// What a state is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateKind {
+    /// A generalised coordinate qⁱ (mechanics form).
+    Coordinate,
+    /// A momentum pᵢ (mechanics form).
+    Momentum,
+    /// A state of the general form.
+    General,
+}
+
+/// A state variable.
+#[derive(Clone, Debug)]
+pub struct State {
+    /// Its name in the file.
+    pub name: String,
+    /// Its symbol in [`Problem::context`].
+    pub symbol: SymbolId,
+    /// Coordinate, momentum or general state.
+    pub kind: StateKind,
+}
+
+/// A control with its box bounds `min ≤ u ≤ max`.
+#[derive(Clone, Debug)]
+pub struct Control {
+    /// Its name in the file.
+    pub name: String,
+    /// Its symbol in [`Problem::context`].
+    pub symbol: SymbolId,
+    /// Lower bound.
+    pub min: f64,
+    /// Upper bound.
+    pub max: f64,
+}
+
+/// A named constant.
+#[derive(Clone, Debug)]
+pub struct Parameter {
+    /// Its name in the file.
+    pub name: String,
+    /// Its symbol in [`Problem::context`] (expressions keep parameters symbolic).
+    pub symbol: SymbolId,
+    /// Its value.
+    pub value: f64,
+}
+
+/// Optional bounds on one state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateBound {
+    /// Lower bound, if any.
+    pub min: Option<f64>,
+    /// Upper bound, if any.
+    pub max: Option<f64>,
+}
+
+/// The mechanics form, paper eq. (1).
+#[derive(Clone, Debug)]
+pub struct Mechanics {
+    /// `a^{ij}(q)`, symmetric, row-major.
+    pub inverse_mass: Vec<Vec<ExprId>>,
+    /// `Π(q)`.
+    pub potential: ExprId,
+    /// `Q_k(q, p, u)`.
+    pub forces: Vec<ExprId>,
+}
+
+/// How the dynamics are given.
+#[derive(Clone, Debug)]
+pub enum Form {
+    /// `[mechanics]`: states are the coordinates, then the momenta.
+    Mechanics(Mechanics),
+    /// `[dynamics]`: `ẋᵢ = rhs[i]`.
+    General {
+        /// One right-hand side per state.
+        rhs: Vec<ExprId>,
+    },
+}
+
+/// A group of states with its own published minimum time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceSubsystem {
+    /// State names.
+    pub states: Vec<String>,
+    /// Its own minimum time.
+    pub final_time: f64,
+}
+
+/// Published or analytic results (`[reference]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// Where the numbers come from.
+    pub source: String,
+    /// The minimum time.
+    pub final_time: Option<f64>,
+    /// Absolute precision of the published numbers, if stated.
+    pub tolerance: Option<f64>,
+    /// Switching times per control.
+    pub switching_times: IndexMap<String, Vec<f64>>,
+    /// Minimum times of independent subsystems.
+    pub subsystems: Vec<ReferenceSubsystem>,
+    /// Free text.
+    pub note: Option<String>,
+}
+
+/// A validated problem.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    /// `name`.
+    pub name: String,
+    /// `description` (may be empty).
+    pub description: String,
+    /// The file it was read from.
+    pub path: String,
+    /// Owns every expression of the problem.
+    pub context: Context,
+    /// Named constants, in file order.
+    pub parameters: Vec<Parameter>,
+    /// States, in order (mechanics form: coordinates then momenta).
+    pub states: Vec<State>,
+    /// Controls, in file order.
+    pub controls: Vec<Control>,
+    /// The dynamics as given.
+    pub form: Form,
+    /// Per state, optional bounds.
+    pub state_bounds: Vec<StateBound>,
+    /// `x(0)`, every state.
+    pub initial: Vec<f64>,
+    /// `x(T)` where fixed; `None` for a free final state.
+    pub final_state: Vec<Option<f64>>,
+    /// `[guess] final_time`.
+    pub guess_final_time: Option<f64>,
+    /// `[transcription] intervals`.
+    pub intervals: Option<usize>,
+    /// `[reference]`.
+    pub reference: Option<Reference>,
+}
+
+impl Problem {
+    /// Reads and validates a problem file.
+    pub fn load(path: &str) -> Result<Problem, ProblemError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ProblemError {
+            path: path.to_string(),
+            location: None,
+            message: format!("cannot read the problem file: {e}"),
+        })?;
+        Problem::from_source(SourceFile {
+            path: path.to_string(),
+            text,
+        })
+    }
+
+    /// Validates a problem given as text (`path` is used in messages only).
+    pub fn parse(path: &str, text: &str) -> Result<Problem, ProblemError> {
+        Problem::from_source(SourceFile {
+            path: path.to_string(),
+            text: text.to_string(),
+        })
+    }
+
+    fn from_source(source: SourceFile) -> Result<Problem, ProblemError> {
+        validate::validate(&source)
+    }
+
+    /// Index of the state called `name`.
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.states.iter().position(|s| s.name == name)
+    }
+
+    /// Index of the control called `name`.
+    pub fn control_index(&self, name: &str) -> Option<usize> {
+        self.controls.iter().position(|c| c.name == name)
+    }
+
+    /// The value of a parameter symbol, if `s` is one.
+    pub fn parameter_value(&self, s: SymbolId) -> Option<f64> {
+        self.parameters
+            .iter()
+            .find(|p| p.symbol == s)
+            .map(|p| p.value)
+    }
+
+    /// Number of degrees of freedom in mechanics form (`None` in general form).
+    pub fn degrees_of_freedom(&self) -> Option<usize> {
+        match &self.form {
+            Form::Mechanics(m) => Some(m.forces.len()),
+            Form::General { .. } => None,
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! The raw TOML schema of a problem file, as serde reads it (unknown keys are errors).
+//! Every value keeps its byte span so that validation can point at it.
+
+use indexmap::IndexMap;
+use serde::de::{self, Deserializer, Visitor};
+use serde::Deserialize;
+use std::fmt;
+use toml::Spanned;
+
+/// A value that is a number or an expression string (`"2*pi/3"`, `"-c2"`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Scalar {
+    /// A TOML integer or float.
+    Number(f64),
+    /// A TOML string holding an expression.
+    Expression(String),
+}
+
+impl<'de> Deserialize<'de> for Scalar {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Scalar, D::Error> {
+        struct ScalarVisitor;
+        impl Visitor<'_> for ScalarVisitor {
+            type Value = Scalar;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or an expression string")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Scalar, E> {
+                Ok(Scalar::Number(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Scalar, E> {
+                Ok(Scalar::Number(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Scalar, E> {
+                Ok(Scalar::Number(v))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Scalar, E> {
+                Ok(Scalar::Expression(v.to_string()))
+            }
+        }
+        d.deserialize_any(ScalarVisitor)
+    }
+}
+
+/// A table whose keys are names, in file order.
+pub type NamedTable<T> = IndexMap<Spanned<String>, Spanned<T>>;
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawProblem {
+    pub name: Spanned<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    #[serde(default)]
+    pub parameters: NamedTable<Scalar>,
+    #[serde(default)]
+    pub mechanics: Option<Spanned<RawMechanics>>,
+    #[serde(default)]
+    pub dynamics: Option<Spanned<NamedTable<Scalar>>>,
+    pub controls: Spanned<NamedTable<RawBound>>,
+    #[serde(default)]
+    pub state_bounds: NamedTable<RawBound>,
+    pub initial: Spanned<NamedTable<Scalar>>,
+    #[serde(rename = "final")]
+    pub final_state: Spanned<NamedTable<Scalar>>,
+    #[serde(default)]
+    pub guess: RawGuess,
+    #[serde(default)]
+    pub transcription: RawTranscription,
+    #[serde(default)]
+    pub reference: Option<RawReference>,
+}
+
+/// `[mechanics]`: the canonical form of paper eq. (1).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMechanics {
+    pub coordinates: Vec<Spanned<String>>,
+    pub momenta: Vec<Spanned<String>>,
+    pub inverse_mass: Spanned<Vec<Spanned<Vec<Spanned<Scalar>>>>>,
+    #[serde(default)]
+    pub potential: Option<Spanned<Scalar>>,
+    pub forces: Spanned<Vec<Spanned<Scalar>>>,
+}
+
+/// `{ min = ..., max = ... }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBound {
+    #[serde(default)]
+    pub min: Option<Spanned<Scalar>>,
+    #[serde(default)]
+    pub max: Option<Spanned<Scalar>>,
+}
+
+/// `[guess]`.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGuess {
+    #[serde(default)]
+    pub final_time: Option<Spanned<Scalar>>,
+}
+
+/// `[transcription]`: defaults for the direct stage.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTranscription {
+    #[serde(default)]
+    pub intervals: Option<Spanned<i64>>,
+}
+
+/// `[reference]`: published or analytic results to compare with.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawReference {
+    pub source: String,
+    #[serde(default)]
+    pub final_time: Option<Spanned<Scalar>>,
+    #[serde(default)]
+    pub tolerance: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub switching_times: NamedTable<Vec<Spanned<Scalar>>>,
+    #[serde(default)]
+    pub subsystems: Vec<Spanned<RawReferenceSubsystem>>,
+    #[serde(default)]
+    pub note: Option<String>,
+}
+
+/// One `[[reference.subsystems]]` entry: a group of states and its own minimum time.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawReferenceSubsystem {
+    pub states: Vec<Spanned<String>>,
+    pub final_time: Spanned<Scalar>,
+}

@@ -1,0 +1,806 @@
+//! From the raw TOML tables to a validated [`Problem`]: names, expressions, bounds and boundary
+//! data are checked, and every error points at its place in the file.
+
+use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, RawReference, Scalar};
+use super::*;
+use crate::expr::{parse, ExprError, Func};
+use std::collections::HashMap;
+use std::ops::Range;
+use toml::Spanned;
+
+/// What a name stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Parameter,
+    Coordinate,
+    Momentum,
+    State,
+    Control,
+}
+
+impl Role {
+    fn describe(self) -> &'static str {
+        match self {
+            Role::Parameter => "a parameter",
+            Role::Coordinate => "a coordinate",
+            Role::Momentum => "a momentum",
+            Role::State => "a state",
+            Role::Control => "a control",
+        }
+    }
+
+    fn plural(self) -> &'static str {
+        match self {
+            Role::Parameter => "parameters",
+            Role::Coordinate => "coordinates",
+            Role::Momentum => "momenta",
+            Role::State => "states",
+            Role::Control => "controls",
+        }
+    }
+}
+
+struct Declared {
+    role: Role,
+    expr: ExprId,
+    line: usize,
+}
+
+/// An expression of the problem with its place, for the finiteness check at the end.
+struct Located {
+    expr: ExprId,
+    span: Range<usize>,
+    label: String,
+}
+
+struct Validator<'a> {
+    src: &'a SourceFile,
+    ctx: Context,
+    names: IndexMap<String, Declared>,
+    values: HashMap<SymbolId, f64>,
+    located: Vec<Located>,
+}
+
+fn is_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+fn is_reserved(name: &str) -> bool {
+    name == "pi"
+        || name == "sqrt"
+        || name == "atan2"
+        || name == "lambda0"
+        || name.starts_with("lambda_")
+        || name.starts_with("nu_")
+        || Func::ALL.iter().any(|(_, n)| *n == name)
+}
+
+impl<'a> Validator<'a> {
+    fn declare(&mut self, name: &Spanned<String>, role: Role) -> Result<SymbolId, ProblemError> {
+        let text = name.get_ref();
+        let span = name.span();
+        if !is_identifier(text) {
+            return Err(self.src.error(
+                span,
+                format!("`{text}` is not a valid name for {}: use letters, digits and `_`, starting with a letter", role.describe()),
+            ));
+        }
+        if is_reserved(text) {
+            return Err(self.src.error(
+                span,
+                format!("`{text}` is reserved (a constant, a function, or a costate name: lambda0, lambda_*, nu_*); choose another name for {}", role.describe()),
+            ));
+        }
+        let line = self.src.line_column(span.start).0;
+        if let Some(previous) = self.names.get(text) {
+            return Err(self.src.error(
+                span,
+                format!(
+                    "name `{text}` is used twice: as {} (line {}) and as {}",
+                    previous.role.describe(),
+                    previous.line,
+                    role.describe()
+                ),
+            ));
+        }
+        let expr = self.ctx.symbol(text);
+        let symbol = self.ctx.as_symbol(expr).expect("a symbol node");
+        self.names
+            .insert(text.clone(), Declared { role, expr, line });
+        Ok(symbol)
+    }
+
+    fn known_names(&self) -> String {
+        let mut names: Vec<&str> = self.names.keys().map(|s| s.as_str()).collect();
+        names.push("pi");
+        names.join(" ")
+    }
+
+    /// Builds an expression whose names may only have the given roles.
+    fn expression(
+        &mut self,
+        value: &Spanned<Scalar>,
+        what: &str,
+        allowed: &[Role],
+    ) -> Result<ExprId, ProblemError> {
+        let span = value.span();
+        let text = match value.get_ref() {
+            Scalar::Number(v) => return Ok(self.ctx.number(*v)),
+            Scalar::Expression(text) => text,
+        };
+        let at = |e: &ExprError| {
+            let start = self.src.offset_in_string(&span, e.span.start);
+            start..start + 1
+        };
+        let ast =
+            parse(text).map_err(|e| self.src.error(at(&e), format!("in {what}: {}", e.message)))?;
+        let known = self.known_names();
+        let plurals: Vec<&str> = allowed.iter().map(|r| r.plural()).collect();
+        let allowed_text = match plurals.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+            _ => plurals.join(""),
+        };
+        let names = &self.names;
+        let mut resolve = |name: &str, s: crate::expr::Span| match names.get(name) {
+            None => Err(ExprError {
+                span: s,
+                message: format!("unknown symbol `{name}` in {what}; known: {known}"),
+            }),
+            Some(d) if !allowed.contains(&d.role) => Err(ExprError {
+                span: s,
+                message: format!(
+                    "`{name}` is {}, but {what} may use only {allowed_text}",
+                    d.role.describe()
+                ),
+            }),
+            Some(d) => Ok(d.expr),
+        };
+        let expr = self
+            .ctx
+            .lower(&ast, &mut resolve)
+            .map_err(|e| self.src.error(at(&e), e.message.clone()))?;
+        self.located.push(Located {
+            expr,
+            span,
+            label: what.to_string(),
+        });
+        Ok(expr)
+    }
+
+    /// A constant: a number or an expression of parameters, evaluated now.
+    fn constant(&mut self, value: &Spanned<Scalar>, what: &str) -> Result<f64, ProblemError> {
+        let e = self.expression(value, what, &[Role::Parameter])?;
+        self.located.pop();
+        let values = &self.values;
+        let v = self
+            .ctx
+            .evaluate(e, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
+        if !v.is_finite() {
+            return Err(self.src.error(
+                value.span(),
+                format!("{what} is not a finite number (it evaluates to {v}: division by zero or a value outside a function's domain)"),
+            ));
+        }
+        Ok(v)
+    }
+
+    fn role_of(&self, name: &str) -> Option<Role> {
+        self.names.get(name).map(|d| d.role)
+    }
+}
+
+/// Turns a TOML parse or schema error into a located error.
+fn toml_error(src: &SourceFile, e: toml::de::Error) -> ProblemError {
+    let message = e.message().trim().to_string();
+    match e.span() {
+        Some(span) => src.error(span, message),
+        None => src.error_without_location(message),
+    }
+}
+
+pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
+    let raw: RawProblem = toml::from_str(&src.text).map_err(|e| toml_error(src, e))?;
+    let mut v = Validator {
+        src,
+        ctx: Context::new(),
+        names: IndexMap::new(),
+        values: HashMap::new(),
+        located: Vec::new(),
+    };
+    if raw.name.get_ref().trim().is_empty() {
+        return Err(src.error(raw.name.span(), "`name` must not be empty"));
+    }
+
+    let mut parameters = Vec::new();
+    for (name, value) in &raw.parameters {
+        let val = v.constant(value, &format!("parameter `{}`", name.get_ref()))?;
+        let symbol = v.declare(name, Role::Parameter)?;
+        v.values.insert(symbol, val);
+        parameters.push(Parameter {
+            name: name.get_ref().clone(),
+            symbol,
+            value: val,
+        });
+    }
+
+    let states = declare_states(&mut v, &raw)?;
+    let controls = declare_controls(&mut v, &raw.controls)?;
+
+    let form = match (&raw.mechanics, &raw.dynamics) {
+        (Some(m), None) => Form::Mechanics(mechanics_form(&mut v, m)?),
+        (None, Some(d)) => {
+            let mut rhs = Vec::new();
+            for (name, value) in d.get_ref() {
+                let what = format!("dynamics[{}]", name.get_ref());
+                rhs.push(v.expression(
+                    value,
+                    &what,
+                    &[Role::State, Role::Control, Role::Parameter],
+                )?);
+            }
+            Form::General { rhs }
+        }
+        _ => unreachable!("declare_states checked that exactly one form is given"),
+    };
+
+    let initial = initial_state(&mut v, &raw, &states)?;
+    let final_state = final_state(&mut v, &raw, &states)?;
+    let state_bounds = state_bounds(&mut v, &raw.state_bounds, &states)?;
+    check_boundary_within_bounds(src, &raw, &states, &state_bounds, &initial, &final_state)?;
+
+    let guess_final_time = match &raw.guess.final_time {
+        None => None,
+        Some(value) => {
+            let t = v.constant(value, "guess.final_time")?;
+            if t <= 0.0 {
+                return Err(src.error(
+                    value.span(),
+                    format!("guess.final_time must be positive, found {t}"),
+                ));
+            }
+            Some(t)
+        }
+    };
+    let intervals = match &raw.transcription.intervals {
+        None => None,
+        Some(n) => {
+            let count = *n.get_ref();
+            if !(1..=10_000_000).contains(&count) {
+                return Err(src.error(n.span(), format!("transcription.intervals must be an integer from 1 to 10000000, found {count}")));
+            }
+            Some(count as usize)
+        }
+    };
+    let reference = match &raw.reference {
+        None => None,
+        Some(r) => Some(reference(&mut v, r)?),
+    };
+
+    check_finite_at_initial_state(&v, &states, &controls, &initial)?;
+    if let Form::Mechanics(m) = &form {
+        check_positive_definite(&v, &raw, m, &states, &initial)?;
+    }
+
+    Ok(Problem {
+        name: raw.name.get_ref().clone(),
+        description: raw.description.clone().unwrap_or_default(),
+        path: src.path.clone(),
+        context: v.ctx,
+        parameters,
+        states,
+        controls,
+        form,
+        state_bounds,
+        initial,
+        final_state,
+        guess_final_time,
+        intervals,
+        reference,
+    })
+}
+
+fn declare_states(v: &mut Validator, raw: &RawProblem) -> Result<Vec<State>, ProblemError> {
+    let src = v.src;
+    let mut states = Vec::new();
+    match (&raw.mechanics, &raw.dynamics) {
+        (Some(_), Some(d)) => {
+            return Err(src.error(
+                d.span(),
+                "both [mechanics] and [dynamics] are given; a problem has exactly one of them",
+            ));
+        }
+        (None, None) => {
+            return Err(src.error_without_location(
+                "neither [mechanics] nor [dynamics] is given; a problem needs exactly one of them",
+            ));
+        }
+        (Some(m), None) => {
+            let mech = m.get_ref();
+            if mech.coordinates.is_empty() {
+                return Err(src.error(m.span(), "[mechanics] needs at least one coordinate"));
+            }
+            if mech.momenta.len() != mech.coordinates.len() {
+                return Err(src.error(m.span(), format!("[mechanics] has {} coordinates but {} momenta; give one momentum per coordinate", mech.coordinates.len(), mech.momenta.len())));
+            }
+            for (names, kind, role) in [
+                (&mech.coordinates, StateKind::Coordinate, Role::Coordinate),
+                (&mech.momenta, StateKind::Momentum, Role::Momentum),
+            ] {
+                for name in names {
+                    let symbol = v.declare(name, role)?;
+                    states.push(State {
+                        name: name.get_ref().clone(),
+                        symbol,
+                        kind,
+                    });
+                }
+            }
+        }
+        (None, Some(d)) => {
+            if d.get_ref().is_empty() {
+                return Err(src.error(d.span(), "[dynamics] needs at least one state"));
+            }
+            for name in d.get_ref().keys() {
+                let symbol = v.declare(name, Role::State)?;
+                states.push(State {
+                    name: name.get_ref().clone(),
+                    symbol,
+                    kind: StateKind::General,
+                });
+            }
+        }
+    }
+    Ok(states)
+}
+
+fn bound_pair(
+    v: &mut Validator,
+    bound: &Spanned<RawBound>,
+    what: &str,
+) -> Result<(Option<f64>, Option<f64>), ProblemError> {
+    let b = bound.get_ref();
+    let min = match &b.min {
+        Some(m) => Some(v.constant(m, &format!("{what}.min"))?),
+        None => None,
+    };
+    let max = match &b.max {
+        Some(m) => Some(v.constant(m, &format!("{what}.max"))?),
+        None => None,
+    };
+    if let (Some(lo), Some(hi)) = (min, max) {
+        if lo > hi {
+            return Err(v.src.error(
+                bound.span(),
+                format!("{what}: min = {lo} is greater than max = {hi}"),
+            ));
+        }
+    }
+    Ok((min, max))
+}
+
+fn declare_controls(
+    v: &mut Validator,
+    table: &Spanned<NamedTable<RawBound>>,
+) -> Result<Vec<Control>, ProblemError> {
+    if table.get_ref().is_empty() {
+        return Err(v.src.error(
+            table.span(),
+            "[controls] needs at least one control with its bounds",
+        ));
+    }
+    let mut controls = Vec::new();
+    for (name, bound) in table.get_ref() {
+        let symbol = v.declare(name, Role::Control)?;
+        let what = format!("controls.{}", name.get_ref());
+        let (min, max) = bound_pair(v, bound, &what)?;
+        let (Some(min), Some(max)) = (min, max) else {
+            return Err(v.src.error(
+                bound.span(),
+                format!("{what} needs both `min` and `max` (controls are box-bounded)"),
+            ));
+        };
+        controls.push(Control {
+            name: name.get_ref().clone(),
+            symbol,
+            min,
+            max,
+        });
+    }
+    Ok(controls)
+}
+
+fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechanics, ProblemError> {
+    let mech = m.get_ref();
+    let n = mech.coordinates.len();
+    let src = v.src;
+    let rows = mech.inverse_mass.get_ref();
+    if rows.len() != n {
+        return Err(src.error(
+            mech.inverse_mass.span(),
+            format!(
+                "inverse_mass must be {n}×{n} (one row per coordinate), found {} rows",
+                rows.len()
+            ),
+        ));
+    }
+    let config = [Role::Coordinate, Role::Parameter];
+    let mut inverse_mass = Vec::with_capacity(n);
+    for (i, row) in rows.iter().enumerate() {
+        if row.get_ref().len() != n {
+            return Err(src.error(
+                row.span(),
+                format!(
+                    "inverse_mass[{i}] must have {n} entries, found {}",
+                    row.get_ref().len()
+                ),
+            ));
+        }
+        let mut built = Vec::with_capacity(n);
+        for (j, entry) in row.get_ref().iter().enumerate() {
+            built.push(v.expression(entry, &format!("inverse_mass[{i}][{j}]"), &config)?);
+        }
+        inverse_mass.push(built);
+    }
+    check_symmetric(v, mech, &inverse_mass)?;
+    let potential = match &mech.potential {
+        Some(p) => v.expression(p, "potential", &config)?,
+        None => v.ctx.zero(),
+    };
+    let forces_raw = mech.forces.get_ref();
+    if forces_raw.len() != n {
+        return Err(src.error(
+            mech.forces.span(),
+            format!(
+                "forces must have {n} entries (one per coordinate), found {}",
+                forces_raw.len()
+            ),
+        ));
+    }
+    let all = [
+        Role::Coordinate,
+        Role::Momentum,
+        Role::Control,
+        Role::Parameter,
+    ];
+    let mut forces = Vec::with_capacity(n);
+    for (k, f) in forces_raw.iter().enumerate() {
+        forces.push(v.expression(f, &format!("forces[{k}]"), &all)?);
+    }
+    Ok(Mechanics {
+        inverse_mass,
+        potential,
+        forces,
+    })
+}
+
+/// `a^{ij} = a^{ji}`: identical canonical forms, or equal values at a few sample points.
+fn check_symmetric(
+    v: &Validator,
+    mech: &RawMechanics,
+    a: &[Vec<ExprId>],
+) -> Result<(), ProblemError> {
+    let rows = mech.inverse_mass.get_ref();
+    for i in 0..a.len() {
+        for j in (i + 1)..a.len() {
+            let (x, y) = (a[i][j], a[j][i]);
+            if x == y {
+                continue;
+            }
+            let mut differs = None;
+            for k in 0..4 {
+                let sample = |s: SymbolId| {
+                    v.values
+                        .get(&s)
+                        .copied()
+                        .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
+                };
+                let (vx, vy) = (v.ctx.evaluate(x, &sample), v.ctx.evaluate(y, &sample));
+                if vx.is_finite()
+                    && vy.is_finite()
+                    && (vx - vy).abs() > 1e-12 * (1.0 + vx.abs().max(vy.abs()))
+                {
+                    differs = Some((vx, vy));
+                    break;
+                }
+            }
+            if let Some((vx, vy)) = differs {
+                return Err(v.src.error(
+                    rows[j].get_ref()[i].span(),
+                    format!(
+                        "inverse_mass is not symmetric: [{i}][{j}] = `{}` but [{j}][{i}] = `{}` (values {vx} and {vy} at a sample point)",
+                        v.ctx.display(x),
+                        v.ctx.display(y)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn state_named(
+    v: &Validator,
+    name: &Spanned<String>,
+    table: &str,
+    states: &[State],
+) -> Result<usize, ProblemError> {
+    if let Some(i) = states.iter().position(|s| s.name == *name.get_ref()) {
+        return Ok(i);
+    }
+    let what = match v.role_of(name.get_ref()) {
+        Some(role) => format!("`{}` is {}, not a state", name.get_ref(), role.describe()),
+        None => format!("unknown state `{}`", name.get_ref()),
+    };
+    let list: Vec<&str> = states.iter().map(|s| s.name.as_str()).collect();
+    Err(v.src.error(
+        name.span(),
+        format!("{what} in {table}; states: {}", list.join(" ")),
+    ))
+}
+
+fn initial_state(
+    v: &mut Validator,
+    raw: &RawProblem,
+    states: &[State],
+) -> Result<Vec<f64>, ProblemError> {
+    let mut initial = vec![None; states.len()];
+    for (name, value) in raw.initial.get_ref() {
+        let i = state_named(v, name, "[initial]", states)?;
+        initial[i] = Some(v.constant(value, &format!("initial.{}", name.get_ref()))?);
+    }
+    let missing: Vec<&str> = states
+        .iter()
+        .zip(&initial)
+        .filter(|(_, x)| x.is_none())
+        .map(|(s, _)| s.name.as_str())
+        .collect();
+    if !missing.is_empty() {
+        return Err(v.src.error(
+            raw.initial.span(),
+            format!(
+                "initial state missing for {} (every state is fixed at t = 0)",
+                missing
+                    .iter()
+                    .map(|m| format!("`{m}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    Ok(initial.into_iter().map(|x| x.unwrap_or(0.0)).collect())
+}
+
+fn final_state(
+    v: &mut Validator,
+    raw: &RawProblem,
+    states: &[State],
+) -> Result<Vec<Option<f64>>, ProblemError> {
+    let mut fin = vec![None; states.len()];
+    for (name, value) in raw.final_state.get_ref() {
+        let i = state_named(v, name, "[final]", states)?;
+        fin[i] = Some(v.constant(value, &format!("final.{}", name.get_ref()))?);
+    }
+    if fin.iter().all(|x| x.is_none()) {
+        return Err(v.src.error(
+            raw.final_state.span(),
+            "[final] fixes no state: the minimum time would be zero; fix at least one final state",
+        ));
+    }
+    Ok(fin)
+}
+
+fn state_bounds(
+    v: &mut Validator,
+    table: &NamedTable<RawBound>,
+    states: &[State],
+) -> Result<Vec<StateBound>, ProblemError> {
+    let mut bounds = vec![StateBound::default(); states.len()];
+    for (name, bound) in table {
+        let i = state_named(v, name, "[state_bounds]", states)?;
+        let (min, max) = bound_pair(v, bound, &format!("state_bounds.{}", name.get_ref()))?;
+        if min.is_none() && max.is_none() {
+            return Err(v.src.error(
+                bound.span(),
+                format!(
+                    "state_bounds.{} gives neither `min` nor `max`",
+                    name.get_ref()
+                ),
+            ));
+        }
+        bounds[i] = StateBound { min, max };
+    }
+    Ok(bounds)
+}
+
+fn check_boundary_within_bounds(
+    src: &SourceFile,
+    raw: &RawProblem,
+    states: &[State],
+    bounds: &[StateBound],
+    initial: &[f64],
+    fin: &[Option<f64>],
+) -> Result<(), ProblemError> {
+    for (i, b) in bounds.iter().enumerate() {
+        let outside = |x: f64| b.min.is_some_and(|m| x < m) || b.max.is_some_and(|m| x > m);
+        let range = format!(
+            "[{}, {}]",
+            b.min.map_or("-inf".into(), |m| m.to_string()),
+            b.max.map_or("inf".into(), |m| m.to_string())
+        );
+        let name = &states[i].name;
+        if outside(initial[i]) {
+            let span = raw
+                .initial
+                .get_ref()
+                .get(name.as_str())
+                .map(|x| x.span())
+                .unwrap_or(raw.initial.span());
+            return Err(src.error(span, format!("initial.{name} = {} lies outside state_bounds.{name} = {range}: the problem is infeasible", initial[i])));
+        }
+        if let Some(x) = fin[i].filter(|&x| outside(x)) {
+            let span = raw
+                .final_state
+                .get_ref()
+                .get(name.as_str())
+                .map(|x| x.span())
+                .unwrap_or(raw.final_state.span());
+            return Err(src.error(span, format!("final.{name} = {x} lies outside state_bounds.{name} = {range}: the problem is infeasible")));
+        }
+    }
+    Ok(())
+}
+
+fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference, ProblemError> {
+    let final_time = match &r.final_time {
+        Some(t) => Some(v.constant(t, "reference.final_time")?),
+        None => None,
+    };
+    let tolerance = match &r.tolerance {
+        Some(t) if *t.get_ref() < 0.0 => {
+            return Err(v
+                .src
+                .error(t.span(), "reference.tolerance must not be negative"))
+        }
+        Some(t) => Some(*t.get_ref()),
+        None => None,
+    };
+    let mut switching_times = IndexMap::new();
+    for (name, times) in &r.switching_times {
+        if v.role_of(name.get_ref()) != Some(Role::Control) {
+            return Err(v.src.error(
+                name.span(),
+                format!(
+                    "reference.switching_times.{}: `{}` is not a control",
+                    name.get_ref(),
+                    name.get_ref()
+                ),
+            ));
+        }
+        let mut list = Vec::new();
+        for (k, t) in times.get_ref().iter().enumerate() {
+            list.push(v.constant(
+                t,
+                &format!("reference.switching_times.{}[{k}]", name.get_ref()),
+            )?);
+        }
+        switching_times.insert(name.get_ref().clone(), list);
+    }
+    let mut subsystems = Vec::new();
+    for s in &r.subsystems {
+        let mut names = Vec::new();
+        for name in &s.get_ref().states {
+            if !matches!(
+                v.role_of(name.get_ref()),
+                Some(Role::Coordinate | Role::Momentum | Role::State)
+            ) {
+                return Err(v.src.error(
+                    name.span(),
+                    format!("reference.subsystems: `{}` is not a state", name.get_ref()),
+                ));
+            }
+            names.push(name.get_ref().clone());
+        }
+        let final_time = v.constant(&s.get_ref().final_time, "reference.subsystems.final_time")?;
+        subsystems.push(ReferenceSubsystem {
+            states: names,
+            final_time,
+        });
+    }
+    Ok(Reference {
+        source: r.source.clone(),
+        final_time,
+        tolerance,
+        switching_times,
+        subsystems,
+        note: r.note.clone(),
+    })
+}
+
+/// Every expression of the dynamics must be finite at the initial state with the controls at
+/// the middle of their bounds: this catches `1/0`, `log(0)` and the like with their place.
+fn check_finite_at_initial_state(
+    v: &Validator,
+    states: &[State],
+    controls: &[Control],
+    initial: &[f64],
+) -> Result<(), ProblemError> {
+    let mut values = v.values.clone();
+    for (s, x) in states.iter().zip(initial) {
+        values.insert(s.symbol, *x);
+    }
+    for c in controls {
+        values.insert(c.symbol, 0.5 * (c.min + c.max));
+    }
+    for item in &v.located {
+        let value = v
+            .ctx
+            .evaluate(item.expr, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
+        if !value.is_finite() {
+            let point: Vec<String> = states
+                .iter()
+                .zip(initial)
+                .map(|(s, x)| format!("{} = {x}", s.name))
+                .collect();
+            return Err(v.src.error(item.span.clone(), format!(
+                "{} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: division by zero or a value outside a function's domain",
+                item.label,
+                point.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `a^{ij}(q⁰)` must be positive definite (it is the inverse of a mass matrix).
+fn check_positive_definite(
+    v: &Validator,
+    raw: &RawProblem,
+    m: &Mechanics,
+    states: &[State],
+    initial: &[f64],
+) -> Result<(), ProblemError> {
+    let mut values = v.values.clone();
+    for (s, x) in states.iter().zip(initial) {
+        values.insert(s.symbol, *x);
+    }
+    let n = m.inverse_mass.len();
+    let mut a: Vec<Vec<f64>> = m
+        .inverse_mass
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|&e| {
+                    v.ctx
+                        .evaluate(e, &|s| values.get(&s).copied().unwrap_or(0.0))
+                })
+                .collect()
+        })
+        .collect();
+    // Cholesky factorisation in place; a non-positive pivot means not positive definite.
+    for j in 0..n {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= a[j][k] * a[j][k];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            let span = raw
+                .mechanics
+                .as_ref()
+                .map(|x| x.get_ref().inverse_mass.span())
+                .unwrap_or(0..0);
+            return Err(v.src.error(span, format!("inverse_mass is not positive definite at the initial state (Cholesky pivot {j} is {d:.3e}); it must be the inverse of a mass matrix")));
+        }
+        let d = d.sqrt();
+        a[j][j] = d;
+        for i in (j + 1)..n {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= a[i][k] * a[j][k];
+            }
+            a[i][j] = s / d;
+        }
+    }
+    Ok(())
+}
