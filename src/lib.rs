@@ -6,6 +6,9 @@
 //! ([`problem`]), expands it into explicit dynamics ([`model`]), derives the maximum-principle
 //! system symbolically ([`pmp`]: eqs. 4, 5, 8-10) and reports it ([`report`]).
 
+pub mod cli;
 pub mod expr;
 pub mod model;
+pub mod pmp;
 pub mod problem;
+pub mod report;

@@ -1,0 +1,176 @@
+//! The maximum-principle system of a minimum-time problem, derived symbolically.
+//!
+//! Paper convention (Obradović 1992, eqs. 4-7): with the costate λ and the constant λ0 ≤ 0,
+//!
+//! * Pontryagin's function `H = λ0 + λᵀ f(x, u)` (eq. 4, eq. 12 for the manipulator);
+//! * the costate system `λ̇ᵢ = -∂H/∂xᵢ` (eq. 5, eq. 13);
+//! * the switching function of control k, `νᵏ = ∂H/∂uₖ` (eq. 8): where H is affine in uₖ the
+//!   maximum condition (6) gives `uₖ = max` where νᵏ > 0 and `uₖ = min` where νᵏ < 0 (eq. 7);
+//! * on an arc where νᵏ ≡ 0 the control is singular; its order q, feedback law and Kelley's
+//!   quantity L (eqs. 9, 10) are in [`singular`];
+//! * groups of states that neither the dynamics nor the controls couple are independent
+//!   subsystems (paper §3 case a, §4), in [`subsystems`].
+//!
+//! Costates are named `lambda_<coordinate>` and `nu_<momentum>` in mechanics form (the paper's
+//! λᵢ and νᵏ) and `lambda_<state>` in general form; λ0 is `lambda0`.
+
+pub mod singular;
+pub mod subsystems;
+
+use crate::expr::{Context, ExprId, SymbolId};
+use crate::model::Model;
+use crate::problem::{Problem, StateKind};
+pub use singular::{SingularAnalysis, SingularArc};
+pub use subsystems::Subsystem;
+
+/// How a control enters the Hamiltonian.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControlEntry {
+    /// `H` is affine in the control: bang arcs and possibly singular arcs.
+    Affine,
+    /// `H` is not affine in the control: interior arcs are regular, from `∂H/∂u = 0`.
+    Nonlinear,
+}
+
+/// The Pontryagin system of a problem; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct PontryaginSystem {
+    /// Owns every derived expression (extends the model's context).
+    pub context: Context,
+    /// State symbols, in order.
+    pub states: Vec<SymbolId>,
+    /// Control symbols, in order.
+    pub controls: Vec<SymbolId>,
+    /// Costate symbols, one per state, in the same order.
+    pub costates: Vec<SymbolId>,
+    /// The symbol of λ0.
+    pub lambda0: SymbolId,
+    /// Parameter symbols with their values.
+    pub parameters: Vec<(SymbolId, f64)>,
+    /// `f(x, u)`.
+    pub dynamics: Vec<ExprId>,
+    /// `H = λ0 + λᵀ f`.
+    pub hamiltonian: ExprId,
+    /// `λ̇ᵢ = -∂H/∂xᵢ`, one per costate.
+    pub costate_equations: Vec<ExprId>,
+    /// `νᵏ = ∂H/∂uₖ`, one per control.
+    pub switching_functions: Vec<ExprId>,
+    /// How each control enters H.
+    pub control_entry: Vec<ControlEntry>,
+    /// `∂²H/∂uₖ²` per control (zero when affine): the Legendre-Clebsch quantity.
+    pub control_curvature: Vec<ExprId>,
+    /// Singular-arc analysis per control.
+    pub singular: Vec<SingularAnalysis>,
+    /// Independent subsystems.
+    pub subsystems: Vec<Subsystem>,
+}
+
+/// The costate name of a state: `lambda_<q>` for coordinates and general states, `nu_<p>` for
+/// momenta.
+pub fn costate_name(state: &str, kind: StateKind) -> String {
+    match kind {
+        StateKind::Momentum => format!("nu_{state}"),
+        StateKind::Coordinate | StateKind::General => format!("lambda_{state}"),
+    }
+}
+
+impl PontryaginSystem {
+    /// Derives the whole system from a problem and its model.
+    pub fn derive(problem: &Problem, model: &Model) -> PontryaginSystem {
+        let mut ctx = model.context.clone();
+        let costates: Vec<SymbolId> = problem
+            .states
+            .iter()
+            .map(|s| {
+                let e = ctx.symbol(&costate_name(&s.name, s.kind));
+                ctx.as_symbol(e).expect("a symbol node")
+            })
+            .collect();
+        let lambda0_expr = ctx.symbol("lambda0");
+        let lambda0 = ctx.as_symbol(lambda0_expr).expect("a symbol node");
+
+        let mut terms = vec![(lambda0_expr, 1.0)];
+        for (&l, &f) in costates.iter().zip(&model.rhs) {
+            let le = ctx.symbol_expr(l);
+            terms.push((ctx.mul(le, f), 1.0));
+        }
+        let hamiltonian = ctx.linear_combination(0.0, &terms);
+
+        let costate_equations: Vec<ExprId> = model
+            .states
+            .iter()
+            .map(|&x| {
+                let d = ctx.derivative(hamiltonian, x);
+                ctx.neg(d)
+            })
+            .collect();
+        let switching_functions: Vec<ExprId> = model
+            .controls
+            .iter()
+            .map(|&u| ctx.derivative(hamiltonian, u))
+            .collect();
+        let mut control_entry = Vec::new();
+        let mut control_curvature = Vec::new();
+        for (&u, &nu) in model.controls.iter().zip(&switching_functions) {
+            let curvature = ctx.derivative(nu, u);
+            control_entry.push(if ctx.depends_on(nu, u) {
+                ControlEntry::Nonlinear
+            } else {
+                ControlEntry::Affine
+            });
+            control_curvature.push(curvature);
+        }
+
+        let mut system = PontryaginSystem {
+            context: ctx,
+            states: model.states.clone(),
+            controls: model.controls.clone(),
+            costates,
+            lambda0,
+            parameters: model.parameters.clone(),
+            dynamics: model.rhs.clone(),
+            hamiltonian,
+            costate_equations,
+            switching_functions,
+            control_entry,
+            control_curvature,
+            singular: Vec::new(),
+            subsystems: Vec::new(),
+        };
+        system.singular = (0..system.controls.len())
+            .map(|k| singular::analyse(&mut system, k))
+            .collect();
+        system.subsystems = subsystems::split(&system);
+        system
+    }
+
+    /// `d/dt g` along the extremal flow: `Σ ∂g/∂xᵢ fᵢ + Σ ∂g/∂λᵢ λ̇ᵢ`. Controls are held
+    /// constant (they are piecewise constant on bang arcs, and the derivative is taken before
+    /// the singular control appears).
+    pub fn time_derivative(&mut self, g: ExprId) -> ExprId {
+        let mut terms = Vec::new();
+        for i in 0..self.states.len() {
+            let (x, f) = (self.states[i], self.dynamics[i]);
+            let dx = self.context.derivative(g, x);
+            if !self.context.is_zero(dx) {
+                terms.push(self.context.mul(dx, f));
+            }
+            let (l, ldot) = (self.costates[i], self.costate_equations[i]);
+            let dl = self.context.derivative(g, l);
+            if !self.context.is_zero(dl) {
+                terms.push(self.context.mul(dl, ldot));
+            }
+        }
+        self.context.sum(&terms)
+    }
+
+    /// Name of a symbol of this system.
+    pub fn name(&self, s: SymbolId) -> &str {
+        self.context.symbol_name(s)
+    }
+
+    /// An expression as a string.
+    pub fn show(&self, e: ExprId) -> String {
+        self.context.display(e)
+    }
+}

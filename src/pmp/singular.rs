@@ -1,0 +1,252 @@
+//! Singular arcs of a control that enters H affinely (paper §3, eqs. 8-10).
+//!
+//! On an arc where `νᵏ = ∂H/∂uₖ ≡ 0` the maximum condition does not fix uₖ. Differentiating
+//! along the extremal flow, `d^j νᵏ/dt^j`, the control first appears in an even derivative
+//! `d^{2q}νᵏ/dt^{2q} = A + B uₖ` (eq. 9): q is the order of the singular arc, the feedback law is
+//! `uₖ = -A/B`, and Kelley's quantity (eq. 10) is `L = (-1)^q B`, which must satisfy `L ≤ 0`
+//! on the arc (maximum form); for odd q a junction with a bang arc by a jump of uₖ needs
+//! `L < 0` at the junction, for even q junctions chatter.
+//!
+//! On the arc the conditions `d^j νᵏ/dt^j = 0` (j < 2q) and `H = 0` are linear and homogeneous in
+//! `(λ0, λ)`. If at generic points they force `λ0 = 0`, a singular arc is impossible
+//! (Pontryagin's theorem needs λ0 < 0 here; paper §2 uses this argument when all controls are
+//! singular): [`SingularArc::possible`] records that test.
+
+use super::PontryaginSystem;
+use crate::expr::{ExprId, SymbolId};
+use std::collections::HashMap;
+
+/// Highest singular order searched (derivatives up to `2·MAX_ORDER`).
+pub const MAX_ORDER: usize = 3;
+
+/// A singular arc of finite order.
+#[derive(Clone, Debug)]
+pub struct SingularArc {
+    /// The order q.
+    pub order: usize,
+    /// `d^j νᵏ/dt^j` for `j = 0..=2q`.
+    pub derivatives: Vec<ExprId>,
+    /// `A`: the part of `d^{2q}νᵏ/dt^{2q}` without uₖ.
+    pub remainder: ExprId,
+    /// `B`: the coefficient of uₖ in `d^{2q}νᵏ/dt^{2q}`.
+    pub coefficient: ExprId,
+    /// The feedback law `uₖ = -A/B`.
+    pub law: ExprId,
+    /// Kelley's `L = (-1)^q B` (eq. 10).
+    pub kelley: ExprId,
+    /// Other controls the law depends on (held at their bang values on the arc).
+    pub other_controls: Vec<SymbolId>,
+    /// Whether the singular-surface conditions leave room for λ0 ≠ 0 at generic points.
+    pub possible: bool,
+}
+
+/// The result of the singular analysis of one control.
+#[derive(Clone, Debug)]
+pub enum SingularAnalysis {
+    /// H is not affine in the control: no bang-singular structure (interior arcs are regular).
+    NotAffine,
+    /// A singular arc of finite order.
+    Arc(SingularArc),
+    /// `d^m νᵏ/dt^m` vanishes identically (m = `derivatives.len()`) before uₖ appears: on a
+    /// singular arc uₖ is not determined at all (any admissible uₖ).
+    Vanishes {
+        /// `d^j νᵏ/dt^j` for `j < m`.
+        derivatives: Vec<ExprId>,
+        /// As in [`SingularArc::possible`].
+        possible: bool,
+    },
+    /// uₖ first appears in an odd derivative (not a classical singular arc).
+    OddDerivative {
+        /// `d^j νᵏ/dt^j` up to the one where uₖ appears.
+        derivatives: Vec<ExprId>,
+    },
+    /// uₖ did not appear up to `d^{2·MAX_ORDER} νᵏ/dt^{2·MAX_ORDER}`.
+    NotFound {
+        /// The derivatives computed.
+        derivatives: Vec<ExprId>,
+    },
+}
+
+impl SingularAnalysis {
+    /// The arc, when the analysis found one of finite order.
+    pub fn arc(&self) -> Option<&SingularArc> {
+        match self {
+            SingularAnalysis::Arc(a) => Some(a),
+            _ => None,
+        }
+    }
+}
+
+/// Runs the analysis for control `k`.
+pub(super) fn analyse(system: &mut PontryaginSystem, k: usize) -> SingularAnalysis {
+    if system.control_entry[k] != super::ControlEntry::Affine {
+        return SingularAnalysis::NotAffine;
+    }
+    let u = system.controls[k];
+    let mut derivatives = vec![system.switching_functions[k]];
+    loop {
+        let m = derivatives.len() - 1;
+        let g = derivatives[m];
+        if system.context.is_zero(g) {
+            derivatives.pop();
+            let possible = surface_is_possible(system, &derivatives);
+            return SingularAnalysis::Vanishes {
+                derivatives,
+                possible,
+            };
+        }
+        if system.context.depends_on(g, u) {
+            if m % 2 == 1 {
+                return SingularAnalysis::OddDerivative { derivatives };
+            }
+            return SingularAnalysis::Arc(arc_of(system, k, derivatives));
+        }
+        if m >= 2 * MAX_ORDER {
+            return SingularAnalysis::NotFound { derivatives };
+        }
+        let next = system.time_derivative(g);
+        derivatives.push(next);
+    }
+}
+
+fn arc_of(system: &mut PontryaginSystem, k: usize, derivatives: Vec<ExprId>) -> SingularArc {
+    let u = system.controls[k];
+    let order = (derivatives.len() - 1) / 2;
+    let top = derivatives[derivatives.len() - 1];
+    let ctx = &mut system.context;
+    let coefficient = ctx.derivative(top, u);
+    let zero = ctx.zero();
+    let remainder = ctx.substitute(top, &HashMap::from([(u, zero)]));
+    let ratio = ctx.div(remainder, coefficient);
+    let law = ctx.neg(ratio);
+    let sign = if order % 2 == 0 { 1.0 } else { -1.0 };
+    let kelley = ctx.scale(coefficient, sign);
+    let other_controls = ctx
+        .free_symbols(law)
+        .into_iter()
+        .filter(|s| system.controls.contains(s) && *s != u)
+        .collect();
+    let possible = surface_is_possible(system, &derivatives[..derivatives.len() - 1]);
+    SingularArc {
+        order,
+        derivatives,
+        remainder,
+        coefficient,
+        law,
+        kelley,
+        other_controls,
+        possible,
+    }
+}
+
+/// A small deterministic generator for sample points (xorshift64*).
+struct Sampler(u64);
+
+impl Sampler {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let r = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * r
+    }
+}
+
+/// Whether `{conditions = 0, H = 0}` admits `λ0 ≠ 0` at some of a few generic points: λ0 is
+/// forced to zero exactly when the unit vector of λ0 lies in the row space of the coefficient
+/// matrix of these linear homogeneous equations in `(λ0, λ)`.
+fn surface_is_possible(system: &mut PontryaginSystem, conditions: &[ExprId]) -> bool {
+    let mut unknowns = vec![system.lambda0];
+    unknowns.extend(system.costates.iter().copied());
+    let mut equations = conditions.to_vec();
+    equations.push(system.hamiltonian);
+    let coefficients: Vec<Vec<ExprId>> = equations
+        .iter()
+        .map(|&g| {
+            unknowns
+                .iter()
+                .map(|&l| system.context.derivative(g, l))
+                .collect()
+        })
+        .collect();
+    let mut sampler = Sampler(0x9E37_79B9_7F4A_7C15);
+    for _ in 0..5 {
+        let mut values: HashMap<SymbolId, f64> = system.parameters.iter().copied().collect();
+        for &x in &system.states {
+            values.insert(x, sampler.uniform(0.3, 1.7));
+        }
+        for &l in &system.costates {
+            values.insert(l, sampler.uniform(-1.0, 1.0));
+        }
+        values.insert(system.lambda0, -1.0);
+        for &u in &system.controls {
+            values.insert(u, sampler.uniform(-0.9, 0.9));
+        }
+        let rows: Vec<Vec<f64>> = coefficients
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .map(|&c| system.context.evaluate(c, &|s| values[&s]))
+                    .collect()
+            })
+            .collect();
+        if rows.iter().flatten().any(|v| !v.is_finite()) {
+            continue;
+        }
+        let mut extended = rows.clone();
+        let mut e0 = vec![0.0; unknowns.len()];
+        e0[0] = 1.0;
+        extended.push(e0);
+        if rank(&extended) > rank(&rows) {
+            return true;
+        }
+    }
+    false
+}
+
+/// Numerical rank by Gaussian elimination with complete pivoting.
+fn rank(rows: &[Vec<f64>]) -> usize {
+    let mut a: Vec<Vec<f64>> = rows.to_vec();
+    let m = a.len();
+    let n = a.first().map_or(0, |r| r.len());
+    let scale = a.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs()));
+    let tol = 1e-9 * scale.max(1e-300);
+    let mut r = 0;
+    let mut cols: Vec<usize> = (0..n).collect();
+    while r < m && r < n {
+        let (mut pi, mut pj, mut best) = (r, r, 0.0);
+        for (i, row) in a.iter().enumerate().skip(r) {
+            for (jj, &j) in cols.iter().enumerate().skip(r) {
+                if row[j].abs() > best {
+                    (pi, pj, best) = (i, jj, row[j].abs());
+                }
+            }
+        }
+        if best <= tol {
+            break;
+        }
+        a.swap(r, pi);
+        cols.swap(r, pj);
+        let c = cols[r];
+        for i in (r + 1)..m {
+            let factor = a[i][c] / a[r][c];
+            for &j in &cols[r..] {
+                a[i][j] -= factor * a[r][j];
+            }
+        }
+        r += 1;
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rank;
+
+    #[test]
+    fn rank_of_small_matrices() {
+        assert_eq!(rank(&[vec![1.0, 2.0], vec![2.0, 4.0]]), 1);
+        assert_eq!(rank(&[vec![1.0, 0.0], vec![0.0, 1e-3]]), 2);
+        assert_eq!(rank(&[vec![0.0, 0.0]]), 0);
+    }
+}

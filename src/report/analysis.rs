@@ -1,0 +1,284 @@
+//! The analysis report (`rigid-tmin analyze`): the Pontryagin system as Markdown and JSON.
+//! Expression strings use `^` for powers and parse back with the tool's own parser.
+
+use crate::pmp::{ControlEntry, PontryaginSystem, SingularAnalysis};
+use crate::problem::{Form, Problem};
+use indexmap::IndexMap;
+use serde::Serialize;
+use std::fmt::Write;
+
+/// Singular-arc data of one control, in the JSON report.
+#[derive(Clone, Debug, Serialize)]
+pub struct SingularReport {
+    /// The order q.
+    pub order: usize,
+    /// The feedback law `u = ...`.
+    pub law: String,
+    /// Kelley's L of eq. (10).
+    #[serde(rename = "L")]
+    pub kelley: String,
+    /// `d^j ν/dt^j` for `j = 0..=2q`.
+    pub derivatives: Vec<String>,
+    /// Other controls the law depends on.
+    pub other_controls: Vec<String>,
+    /// Whether the singular surface admits λ0 ≠ 0 at generic points.
+    pub possible: bool,
+    /// The junction condition that applies.
+    pub junction: String,
+}
+
+/// The whole analysis, as `--json` prints it.
+#[derive(Clone, Debug, Serialize)]
+pub struct AnalysisReport {
+    /// Problem name.
+    pub problem: String,
+    /// `"mechanics"` or `"general"`.
+    pub form: String,
+    /// State names, in order.
+    pub states: Vec<String>,
+    /// Control names, in order.
+    pub controls: Vec<String>,
+    /// Control bounds `[min, max]`.
+    pub control_bounds: IndexMap<String, [f64; 2]>,
+    /// Costate names, one per state.
+    pub costates: Vec<String>,
+    /// Parameter values.
+    pub parameters: IndexMap<String, f64>,
+    /// `ẋ = f(x, u)` per state.
+    pub dynamics: IndexMap<String, String>,
+    /// `H = λ0 + λᵀ f`.
+    pub hamiltonian: String,
+    /// `λ̇ = -∂H/∂x` per costate.
+    pub costate_equations: IndexMap<String, String>,
+    /// `ν = ∂H/∂u` per control.
+    pub switching_functions: IndexMap<String, String>,
+    /// `"affine"` or `"nonlinear"` per control.
+    pub control_entry: IndexMap<String, String>,
+    /// `∂²H/∂u²` per control.
+    pub control_curvature: IndexMap<String, String>,
+    /// Singular arc per control, or null.
+    pub singular: IndexMap<String, Option<SingularReport>>,
+    /// A sentence per control explaining its singular analysis.
+    pub singular_notes: IndexMap<String, String>,
+    /// Independent subsystems as lists of state names.
+    pub subsystems: Vec<Vec<String>>,
+    /// Controls of each subsystem.
+    pub subsystem_controls: Vec<Vec<String>>,
+}
+
+fn junction_text(order: usize) -> String {
+    if order % 2 == 1 {
+        format!("order {order} is odd: the singular arc can join bang arcs with a jump of the control where L < 0 (eq. 10); Kelley requires L <= 0 on the arc")
+    } else {
+        format!("order {order} is even: the singular arc cannot join bang arcs with a jump; junctions need chattering controls (infinitely many switches)")
+    }
+}
+
+impl AnalysisReport {
+    /// Collects the report from a derived system.
+    pub fn new(problem: &Problem, system: &PontryaginSystem) -> AnalysisReport {
+        let state_names: Vec<String> = problem.states.iter().map(|s| s.name.clone()).collect();
+        let control_names: Vec<String> = problem.controls.iter().map(|c| c.name.clone()).collect();
+        let costate_names: Vec<String> = system
+            .costates
+            .iter()
+            .map(|&l| system.name(l).to_string())
+            .collect();
+        let mut singular = IndexMap::new();
+        let mut notes = IndexMap::new();
+        for (k, name) in control_names.iter().enumerate() {
+            let show_all = |ds: &[crate::expr::ExprId]| -> Vec<String> {
+                ds.iter().map(|&d| system.show(d)).collect()
+            };
+            let (entry, note) = match &system.singular[k] {
+                SingularAnalysis::NotAffine => (None, format!("{name} enters H non-affinely: no bang-singular structure; interior arcs are regular, where dH/d{name} = 0")),
+                SingularAnalysis::Arc(arc) => {
+                    let note = if arc.possible {
+                        format!("{name} can be singular, of order {}: on the arc d^j nu/dt^j = 0 for j < {} and {name} follows the law below", arc.order, 2 * arc.order)
+                    } else {
+                        format!("{name} has a formal singular law of order {}, but on its singular surface H = 0 forces lambda0 = 0 at generic points: a singular arc is impossible (paper §2)", arc.order)
+                    };
+                    let report = SingularReport {
+                        order: arc.order,
+                        law: system.show(arc.law),
+                        kelley: system.show(arc.kelley),
+                        derivatives: show_all(&arc.derivatives),
+                        other_controls: arc.other_controls.iter().map(|&s| system.name(s).to_string()).collect(),
+                        possible: arc.possible,
+                        junction: junction_text(arc.order),
+                    };
+                    (Some(report), note)
+                }
+                SingularAnalysis::Vanishes { derivatives, possible } => {
+                    let m = derivatives.len();
+                    let note = if *possible {
+                        format!("d^{m} nu/dt^{m} of {name} vanishes identically before {name} appears: on a singular arc {name} is not determined by the maximum principle (any admissible value; typical of a non-critical independent subsystem)")
+                    } else {
+                        format!("d^{m} nu/dt^{m} of {name} vanishes identically, and nu = ... = d^{} nu/dt^{} = 0 with H = 0 forces lambda0 = 0: no singular arc; {name} is bang-bang", m.saturating_sub(1), m.saturating_sub(1))
+                    };
+                    (None, note)
+                }
+                SingularAnalysis::OddDerivative { derivatives } => (None, format!("{name} first appears in the odd derivative d^{0} nu/dt^{0}: not a classical singular arc", derivatives.len() - 1)),
+                SingularAnalysis::NotFound { derivatives } => (None, format!("{name} does not appear up to d^{0} nu/dt^{0}: singular order above {1} (not searched)", derivatives.len() - 1, crate::pmp::singular::MAX_ORDER)),
+            };
+            singular.insert(name.clone(), entry);
+            notes.insert(name.clone(), note);
+        }
+        let names_of = |idx: &[usize], names: &[String]| {
+            idx.iter().map(|&i| names[i].clone()).collect::<Vec<_>>()
+        };
+        AnalysisReport {
+            problem: problem.name.clone(),
+            form: match problem.form {
+                Form::Mechanics(_) => "mechanics".into(),
+                Form::General { .. } => "general".into(),
+            },
+            states: state_names.clone(),
+            controls: control_names.clone(),
+            control_bounds: problem
+                .controls
+                .iter()
+                .map(|c| (c.name.clone(), [c.min, c.max]))
+                .collect(),
+            costates: costate_names.clone(),
+            parameters: problem
+                .parameters
+                .iter()
+                .map(|p| (p.name.clone(), p.value))
+                .collect(),
+            dynamics: state_names
+                .iter()
+                .cloned()
+                .zip(system.dynamics.iter().map(|&f| system.show(f)))
+                .collect(),
+            hamiltonian: system.show(system.hamiltonian),
+            costate_equations: costate_names
+                .iter()
+                .cloned()
+                .zip(system.costate_equations.iter().map(|&e| system.show(e)))
+                .collect(),
+            switching_functions: control_names
+                .iter()
+                .cloned()
+                .zip(system.switching_functions.iter().map(|&e| system.show(e)))
+                .collect(),
+            control_entry: control_names
+                .iter()
+                .cloned()
+                .zip(system.control_entry.iter().map(|e| match e {
+                    ControlEntry::Affine => "affine".to_string(),
+                    ControlEntry::Nonlinear => "nonlinear".to_string(),
+                }))
+                .collect(),
+            control_curvature: control_names
+                .iter()
+                .cloned()
+                .zip(system.control_curvature.iter().map(|&e| system.show(e)))
+                .collect(),
+            singular,
+            singular_notes: notes,
+            subsystems: system
+                .subsystems
+                .iter()
+                .map(|s| names_of(&s.states, &state_names))
+                .collect(),
+            subsystem_controls: system
+                .subsystems
+                .iter()
+                .map(|s| names_of(&s.controls, &control_names))
+                .collect(),
+        }
+    }
+
+    /// The report as Markdown with the equations in plain ASCII math.
+    pub fn to_markdown(&self) -> String {
+        let mut md = String::new();
+        let _ = writeln!(md, "# Pontryagin analysis: {}\n", self.problem);
+        let _ = writeln!(
+            md,
+            "Form: {} · states: {} · controls: {} · costates: {}\n",
+            self.form,
+            self.states.join(" "),
+            self.controls.join(" "),
+            self.costates.join(" ")
+        );
+        if !self.parameters.is_empty() {
+            let params: Vec<String> = self
+                .parameters
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect();
+            let _ = writeln!(md, "Parameters: {}\n", params.join(", "));
+        }
+        let bounds: Vec<String> = self
+            .control_bounds
+            .iter()
+            .map(|(k, [lo, hi])| format!("{lo} <= {k} <= {hi}"))
+            .collect();
+        let _ = writeln!(md, "Control bounds: {}\n", bounds.join(", "));
+        let _ = writeln!(md, "## Dynamics (canonical equations, eq. 1)\n\n```");
+        for (x, f) in &self.dynamics {
+            let _ = writeln!(md, "d{x}/dt = {f}");
+        }
+        let _ = writeln!(
+            md,
+            "```\n\n## Pontryagin's function (eq. 4)\n\n```\nH = {}\n```\n",
+            self.hamiltonian
+        );
+        let _ = writeln!(md, "## Costate system (eq. 5): dlambda/dt = -dH/dx\n\n```");
+        for (l, e) in &self.costate_equations {
+            let _ = writeln!(md, "d{l}/dt = {e}");
+        }
+        let _ = writeln!(
+            md,
+            "```\n\n## Switching functions (eq. 8): nu^k = dH/du_k\n\n```"
+        );
+        for (u, e) in &self.switching_functions {
+            let _ = writeln!(md, "dH/d{u} = {e}    [{}]", self.control_entry[u]);
+        }
+        let _ = writeln!(
+            md,
+            "```\n\nOn bang arcs (eq. 7): u_k = max where nu^k > 0, u_k = min where nu^k < 0.\n"
+        );
+        let _ = writeln!(md, "## Singular arcs (eqs. 9, 10)\n");
+        for (u, entry) in &self.singular {
+            let _ = writeln!(md, "### {u}\n\n{}\n", self.singular_notes[u]);
+            if let Some(s) = entry {
+                let _ = writeln!(md, "```");
+                for (j, d) in s.derivatives.iter().enumerate() {
+                    let _ = writeln!(md, "d^{j}/dt^{j} dH/d{u} = {d}");
+                }
+                let _ = writeln!(md, "singular law: {u} = {}", s.law);
+                let _ = writeln!(md, "L = {}", s.kelley);
+                let _ = writeln!(md, "```\n");
+                if !s.other_controls.is_empty() {
+                    let _ = writeln!(
+                        md,
+                        "The law depends on {} (held at its bang value on the arc).\n",
+                        s.other_controls.join(", ")
+                    );
+                }
+                let _ = writeln!(md, "Junction: {}.\n", s.junction);
+            }
+        }
+        let _ = writeln!(md, "## Independent subsystems (paper §3 a, §4)\n");
+        for (i, (states, controls)) in self
+            .subsystems
+            .iter()
+            .zip(&self.subsystem_controls)
+            .enumerate()
+        {
+            let _ = writeln!(
+                md,
+                "{}. {{{}}} driven by {{{}}}",
+                i + 1,
+                states.join(", "),
+                controls.join(", ")
+            );
+        }
+        if self.subsystems.len() > 1 {
+            let _ = writeln!(md, "\nThe minimum time is the largest of the subsystems' own minimum times; the controls of the other subsystems are not unique.");
+        }
+        md
+    }
+}

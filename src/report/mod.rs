@@ -1,0 +1,4 @@
+//! Reports: pure functions from result types to Markdown, JSON, CSV and SVG.
+//! Nothing here computes; it only presents what the numerical layers returned.
+
+pub mod analysis;
