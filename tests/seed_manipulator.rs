@@ -68,7 +68,9 @@ fn paper(system: &PontryaginSystem, formula: &str, at: &HashMap<SymbolId, f64>) 
         .replace("nu2", "nu_p2")
         .replace("nu3", "nu_p3");
     let mut ctx = system.context.clone();
-    let e = ctx.parse_expression(&renamed).expect("paper formula parses");
+    let e = ctx
+        .parse_expression(&renamed)
+        .expect("paper formula parses");
     ctx.evaluate(e, &|s| at.get(&s).copied().unwrap_or(f64::NAN))
 }
 
@@ -208,7 +210,9 @@ fn singular_law_gives_u2_zero_on_the_initial_arc() {
 #[test]
 fn u1_is_order_two_and_u3_is_undetermined() {
     let (_, _, system) = manipulator();
-    let u1 = system.singular[0].arc().expect("u1 has a formal singular arc");
+    let u1 = system.singular[0]
+        .arc()
+        .expect("u1 has a formal singular arc");
     assert_eq!(u1.order, 2, "the paper notes q = 2 for a singular u1");
     match &system.singular[2] {
         SingularAnalysis::Vanishes {

@@ -21,8 +21,7 @@ pub fn canonical_equations(
         let terms: Vec<ExprId> = (0..n).map(|j| ctx.mul(row[j], p[j])).collect();
         rhs.push(ctx.sum(&terms));
     }
-    for k in 0..n {
-        let qk = coordinates[k];
+    for (k, &qk) in coordinates.iter().enumerate() {
         let mut terms = Vec::new();
         for i in 0..n {
             for j in 0..n {

@@ -7,6 +7,8 @@
 //! momenta, or in a general form (`[dynamics]`: one right-hand side per state).
 //! See `docs/problem-format.md` for every key.
 
+mod boundary;
+mod checks;
 mod error;
 mod schema;
 mod validate;

@@ -1,7 +1,11 @@
 //! From the raw TOML tables to a validated [`Problem`]: names, expressions, bounds and boundary
 //! data are checked, and every error points at its place in the file.
 
-use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, RawReference, Scalar};
+use super::boundary::{
+    check_boundary_within_bounds, final_state, initial_state, reference, state_bounds,
+};
+use super::checks::{check_finite_at_initial_state, check_positive_definite, check_symmetric};
+use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, Scalar};
 use super::*;
 use crate::expr::{parse, ExprError, Func};
 use std::collections::HashMap;
@@ -10,7 +14,7 @@ use toml::Spanned;
 
 /// What a name stands for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Role {
+pub(super) enum Role {
     Parameter,
     Coordinate,
     Momentum,
@@ -19,7 +23,7 @@ enum Role {
 }
 
 impl Role {
-    fn describe(self) -> &'static str {
+    pub(super) fn describe(self) -> &'static str {
         match self {
             Role::Parameter => "a parameter",
             Role::Coordinate => "a coordinate",
@@ -40,25 +44,25 @@ impl Role {
     }
 }
 
-struct Declared {
-    role: Role,
-    expr: ExprId,
-    line: usize,
+pub(super) struct Declared {
+    pub(super) role: Role,
+    pub(super) expr: ExprId,
+    pub(super) line: usize,
 }
 
 /// An expression of the problem with its place, for the finiteness check at the end.
-struct Located {
-    expr: ExprId,
-    span: Range<usize>,
-    label: String,
+pub(super) struct Located {
+    pub(super) expr: ExprId,
+    pub(super) span: Range<usize>,
+    pub(super) label: String,
 }
 
-struct Validator<'a> {
-    src: &'a SourceFile,
-    ctx: Context,
-    names: IndexMap<String, Declared>,
-    values: HashMap<SymbolId, f64>,
-    located: Vec<Located>,
+pub(super) struct Validator<'a> {
+    pub(super) src: &'a SourceFile,
+    pub(super) ctx: Context,
+    pub(super) names: IndexMap<String, Declared>,
+    pub(super) values: HashMap<SymbolId, f64>,
+    pub(super) located: Vec<Located>,
 }
 
 fn is_identifier(name: &str) -> bool {
@@ -78,7 +82,11 @@ fn is_reserved(name: &str) -> bool {
 }
 
 impl<'a> Validator<'a> {
-    fn declare(&mut self, name: &Spanned<String>, role: Role) -> Result<SymbolId, ProblemError> {
+    pub(super) fn declare(
+        &mut self,
+        name: &Spanned<String>,
+        role: Role,
+    ) -> Result<SymbolId, ProblemError> {
         let text = name.get_ref();
         let span = name.span();
         if !is_identifier(text) {
@@ -119,7 +127,7 @@ impl<'a> Validator<'a> {
     }
 
     /// Builds an expression whose names may only have the given roles.
-    fn expression(
+    pub(super) fn expression(
         &mut self,
         value: &Spanned<Scalar>,
         what: &str,
@@ -170,7 +178,11 @@ impl<'a> Validator<'a> {
     }
 
     /// A constant: a number or an expression of parameters, evaluated now.
-    fn constant(&mut self, value: &Spanned<Scalar>, what: &str) -> Result<f64, ProblemError> {
+    pub(super) fn constant(
+        &mut self,
+        value: &Spanned<Scalar>,
+        what: &str,
+    ) -> Result<f64, ProblemError> {
         let e = self.expression(value, what, &[Role::Parameter])?;
         self.located.pop();
         let values = &self.values;
@@ -186,7 +198,7 @@ impl<'a> Validator<'a> {
         Ok(v)
     }
 
-    fn role_of(&self, name: &str) -> Option<Role> {
+    pub(super) fn role_of(&self, name: &str) -> Option<Role> {
         self.names.get(name).map(|d| d.role)
     }
 }
@@ -355,7 +367,7 @@ fn declare_states(v: &mut Validator, raw: &RawProblem) -> Result<Vec<State>, Pro
     Ok(states)
 }
 
-fn bound_pair(
+pub(super) fn bound_pair(
     v: &mut Validator,
     bound: &Spanned<RawBound>,
     what: &str,
@@ -473,334 +485,4 @@ fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechan
         potential,
         forces,
     })
-}
-
-/// `a^{ij} = a^{ji}`: identical canonical forms, or equal values at a few sample points.
-fn check_symmetric(
-    v: &Validator,
-    mech: &RawMechanics,
-    a: &[Vec<ExprId>],
-) -> Result<(), ProblemError> {
-    let rows = mech.inverse_mass.get_ref();
-    for i in 0..a.len() {
-        for j in (i + 1)..a.len() {
-            let (x, y) = (a[i][j], a[j][i]);
-            if x == y {
-                continue;
-            }
-            let mut differs = None;
-            for k in 0..4 {
-                let sample = |s: SymbolId| {
-                    v.values
-                        .get(&s)
-                        .copied()
-                        .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
-                };
-                let (vx, vy) = (v.ctx.evaluate(x, &sample), v.ctx.evaluate(y, &sample));
-                if vx.is_finite()
-                    && vy.is_finite()
-                    && (vx - vy).abs() > 1e-12 * (1.0 + vx.abs().max(vy.abs()))
-                {
-                    differs = Some((vx, vy));
-                    break;
-                }
-            }
-            if let Some((vx, vy)) = differs {
-                return Err(v.src.error(
-                    rows[j].get_ref()[i].span(),
-                    format!(
-                        "inverse_mass is not symmetric: [{i}][{j}] = `{}` but [{j}][{i}] = `{}` (values {vx} and {vy} at a sample point)",
-                        v.ctx.display(x),
-                        v.ctx.display(y)
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
-fn state_named(
-    v: &Validator,
-    name: &Spanned<String>,
-    table: &str,
-    states: &[State],
-) -> Result<usize, ProblemError> {
-    if let Some(i) = states.iter().position(|s| s.name == *name.get_ref()) {
-        return Ok(i);
-    }
-    let what = match v.role_of(name.get_ref()) {
-        Some(role) => format!("`{}` is {}, not a state", name.get_ref(), role.describe()),
-        None => format!("unknown state `{}`", name.get_ref()),
-    };
-    let list: Vec<&str> = states.iter().map(|s| s.name.as_str()).collect();
-    Err(v.src.error(
-        name.span(),
-        format!("{what} in {table}; states: {}", list.join(" ")),
-    ))
-}
-
-fn initial_state(
-    v: &mut Validator,
-    raw: &RawProblem,
-    states: &[State],
-) -> Result<Vec<f64>, ProblemError> {
-    let mut initial = vec![None; states.len()];
-    for (name, value) in raw.initial.get_ref() {
-        let i = state_named(v, name, "[initial]", states)?;
-        initial[i] = Some(v.constant(value, &format!("initial.{}", name.get_ref()))?);
-    }
-    let missing: Vec<&str> = states
-        .iter()
-        .zip(&initial)
-        .filter(|(_, x)| x.is_none())
-        .map(|(s, _)| s.name.as_str())
-        .collect();
-    if !missing.is_empty() {
-        return Err(v.src.error(
-            raw.initial.span(),
-            format!(
-                "initial state missing for {} (every state is fixed at t = 0)",
-                missing
-                    .iter()
-                    .map(|m| format!("`{m}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ));
-    }
-    Ok(initial.into_iter().map(|x| x.unwrap_or(0.0)).collect())
-}
-
-fn final_state(
-    v: &mut Validator,
-    raw: &RawProblem,
-    states: &[State],
-) -> Result<Vec<Option<f64>>, ProblemError> {
-    let mut fin = vec![None; states.len()];
-    for (name, value) in raw.final_state.get_ref() {
-        let i = state_named(v, name, "[final]", states)?;
-        fin[i] = Some(v.constant(value, &format!("final.{}", name.get_ref()))?);
-    }
-    if fin.iter().all(|x| x.is_none()) {
-        return Err(v.src.error(
-            raw.final_state.span(),
-            "[final] fixes no state: the minimum time would be zero; fix at least one final state",
-        ));
-    }
-    Ok(fin)
-}
-
-fn state_bounds(
-    v: &mut Validator,
-    table: &NamedTable<RawBound>,
-    states: &[State],
-) -> Result<Vec<StateBound>, ProblemError> {
-    let mut bounds = vec![StateBound::default(); states.len()];
-    for (name, bound) in table {
-        let i = state_named(v, name, "[state_bounds]", states)?;
-        let (min, max) = bound_pair(v, bound, &format!("state_bounds.{}", name.get_ref()))?;
-        if min.is_none() && max.is_none() {
-            return Err(v.src.error(
-                bound.span(),
-                format!(
-                    "state_bounds.{} gives neither `min` nor `max`",
-                    name.get_ref()
-                ),
-            ));
-        }
-        bounds[i] = StateBound { min, max };
-    }
-    Ok(bounds)
-}
-
-fn check_boundary_within_bounds(
-    src: &SourceFile,
-    raw: &RawProblem,
-    states: &[State],
-    bounds: &[StateBound],
-    initial: &[f64],
-    fin: &[Option<f64>],
-) -> Result<(), ProblemError> {
-    for (i, b) in bounds.iter().enumerate() {
-        let outside = |x: f64| b.min.is_some_and(|m| x < m) || b.max.is_some_and(|m| x > m);
-        let range = format!(
-            "[{}, {}]",
-            b.min.map_or("-inf".into(), |m| m.to_string()),
-            b.max.map_or("inf".into(), |m| m.to_string())
-        );
-        let name = &states[i].name;
-        if outside(initial[i]) {
-            let span = raw
-                .initial
-                .get_ref()
-                .get(name.as_str())
-                .map(|x| x.span())
-                .unwrap_or(raw.initial.span());
-            return Err(src.error(span, format!("initial.{name} = {} lies outside state_bounds.{name} = {range}: the problem is infeasible", initial[i])));
-        }
-        if let Some(x) = fin[i].filter(|&x| outside(x)) {
-            let span = raw
-                .final_state
-                .get_ref()
-                .get(name.as_str())
-                .map(|x| x.span())
-                .unwrap_or(raw.final_state.span());
-            return Err(src.error(span, format!("final.{name} = {x} lies outside state_bounds.{name} = {range}: the problem is infeasible")));
-        }
-    }
-    Ok(())
-}
-
-fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference, ProblemError> {
-    let final_time = match &r.final_time {
-        Some(t) => Some(v.constant(t, "reference.final_time")?),
-        None => None,
-    };
-    let tolerance = match &r.tolerance {
-        Some(t) if *t.get_ref() < 0.0 => {
-            return Err(v
-                .src
-                .error(t.span(), "reference.tolerance must not be negative"))
-        }
-        Some(t) => Some(*t.get_ref()),
-        None => None,
-    };
-    let mut switching_times = IndexMap::new();
-    for (name, times) in &r.switching_times {
-        if v.role_of(name.get_ref()) != Some(Role::Control) {
-            return Err(v.src.error(
-                name.span(),
-                format!(
-                    "reference.switching_times.{}: `{}` is not a control",
-                    name.get_ref(),
-                    name.get_ref()
-                ),
-            ));
-        }
-        let mut list = Vec::new();
-        for (k, t) in times.get_ref().iter().enumerate() {
-            list.push(v.constant(
-                t,
-                &format!("reference.switching_times.{}[{k}]", name.get_ref()),
-            )?);
-        }
-        switching_times.insert(name.get_ref().clone(), list);
-    }
-    let mut subsystems = Vec::new();
-    for s in &r.subsystems {
-        let mut names = Vec::new();
-        for name in &s.get_ref().states {
-            if !matches!(
-                v.role_of(name.get_ref()),
-                Some(Role::Coordinate | Role::Momentum | Role::State)
-            ) {
-                return Err(v.src.error(
-                    name.span(),
-                    format!("reference.subsystems: `{}` is not a state", name.get_ref()),
-                ));
-            }
-            names.push(name.get_ref().clone());
-        }
-        let final_time = v.constant(&s.get_ref().final_time, "reference.subsystems.final_time")?;
-        subsystems.push(ReferenceSubsystem {
-            states: names,
-            final_time,
-        });
-    }
-    Ok(Reference {
-        source: r.source.clone(),
-        final_time,
-        tolerance,
-        switching_times,
-        subsystems,
-        note: r.note.clone(),
-    })
-}
-
-/// Every expression of the dynamics must be finite at the initial state with the controls at
-/// the middle of their bounds: this catches `1/0`, `log(0)` and the like with their place.
-fn check_finite_at_initial_state(
-    v: &Validator,
-    states: &[State],
-    controls: &[Control],
-    initial: &[f64],
-) -> Result<(), ProblemError> {
-    let mut values = v.values.clone();
-    for (s, x) in states.iter().zip(initial) {
-        values.insert(s.symbol, *x);
-    }
-    for c in controls {
-        values.insert(c.symbol, 0.5 * (c.min + c.max));
-    }
-    for item in &v.located {
-        let value = v
-            .ctx
-            .evaluate(item.expr, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
-        if !value.is_finite() {
-            let point: Vec<String> = states
-                .iter()
-                .zip(initial)
-                .map(|(s, x)| format!("{} = {x}", s.name))
-                .collect();
-            return Err(v.src.error(item.span.clone(), format!(
-                "{} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: division by zero or a value outside a function's domain",
-                item.label,
-                point.join(", ")
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// `a^{ij}(q⁰)` must be positive definite (it is the inverse of a mass matrix).
-fn check_positive_definite(
-    v: &Validator,
-    raw: &RawProblem,
-    m: &Mechanics,
-    states: &[State],
-    initial: &[f64],
-) -> Result<(), ProblemError> {
-    let mut values = v.values.clone();
-    for (s, x) in states.iter().zip(initial) {
-        values.insert(s.symbol, *x);
-    }
-    let n = m.inverse_mass.len();
-    let mut a: Vec<Vec<f64>> = m
-        .inverse_mass
-        .iter()
-        .map(|row| {
-            row.iter()
-                .map(|&e| {
-                    v.ctx
-                        .evaluate(e, &|s| values.get(&s).copied().unwrap_or(0.0))
-                })
-                .collect()
-        })
-        .collect();
-    // Cholesky factorisation in place; a non-positive pivot means not positive definite.
-    for j in 0..n {
-        let mut d = a[j][j];
-        for k in 0..j {
-            d -= a[j][k] * a[j][k];
-        }
-        if d <= 0.0 || !d.is_finite() {
-            let span = raw
-                .mechanics
-                .as_ref()
-                .map(|x| x.get_ref().inverse_mass.span())
-                .unwrap_or(0..0);
-            return Err(v.src.error(span, format!("inverse_mass is not positive definite at the initial state (Cholesky pivot {j} is {d:.3e}); it must be the inverse of a mass matrix")));
-        }
-        let d = d.sqrt();
-        a[j][j] = d;
-        for i in (j + 1)..n {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= a[i][k] * a[j][k];
-            }
-            a[i][j] = s / d;
-        }
-    }
-    Ok(())
 }

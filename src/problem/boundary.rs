@@ -1,0 +1,205 @@
+//! Boundary data and reference values: `[initial]`, `[final]`, `[state_bounds]` and
+//! `[reference]`, checked against the declared names and against each other.
+
+use super::schema::{NamedTable, RawBound, RawProblem, RawReference};
+use super::validate::{bound_pair, Role, Validator};
+use super::*;
+use toml::Spanned;
+
+fn state_named(
+    v: &Validator,
+    name: &Spanned<String>,
+    table: &str,
+    states: &[State],
+) -> Result<usize, ProblemError> {
+    if let Some(i) = states.iter().position(|s| s.name == *name.get_ref()) {
+        return Ok(i);
+    }
+    let what = match v.role_of(name.get_ref()) {
+        Some(role) => format!("`{}` is {}, not a state", name.get_ref(), role.describe()),
+        None => format!("unknown state `{}`", name.get_ref()),
+    };
+    let list: Vec<&str> = states.iter().map(|s| s.name.as_str()).collect();
+    Err(v.src.error(
+        name.span(),
+        format!("{what} in {table}; states: {}", list.join(" ")),
+    ))
+}
+
+pub(super) fn initial_state(
+    v: &mut Validator,
+    raw: &RawProblem,
+    states: &[State],
+) -> Result<Vec<f64>, ProblemError> {
+    let mut initial = vec![None; states.len()];
+    for (name, value) in raw.initial.get_ref() {
+        let i = state_named(v, name, "[initial]", states)?;
+        initial[i] = Some(v.constant(value, &format!("initial.{}", name.get_ref()))?);
+    }
+    let missing: Vec<&str> = states
+        .iter()
+        .zip(&initial)
+        .filter(|(_, x)| x.is_none())
+        .map(|(s, _)| s.name.as_str())
+        .collect();
+    if !missing.is_empty() {
+        return Err(v.src.error(
+            raw.initial.span(),
+            format!(
+                "initial state missing for {} (every state is fixed at t = 0)",
+                missing
+                    .iter()
+                    .map(|m| format!("`{m}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    Ok(initial.into_iter().map(|x| x.unwrap_or(0.0)).collect())
+}
+
+pub(super) fn final_state(
+    v: &mut Validator,
+    raw: &RawProblem,
+    states: &[State],
+) -> Result<Vec<Option<f64>>, ProblemError> {
+    let mut fin = vec![None; states.len()];
+    for (name, value) in raw.final_state.get_ref() {
+        let i = state_named(v, name, "[final]", states)?;
+        fin[i] = Some(v.constant(value, &format!("final.{}", name.get_ref()))?);
+    }
+    if fin.iter().all(|x| x.is_none()) {
+        return Err(v.src.error(
+            raw.final_state.span(),
+            "[final] fixes no state: the minimum time would be zero; fix at least one final state",
+        ));
+    }
+    Ok(fin)
+}
+
+pub(super) fn state_bounds(
+    v: &mut Validator,
+    table: &NamedTable<RawBound>,
+    states: &[State],
+) -> Result<Vec<StateBound>, ProblemError> {
+    let mut bounds = vec![StateBound::default(); states.len()];
+    for (name, bound) in table {
+        let i = state_named(v, name, "[state_bounds]", states)?;
+        let (min, max) = bound_pair(v, bound, &format!("state_bounds.{}", name.get_ref()))?;
+        if min.is_none() && max.is_none() {
+            return Err(v.src.error(
+                bound.span(),
+                format!(
+                    "state_bounds.{} gives neither `min` nor `max`",
+                    name.get_ref()
+                ),
+            ));
+        }
+        bounds[i] = StateBound { min, max };
+    }
+    Ok(bounds)
+}
+
+pub(super) fn check_boundary_within_bounds(
+    src: &SourceFile,
+    raw: &RawProblem,
+    states: &[State],
+    bounds: &[StateBound],
+    initial: &[f64],
+    fin: &[Option<f64>],
+) -> Result<(), ProblemError> {
+    for (i, b) in bounds.iter().enumerate() {
+        let outside = |x: f64| b.min.is_some_and(|m| x < m) || b.max.is_some_and(|m| x > m);
+        let range = format!(
+            "[{}, {}]",
+            b.min.map_or("-inf".into(), |m| m.to_string()),
+            b.max.map_or("inf".into(), |m| m.to_string())
+        );
+        let name = &states[i].name;
+        if outside(initial[i]) {
+            let span = raw
+                .initial
+                .get_ref()
+                .get(name.as_str())
+                .map(|x| x.span())
+                .unwrap_or(raw.initial.span());
+            return Err(src.error(span, format!("initial.{name} = {} lies outside state_bounds.{name} = {range}: the problem is infeasible", initial[i])));
+        }
+        if let Some(x) = fin[i].filter(|&x| outside(x)) {
+            let span = raw
+                .final_state
+                .get_ref()
+                .get(name.as_str())
+                .map(|x| x.span())
+                .unwrap_or(raw.final_state.span());
+            return Err(src.error(span, format!("final.{name} = {x} lies outside state_bounds.{name} = {range}: the problem is infeasible")));
+        }
+    }
+    Ok(())
+}
+
+pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference, ProblemError> {
+    let final_time = match &r.final_time {
+        Some(t) => Some(v.constant(t, "reference.final_time")?),
+        None => None,
+    };
+    let tolerance = match &r.tolerance {
+        Some(t) if *t.get_ref() < 0.0 => {
+            return Err(v
+                .src
+                .error(t.span(), "reference.tolerance must not be negative"))
+        }
+        Some(t) => Some(*t.get_ref()),
+        None => None,
+    };
+    let mut switching_times = IndexMap::new();
+    for (name, times) in &r.switching_times {
+        if v.role_of(name.get_ref()) != Some(Role::Control) {
+            return Err(v.src.error(
+                name.span(),
+                format!(
+                    "reference.switching_times.{}: `{}` is not a control",
+                    name.get_ref(),
+                    name.get_ref()
+                ),
+            ));
+        }
+        let mut list = Vec::new();
+        for (k, t) in times.get_ref().iter().enumerate() {
+            list.push(v.constant(
+                t,
+                &format!("reference.switching_times.{}[{k}]", name.get_ref()),
+            )?);
+        }
+        switching_times.insert(name.get_ref().clone(), list);
+    }
+    let mut subsystems = Vec::new();
+    for s in &r.subsystems {
+        let mut names = Vec::new();
+        for name in &s.get_ref().states {
+            if !matches!(
+                v.role_of(name.get_ref()),
+                Some(Role::Coordinate | Role::Momentum | Role::State)
+            ) {
+                return Err(v.src.error(
+                    name.span(),
+                    format!("reference.subsystems: `{}` is not a state", name.get_ref()),
+                ));
+            }
+            names.push(name.get_ref().clone());
+        }
+        let final_time = v.constant(&s.get_ref().final_time, "reference.subsystems.final_time")?;
+        subsystems.push(ReferenceSubsystem {
+            states: names,
+            final_time,
+        });
+    }
+    Ok(Reference {
+        source: r.source.clone(),
+        final_time,
+        tolerance,
+        switching_times,
+        subsystems,
+        note: r.note.clone(),
+    })
+}

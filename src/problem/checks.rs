@@ -1,0 +1,132 @@
+//! Consistency checks of the dynamics: symmetry and positive definiteness of `a^{ij}` and
+//! finiteness of every expression at the initial state.
+
+use super::schema::{RawMechanics, RawProblem};
+use super::validate::Validator;
+use super::*;
+
+/// `a^{ij} = a^{ji}`: identical canonical forms, or equal values at a few sample points.
+pub(super) fn check_symmetric(
+    v: &Validator,
+    mech: &RawMechanics,
+    a: &[Vec<ExprId>],
+) -> Result<(), ProblemError> {
+    let rows = mech.inverse_mass.get_ref();
+    for i in 0..a.len() {
+        for j in (i + 1)..a.len() {
+            let (x, y) = (a[i][j], a[j][i]);
+            if x == y {
+                continue;
+            }
+            let mut differs = None;
+            for k in 0..4 {
+                let sample = |s: SymbolId| {
+                    v.values
+                        .get(&s)
+                        .copied()
+                        .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
+                };
+                let (vx, vy) = (v.ctx.evaluate(x, &sample), v.ctx.evaluate(y, &sample));
+                if vx.is_finite()
+                    && vy.is_finite()
+                    && (vx - vy).abs() > 1e-12 * (1.0 + vx.abs().max(vy.abs()))
+                {
+                    differs = Some((vx, vy));
+                    break;
+                }
+            }
+            if let Some((vx, vy)) = differs {
+                return Err(v.src.error(
+                    rows[j].get_ref()[i].span(),
+                    format!(
+                        "inverse_mass is not symmetric: [{i}][{j}] = `{}` but [{j}][{i}] = `{}` (values {vx} and {vy} at a sample point)",
+                        v.ctx.display(x),
+                        v.ctx.display(y)
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every expression of the dynamics must be finite at the initial state with the controls at
+/// the middle of their bounds: this catches `1/0`, `log(0)` and the like with their place.
+pub(super) fn check_finite_at_initial_state(
+    v: &Validator,
+    states: &[State],
+    controls: &[Control],
+    initial: &[f64],
+) -> Result<(), ProblemError> {
+    let mut values = v.values.clone();
+    for (s, x) in states.iter().zip(initial) {
+        values.insert(s.symbol, *x);
+    }
+    for c in controls {
+        values.insert(c.symbol, 0.5 * (c.min + c.max));
+    }
+    for item in &v.located {
+        let value = v
+            .ctx
+            .evaluate(item.expr, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
+        if !value.is_finite() {
+            let point: Vec<String> = states
+                .iter()
+                .zip(initial)
+                .map(|(s, x)| format!("{} = {x}", s.name))
+                .collect();
+            return Err(v.src.error(item.span.clone(), format!(
+                "{} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: division by zero or a value outside a function's domain",
+                item.label,
+                point.join(", ")
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `a^{ij}(q⁰)` must be positive definite (it is the inverse of a mass matrix).
+pub(super) fn check_positive_definite(
+    v: &Validator,
+    raw: &RawProblem,
+    m: &Mechanics,
+    states: &[State],
+    initial: &[f64],
+) -> Result<(), ProblemError> {
+    let mut values = v.values.clone();
+    for (s, x) in states.iter().zip(initial) {
+        values.insert(s.symbol, *x);
+    }
+    let n = m.inverse_mass.len();
+    let mut a: Vec<Vec<f64>> = m
+        .inverse_mass
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|&e| {
+                    v.ctx
+                        .evaluate(e, &|s| values.get(&s).copied().unwrap_or(0.0))
+                })
+                .collect()
+        })
+        .collect();
+    // Cholesky factorisation in place; a non-positive pivot means not positive definite.
+    for j in 0..n {
+        let d = a[j][j] - a[j][..j].iter().map(|x| x * x).sum::<f64>();
+        if d <= 0.0 || !d.is_finite() {
+            let span = raw
+                .mechanics
+                .as_ref()
+                .map(|x| x.get_ref().inverse_mass.span())
+                .unwrap_or(0..0);
+            return Err(v.src.error(span, format!("inverse_mass is not positive definite at the initial state (Cholesky pivot {j} is {d:.3e}); it must be the inverse of a mass matrix")));
+        }
+        let d = d.sqrt();
+        a[j][j] = d;
+        for i in (j + 1)..n {
+            let s = a[i][j] - (0..j).map(|k| a[i][k] * a[j][k]).sum::<f64>();
+            a[i][j] = s / d;
+        }
+    }
+    Ok(())
+}
