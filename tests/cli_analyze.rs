@@ -96,3 +96,45 @@ fn a_malformed_file_exits_with_a_located_message() {
         .contains("cannot read the problem file"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn printed_equations_evaluate_like_the_paper() {
+    let out = rigid_tmin(&["analyze", "--json", "problems/manipulator3.toml"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pairs = [
+        (
+            v["costate_equations"]["lambda_q1"].as_str().unwrap(),
+            "2*p2*q1/(1 + q1^2)^2*lambda_q2 + (3*q1^2 - 1)*p2^2/(1 + q1^2)^3*nu_p1",
+        ),
+        (
+            v["costate_equations"]["nu_p2"].as_str().unwrap(),
+            "-lambda_q2/(1 + q1^2) - 2*q1*p2/(1 + q1^2)^2*nu_p1",
+        ),
+        (
+            v["singular"]["u2"]["L"].as_str().unwrap(),
+            "2*q1*nu_p1/(1 + q1^2)^2",
+        ),
+    ];
+    let mut ctx = Context::new();
+    for (printed, paper) in pairs {
+        let a = ctx.parse_expression(printed).unwrap();
+        let b = ctx.parse_expression(paper).unwrap();
+        for k in 0..10 {
+            let at =
+                |s: rigid_tmin::expr::SymbolId| 0.3 + 0.17 * (k as f64) - 0.11 * s.index() as f64;
+            let (x, y) = (ctx.evaluate(a, &at), ctx.evaluate(b, &at));
+            assert!(
+                (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                "`{printed}` = {x} but the paper's `{paper}` = {y}"
+            );
+        }
+    }
+    // The singular law, as printed, vanishes on the initial arc p2 = lambda_q2 = 0.
+    let law = ctx
+        .parse_expression(v["singular"]["u2"]["law"].as_str().unwrap())
+        .unwrap();
+    let p2 = ctx.symbol_id("p2").unwrap();
+    let l2 = ctx.symbol_id("lambda_q2").unwrap();
+    let at = |s: rigid_tmin::expr::SymbolId| if s == p2 || s == l2 { 0.0 } else { 1.3 };
+    assert_eq!(ctx.evaluate(law, &at), 0.0);
+}

@@ -21,6 +21,7 @@ mod derive;
 mod graph;
 mod parse;
 mod print;
+mod rational;
 mod tape;
 
 pub use graph::{Context, Func, Node};

@@ -66,6 +66,18 @@ pub struct AnalysisReport {
     pub subsystem_controls: Vec<Vec<String>>,
 }
 
+/// Prints expressions in their readable form (common denominators where shorter).
+struct Printer {
+    context: crate::expr::Context,
+}
+
+impl Printer {
+    fn show(&mut self, e: crate::expr::ExprId) -> String {
+        let r = self.context.readable(e);
+        self.context.display(r)
+    }
+}
+
 fn junction_text(order: usize) -> String {
     if order % 2 == 1 {
         format!("order {order} is odd: the singular arc can join bang arcs with a jump of the control where L < 0 (eq. 10); Kelley requires L <= 0 on the arc")
@@ -84,12 +96,12 @@ impl AnalysisReport {
             .iter()
             .map(|&l| system.name(l).to_string())
             .collect();
+        let mut printer = Printer {
+            context: system.context.clone(),
+        };
         let mut singular = IndexMap::new();
         let mut notes = IndexMap::new();
         for (k, name) in control_names.iter().enumerate() {
-            let show_all = |ds: &[crate::expr::ExprId]| -> Vec<String> {
-                ds.iter().map(|&d| system.show(d)).collect()
-            };
             let (entry, note) = match &system.singular[k] {
                 SingularAnalysis::NotAffine => (None, format!("{name} enters H non-affinely: no bang-singular structure; interior arcs are regular, where dH/d{name} = 0")),
                 SingularAnalysis::Arc(arc) => {
@@ -100,9 +112,9 @@ impl AnalysisReport {
                     };
                     let report = SingularReport {
                         order: arc.order,
-                        law: system.show(arc.law),
-                        kelley: system.show(arc.kelley),
-                        derivatives: show_all(&arc.derivatives),
+                        law: printer.show(arc.law),
+                        kelley: printer.show(arc.kelley),
+                        derivatives: arc.derivatives.iter().map(|&d| printer.show(d)).collect(),
                         other_controls: arc.other_controls.iter().map(|&s| system.name(s).to_string()).collect(),
                         possible: arc.possible,
                         junction: junction_text(arc.order),
@@ -149,18 +161,18 @@ impl AnalysisReport {
             dynamics: state_names
                 .iter()
                 .cloned()
-                .zip(system.dynamics.iter().map(|&f| system.show(f)))
+                .zip(system.dynamics.iter().map(|&f| printer.show(f)))
                 .collect(),
-            hamiltonian: system.show(system.hamiltonian),
+            hamiltonian: printer.show(system.hamiltonian),
             costate_equations: costate_names
                 .iter()
                 .cloned()
-                .zip(system.costate_equations.iter().map(|&e| system.show(e)))
+                .zip(system.costate_equations.iter().map(|&e| printer.show(e)))
                 .collect(),
             switching_functions: control_names
                 .iter()
                 .cloned()
-                .zip(system.switching_functions.iter().map(|&e| system.show(e)))
+                .zip(system.switching_functions.iter().map(|&e| printer.show(e)))
                 .collect(),
             control_entry: control_names
                 .iter()
@@ -173,7 +185,7 @@ impl AnalysisReport {
             control_curvature: control_names
                 .iter()
                 .cloned()
-                .zip(system.control_curvature.iter().map(|&e| system.show(e)))
+                .zip(system.control_curvature.iter().map(|&e| printer.show(e)))
                 .collect(),
             singular,
             singular_notes: notes,
