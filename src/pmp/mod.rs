@@ -174,3 +174,113 @@ impl PontryaginSystem {
         self.context.display(e)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn derive(text: &str) -> (Problem, PontryaginSystem) {
+        let problem = Problem::parse("inline.toml", text).expect("valid problem");
+        let model = Model::new(&problem);
+        let system = PontryaginSystem::derive(&problem, &model);
+        (problem, system)
+    }
+
+    const DOUBLE_INTEGRATOR: &str = r#"
+name = "di"
+[dynamics]
+x = "v"
+v = "u"
+[controls]
+u = { min = -1, max = 1 }
+[initial]
+x = 1
+v = 1
+[final]
+x = 0
+v = 0
+"#;
+
+    #[test]
+    fn double_integrator_has_no_singular_arc() {
+        let (_, system) = derive(DOUBLE_INTEGRATOR);
+        assert_eq!(system.show(system.switching_functions[0]), "lambda_v");
+        assert_eq!(system.show(system.costate_equations[1]), "-lambda_x");
+        match &system.singular[0] {
+            SingularAnalysis::Vanishes {
+                derivatives,
+                possible,
+            } => {
+                assert_eq!(derivatives.len(), 2);
+                assert!(
+                    !possible,
+                    "lambda_v = lambda_x = 0 and H = 0 force lambda0 = 0"
+                );
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        assert_eq!(system.subsystems.len(), 1);
+    }
+
+    #[test]
+    fn brachistochrone_control_enters_nonlinearly() {
+        let (_, system) = derive(
+            r#"
+name = "b"
+[parameters]
+g = 9.80665
+[dynamics]
+x = "v*sin(theta)"
+y = "-v*cos(theta)"
+v = "g*cos(theta)"
+[controls]
+theta = { min = 0, max = "pi" }
+[initial]
+x = 0
+y = 10
+v = 0
+[final]
+x = 10
+y = 5
+"#,
+        );
+        assert_eq!(system.control_entry, vec![ControlEntry::Nonlinear]);
+        assert!(matches!(system.singular[0], SingularAnalysis::NotAffine));
+        assert!(!system.context.is_zero(system.control_curvature[0]));
+    }
+
+    #[test]
+    fn coupled_control_joins_subsystems() {
+        let (_, system) = derive(
+            r#"
+name = "c"
+[dynamics]
+a = "u"
+b = "u"
+c = "w"
+[controls]
+u = { min = -1, max = 1 }
+w = { min = -1, max = 1 }
+[initial]
+a = 0
+b = 0
+c = 0
+[final]
+a = 1
+"#,
+        );
+        let groups: Vec<Vec<usize>> = system.subsystems.iter().map(|s| s.states.clone()).collect();
+        assert_eq!(groups, vec![vec![0, 1], vec![2]]);
+    }
+
+    #[test]
+    fn time_derivative_follows_the_extremal_flow() {
+        let (_, mut system) = derive(DOUBLE_INTEGRATOR);
+        // d/dt (x·lambda_x) = v·lambda_x + x·0
+        let x = system.context.symbol_expr(system.states[0]);
+        let lx = system.context.symbol_expr(system.costates[0]);
+        let g = system.context.mul(x, lx);
+        let d = system.time_derivative(g);
+        assert_eq!(system.show(d), "v*lambda_x");
+    }
+}
