@@ -143,9 +143,19 @@ fn is_integer(v: f64) -> bool {
     v.fract() == 0.0 && v.abs() < 1e15
 }
 
-/// `v^k`, with integer powers computed by repeated multiplication (exact for small integers).
+/// `v^k` as both the tree evaluator and the tape compute it: fast paths for the common
+/// exponents, repeated multiplication for small integers, `powf` otherwise.
+#[inline]
 pub(crate) fn real_pow(v: f64, k: f64) -> f64 {
-    if is_integer(k) && k.abs() <= 64.0 {
+    if k == 1.0 {
+        v
+    } else if k == 2.0 {
+        v * v
+    } else if k == -1.0 {
+        1.0 / v
+    } else if k == 0.5 {
+        v.sqrt()
+    } else if is_integer(k) && k.abs() <= 64.0 {
         v.powi(k as i32)
     } else {
         v.powf(k)
@@ -433,7 +443,11 @@ impl Context {
                     acc.push((b, k));
                 }
             }
-            Node::Product { coef: c, factors } if is_integer(k) => {
+            Node::Product { coef: c, factors }
+                if k == 1.0
+                    || (is_integer(k)
+                        && !factors.iter().any(|&(fb, _)| self.as_number(fb).is_some())) =>
+            {
                 let p = real_pow(c.get(), k);
                 if p.is_finite() {
                     *coef *= p;
@@ -442,9 +456,12 @@ impl Context {
                     acc.push((cnode, k));
                 }
                 for &(fb, fk) in factors.iter() {
-                    acc.push((fb, fk.get() * k));
+                    // Re-simplify: the inner factor may merge or flatten further.
+                    self.push_factor(coef, acc, fb, fk.get() * k);
                 }
             }
+            // A product holding a kept number (1/0, sqrt(-5)) is not flattened either, so
+            // that IEEE semantics survive: ((-5)^0.5)^4 is NaN, not 25.
             // A non-integer power of a product is kept whole: (x^2)^(1/2) is |x|, not x.
             _ => acc.push((b, k)),
         }
@@ -479,91 +496,6 @@ impl Context {
     /// `sqrt(a)`, stored as the power `1/2`.
     pub fn sqrt(&mut self, a: ExprId) -> ExprId {
         self.powf(a, 0.5)
-    }
-
-    // ----- queries -------------------------------------------------------------------------
-
-    /// The children of a node, in a fixed order.
-    pub fn children(&self, e: ExprId) -> Vec<ExprId> {
-        match self.node(e) {
-            Node::Num(_) | Node::Sym(_) => Vec::new(),
-            Node::Sum { terms, .. } => terms.iter().map(|&(t, _)| t).collect(),
-            Node::Product { factors, .. } => factors.iter().map(|&(b, _)| b).collect(),
-            Node::Pow(a, b) | Node::Atan2(a, b) => vec![*a, *b],
-            Node::Call(_, a) => vec![*a],
-        }
-    }
-
-    /// Every symbol `e` depends on, sorted.
-    pub fn free_symbols(&self, e: ExprId) -> Vec<SymbolId> {
-        let mut seen = vec![false; e.index() + 1];
-        let mut stack = vec![e];
-        let mut out = Vec::new();
-        while let Some(n) = stack.pop() {
-            if seen[n.index()] {
-                continue;
-            }
-            seen[n.index()] = true;
-            if let Node::Sym(s) = self.node(n) {
-                out.push(*s);
-            }
-            stack.extend(self.children(n));
-        }
-        out.sort();
-        out
-    }
-
-    /// True when `e` depends on the symbol `s`.
-    pub fn depends_on(&self, e: ExprId, s: SymbolId) -> bool {
-        self.free_symbols(e).contains(&s)
-    }
-
-    /// Evaluates `e` by walking the DAG (memoised per node); `value` gives each symbol's value.
-    /// This is the reference the compiled [`super::Tape`] is tested against.
-    pub fn evaluate(&self, e: ExprId, value: &dyn Fn(SymbolId) -> f64) -> f64 {
-        let mut memo: HashMap<ExprId, f64> = HashMap::new();
-        self.evaluate_memo(e, value, &mut memo)
-    }
-
-    fn evaluate_memo(
-        &self,
-        e: ExprId,
-        value: &dyn Fn(SymbolId) -> f64,
-        memo: &mut HashMap<ExprId, f64>,
-    ) -> f64 {
-        if let Some(&v) = memo.get(&e) {
-            return v;
-        }
-        let v = match self.node(e) {
-            Node::Num(v) => v.get(),
-            Node::Sym(s) => value(*s),
-            Node::Sum { constant, terms } => {
-                let mut acc = constant.get();
-                for &(t, c) in terms.iter() {
-                    acc += c.get() * self.evaluate_memo(t, value, memo);
-                }
-                acc
-            }
-            Node::Product { coef, factors } => {
-                let mut acc = coef.get();
-                for &(b, k) in factors.iter() {
-                    acc *= real_pow(self.evaluate_memo(b, value, memo), k.get());
-                }
-                acc
-            }
-            Node::Pow(a, b) => {
-                let x = self.evaluate_memo(*a, value, memo);
-                let y = self.evaluate_memo(*b, value, memo);
-                x.powf(y)
-            }
-            Node::Call(f, a) => f.apply(self.evaluate_memo(*a, value, memo)),
-            Node::Atan2(y, x) => {
-                let yv = self.evaluate_memo(*y, value, memo);
-                yv.atan2(self.evaluate_memo(*x, value, memo))
-            }
-        };
-        memo.insert(e, v);
-        v
     }
 }
 

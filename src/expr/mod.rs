@@ -18,6 +18,7 @@
 //! is parseable again by [`parse`].
 
 mod derive;
+mod eval;
 mod graph;
 mod parse;
 mod print;

@@ -316,6 +316,26 @@ fn binary(op: char, a: Ast, b: Ast) -> Ast {
     }
 }
 
+/// The factors of a `*`/`/` chain with exponents ±1; a unary minus inside the chain
+/// (`-a/b` parses as `(-a)/b`) becomes a factor -1 of the coefficient.
+fn collect_factors<'a>(ast: &'a Ast, sign: f64, out: &mut Vec<(&'a Ast, f64)>, coef: &mut f64) {
+    match &ast.kind {
+        AstKind::Binary('*', a, b) => {
+            collect_factors(a, sign, out, coef);
+            collect_factors(b, sign, out, coef);
+        }
+        AstKind::Binary('/', a, b) => {
+            collect_factors(a, sign, out, coef);
+            collect_factors(b, -sign, out, coef);
+        }
+        AstKind::Neg(a) => {
+            *coef = -*coef;
+            collect_factors(a, sign, out, coef);
+        }
+        _ => out.push((ast, sign)),
+    }
+}
+
 /// Parses an expression string.
 pub fn parse(src: &str) -> Result<Ast, ExprError> {
     let mut p = Parser {
@@ -357,14 +377,24 @@ impl Context {
                 let a = self.lower(a, resolve)?;
                 self.neg(a)
             }
+            AstKind::Binary('*' | '/', _, _) => {
+                // A chain a*b/c*d is one product: building it pairwise would distribute a
+                // leading number into a sum too early (2*(1 + x)/y ≠ (2 + 2*x)/y as nodes).
+                let mut chain = Vec::new();
+                let mut coef = 1.0;
+                collect_factors(ast, 1.0, &mut chain, &mut coef);
+                let mut factors = Vec::with_capacity(chain.len());
+                for (f, k) in chain {
+                    factors.push((self.lower(f, resolve)?, k));
+                }
+                self.power_product(coef, &factors)
+            }
             AstKind::Binary(op, a, b) => {
                 let a = self.lower(a, resolve)?;
                 let b = self.lower(b, resolve)?;
                 match op {
                     '+' => self.add(a, b),
                     '-' => self.sub(a, b),
-                    '*' => self.mul(a, b),
-                    '/' => self.div(a, b),
                     _ => self.pow(a, b),
                 }
             }

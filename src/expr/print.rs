@@ -125,6 +125,14 @@ impl Context {
         }
     }
 
+    fn exponent_string(&self, k: f64) -> String {
+        if k < 0.0 {
+            format!("({})", format_number(k))
+        } else {
+            format_number(k)
+        }
+    }
+
     /// `c · Π b^k` for `c > 0`: numerator factors, then `/` and the denominator.
     fn product_string(&self, c: f64, factors: &[(ExprId, Real)]) -> String {
         let mut numerator: Vec<String> = Vec::new();
@@ -134,7 +142,15 @@ impl Context {
         }
         for &(b, k) in factors {
             let k = k.get();
-            if k > 0.0 {
+            if self.as_number(b).is_some() {
+                // A kept number (0^-2, (-5)^0.5) prints with its signed exponent, so that it
+                // parses back to the same kept factor instead of folding.
+                numerator.push(format!(
+                    "{}^{}",
+                    self.wrap(b, Level::Atom),
+                    self.exponent_string(k)
+                ));
+            } else if k > 0.0 {
                 numerator.push(self.power_string(b, k));
             } else {
                 denominator.push(self.power_string(b, -k));

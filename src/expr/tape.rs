@@ -137,21 +137,6 @@ impl Context {
     }
 }
 
-#[inline]
-fn power(x: f64, k: f64) -> f64 {
-    if k == 1.0 {
-        x
-    } else if k == 2.0 {
-        x * x
-    } else if k == -1.0 {
-        1.0 / x
-    } else if k == 0.5 {
-        x.sqrt()
-    } else {
-        real_pow(x, k)
-    }
-}
-
 impl Tape {
     /// Number of outputs.
     pub fn n_outputs(&self) -> usize {
@@ -199,7 +184,7 @@ impl Tape {
                 Op::Product { coef, start, end } => {
                     let mut acc = coef;
                     for &(s, k) in &self.operands[start as usize..end as usize] {
-                        acc *= power(work[s as usize], k);
+                        acc *= real_pow(work[s as usize], k);
                     }
                     acc
                 }
