@@ -140,7 +140,16 @@ pub(super) fn check_boundary_within_bounds(
 
 pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference, ProblemError> {
     let final_time = match &r.final_time {
-        Some(t) => Some(v.constant(t, "reference.final_time")?),
+        Some(t) => {
+            let value = v.constant(t, "reference.final_time")?;
+            if value <= 0.0 {
+                return Err(v.src.error(
+                    t.span(),
+                    format!("reference.final_time must be positive, found {value}"),
+                ));
+            }
+            Some(value)
+        }
         None => None,
     };
     let tolerance = match &r.tolerance {
@@ -170,6 +179,20 @@ pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference
                 t,
                 &format!("reference.switching_times.{}[{k}]", name.get_ref()),
             )?);
+        }
+        let increasing = list.windows(2).all(|w| w[0] < w[1]);
+        let inside = list
+            .iter()
+            .all(|&t| t > 0.0 && final_time.is_none_or(|tf| t < tf));
+        if !increasing || !inside {
+            return Err(v.src.error(
+                times.span(),
+                format!(
+                    "reference.switching_times.{} must increase strictly and lie inside (0, {}), found {list:?}",
+                    name.get_ref(),
+                    final_time.map_or("T".to_string(), |t| t.to_string())
+                ),
+            ));
         }
         switching_times.insert(name.get_ref().clone(), list);
     }

@@ -63,18 +63,67 @@ impl SourceFile {
         }
     }
 
-    /// The file offset of byte `inner` of a string value whose TOML token spans `value`:
-    /// skips the opening quote(s) so that expression errors point inside the string.
+    /// The file offset of byte `inner` of the decoded value of a string whose TOML token spans
+    /// `value`: skips the opening quotes (and the newline TOML trims after `"""`), and walks
+    /// escape sequences and line-ending backslashes so that expression errors point at the
+    /// right character.
     pub fn offset_in_string(&self, value: &Range<usize>, inner: usize) -> usize {
         let token = self.text.get(value.clone()).unwrap_or("");
-        let quote = if token.starts_with("\"\"\"") || token.starts_with("'''") {
-            3
-        } else if token.starts_with('"') || token.starts_with('\'') {
-            1
+        let (quote, literal, multiline) = if token.starts_with("\"\"\"") {
+            (3, false, true)
+        } else if token.starts_with("'''") {
+            (3, true, true)
+        } else if token.starts_with('"') {
+            (1, false, false)
+        } else if token.starts_with('\'') {
+            (1, true, false)
         } else {
-            0
+            return value.start + inner;
         };
-        value.start + quote + inner
+        let bytes = token.as_bytes();
+        let mut raw = quote;
+        if multiline {
+            if bytes[raw..].starts_with(b"\r\n") {
+                raw += 2;
+            } else if bytes[raw..].starts_with(b"\n") {
+                raw += 1;
+            }
+        }
+        let mut decoded = 0;
+        while decoded < inner && raw < bytes.len() {
+            let rest = &token[raw..];
+            let Some(c) = rest.chars().next() else { break };
+            if literal || c != '\\' {
+                raw += c.len_utf8();
+                decoded += c.len_utf8();
+                continue;
+            }
+            let after = &rest[1..];
+            let line_end = after
+                .find('\n')
+                .is_some_and(|k| after[..k].trim_end_matches('\r').trim().is_empty());
+            if multiline && line_end {
+                // A line-ending backslash removes itself and the white space that follows.
+                let skipped = after.len() - after.trim_start().len();
+                raw += 1 + skipped;
+            } else if let Some(digits) = match after.as_bytes().first() {
+                Some(b'u') => Some(4),
+                Some(b'U') => Some(8),
+                _ => None,
+            } {
+                let hex = after.get(1..1 + digits).unwrap_or("");
+                let width = u32::from_str_radix(hex, 16)
+                    .ok()
+                    .and_then(char::from_u32)
+                    .map_or(1, |ch| ch.len_utf8());
+                raw += 2 + digits;
+                decoded += width;
+            } else {
+                raw += 2;
+                decoded += 1;
+            }
+        }
+        value.start + raw
     }
 }
 

@@ -63,6 +63,8 @@ pub(super) struct Validator<'a> {
     pub(super) names: IndexMap<String, Declared>,
     pub(super) values: HashMap<SymbolId, f64>,
     pub(super) located: Vec<Located>,
+    /// Parameters not yet declared (for the message when one is used too early).
+    pub(super) pending_parameters: Vec<String>,
 }
 
 fn is_identifier(name: &str) -> bool {
@@ -92,7 +94,7 @@ impl<'a> Validator<'a> {
         if !is_identifier(text) {
             return Err(self.src.error(
                 span,
-                format!("`{text}` is not a valid name for {}: use letters, digits and `_`, starting with a letter", role.describe()),
+                format!("`{text}` is not a valid name for {}: use letters, digits and `_`, starting with a letter or `_`", role.describe()),
             ));
         }
         if is_reserved(text) {
@@ -120,14 +122,37 @@ impl<'a> Validator<'a> {
         Ok(symbol)
     }
 
-    fn known_names(&self) -> String {
-        let mut names: Vec<&str> = self.names.keys().map(|s| s.as_str()).collect();
+    /// The declared names an expression with these roles may use, for error messages.
+    fn known_names(&self, allowed: &[Role]) -> String {
+        let mut names: Vec<&str> = self
+            .names
+            .iter()
+            .filter(|(_, d)| allowed.contains(&d.role))
+            .map(|(n, _)| n.as_str())
+            .collect();
         names.push("pi");
         names.join(" ")
     }
 
-    /// Builds an expression whose names may only have the given roles.
+    /// Builds an expression whose names may only have the given roles, and records it for the
+    /// finiteness check at the initial state.
     pub(super) fn expression(
+        &mut self,
+        value: &Spanned<Scalar>,
+        what: &str,
+        allowed: &[Role],
+    ) -> Result<ExprId, ProblemError> {
+        let expr = self.build(value, what, allowed)?;
+        self.located.push(Located {
+            expr,
+            span: value.span(),
+            label: what.to_string(),
+        });
+        Ok(expr)
+    }
+
+    /// Builds an expression whose names may only have the given roles.
+    fn build(
         &mut self,
         value: &Spanned<Scalar>,
         what: &str,
@@ -144,14 +169,20 @@ impl<'a> Validator<'a> {
         };
         let ast =
             parse(text).map_err(|e| self.src.error(at(&e), format!("in {what}: {}", e.message)))?;
-        let known = self.known_names();
+        let known = self.known_names(allowed);
+        let pending = &self.pending_parameters;
         let plurals: Vec<&str> = allowed.iter().map(|r| r.plural()).collect();
         let allowed_text = match plurals.split_last() {
             Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
             _ => plurals.join(""),
         };
         let names = &self.names;
-        let mut resolve = |name: &str, s: crate::expr::Span| match names.get(name) {
+        let mut resolve = |name: &str, s: crate::expr::Span| {
+            match names.get(name) {
+            None if pending.iter().any(|p| p == name) => Err(ExprError {
+                span: s,
+                message: format!("`{name}` is a parameter defined further down; {what} may use only the parameters above it"),
+            }),
             None => Err(ExprError {
                 span: s,
                 message: format!("unknown symbol `{name}` in {what}; known: {known}"),
@@ -164,17 +195,11 @@ impl<'a> Validator<'a> {
                 ),
             }),
             Some(d) => Ok(d.expr),
+        }
         };
-        let expr = self
-            .ctx
+        self.ctx
             .lower(&ast, &mut resolve)
-            .map_err(|e| self.src.error(at(&e), e.message.clone()))?;
-        self.located.push(Located {
-            expr,
-            span,
-            label: what.to_string(),
-        });
-        Ok(expr)
+            .map_err(|e| self.src.error(at(&e), e.message.clone()))
     }
 
     /// A constant: a number or an expression of parameters, evaluated now.
@@ -183,8 +208,7 @@ impl<'a> Validator<'a> {
         value: &Spanned<Scalar>,
         what: &str,
     ) -> Result<f64, ProblemError> {
-        let e = self.expression(value, what, &[Role::Parameter])?;
-        self.located.pop();
+        let e = self.build(value, what, &[Role::Parameter])?;
         let values = &self.values;
         let v = self
             .ctx
@@ -203,9 +227,18 @@ impl<'a> Validator<'a> {
     }
 }
 
+/// `1 row`, `3 rows`.
+fn count(n: usize, singular: &str, plural: &str) -> String {
+    format!("{n} {}", if n == 1 { singular } else { plural })
+}
+
 /// Turns a TOML parse or schema error into a located error.
 fn toml_error(src: &SourceFile, e: toml::de::Error) -> ProblemError {
     let message = e.message().trim().to_string();
+    if message.starts_with("missing field") {
+        // The span of a missing key is the whole table: no useful place to point at.
+        return src.error_without_location(message);
+    }
     match e.span() {
         Some(span) => src.error(span, message),
         None => src.error_without_location(message),
@@ -220,6 +253,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         names: IndexMap::new(),
         values: HashMap::new(),
         located: Vec::new(),
+        pending_parameters: raw.parameters.keys().map(|k| k.get_ref().clone()).collect(),
     };
     if raw.name.get_ref().trim().is_empty() {
         return Err(src.error(raw.name.span(), "`name` must not be empty"));
@@ -229,6 +263,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     for (name, value) in &raw.parameters {
         let val = v.constant(value, &format!("parameter `{}`", name.get_ref()))?;
         let symbol = v.declare(name, Role::Parameter)?;
+        v.pending_parameters.retain(|p| p != name.get_ref());
         v.values.insert(symbol, val);
         parameters.push(Parameter {
             name: name.get_ref().clone(),
@@ -334,7 +369,14 @@ fn declare_states(v: &mut Validator, raw: &RawProblem) -> Result<Vec<State>, Pro
                 return Err(src.error(m.span(), "[mechanics] needs at least one coordinate"));
             }
             if mech.momenta.len() != mech.coordinates.len() {
-                return Err(src.error(m.span(), format!("[mechanics] has {} coordinates but {} momenta; give one momentum per coordinate", mech.coordinates.len(), mech.momenta.len())));
+                return Err(src.error(
+                    m.span(),
+                    format!(
+                        "[mechanics] has {} but {}; give one momentum per coordinate",
+                        count(mech.coordinates.len(), "coordinate", "coordinates"),
+                        count(mech.momenta.len(), "momentum", "momenta")
+                    ),
+                ));
             }
             for (names, kind, role) in [
                 (&mech.coordinates, StateKind::Coordinate, Role::Coordinate),
@@ -432,8 +474,8 @@ fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechan
         return Err(src.error(
             mech.inverse_mass.span(),
             format!(
-                "inverse_mass must be {n}×{n} (one row per coordinate), found {} rows",
-                rows.len()
+                "inverse_mass must be {n}×{n} (one row per coordinate), found {}",
+                count(rows.len(), "row", "rows")
             ),
         ));
     }
