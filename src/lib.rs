@@ -4,11 +4,21 @@
 //! case" (1992): a mechanical system in canonical form (eq. 1) with bounded generalised forces
 //! (eq. 2) is brought to a target state (eq. 3) in minimum time. This crate reads such a problem
 //! ([`problem`]), expands it into explicit dynamics ([`model`]), derives the maximum-principle
-//! system symbolically ([`pmp`]: eqs. 4, 5, 8-10) and reports it ([`report`]).
+//! system symbolically ([`pmp`]: eqs. 4, 5, 8-10), transcribes it by trapezoidal collocation
+//! with free final time ([`transcription`]) and solves the discrete problem by sequential convex
+//! programming on Clarabel ([`scp`], [`conic`]) to its certified optimum; [`report`] presents
+//! the results and [`cli`] is the command line.
+
+// Index loops over nodes k and states i mirror the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod cli;
+pub mod conic;
 pub mod expr;
 pub mod model;
 pub mod pmp;
 pub mod problem;
 pub mod report;
+pub mod scp;
+pub mod sparse;
+pub mod transcription;

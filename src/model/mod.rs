@@ -29,7 +29,22 @@ pub struct Model {
     pub jacobian_states: SparseJacobian,
     /// Structural non-zeros of `∂f/∂u`.
     pub jacobian_controls: SparseJacobian,
+    /// Structural non-zeros of the second derivatives `∂²fᵢ/∂zₐ∂z_b` (a ≤ b) with
+    /// `z = (x, u)`, for the Hessian of the Lagrangian of the direct stage.
+    pub second_derivatives: Vec<SecondDerivative>,
     tape: Tape,
+    second_tape: Tape,
+}
+
+/// One structural non-zero `∂²fᵢ/∂zₐ∂z_b`, `a ≤ b`, where `z = (x₁..xₙ, u₁..uₘ)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SecondDerivative {
+    /// The state whose right-hand side is differentiated.
+    pub state: usize,
+    /// First variable (index into z).
+    pub a: usize,
+    /// Second variable (index into z), `a ≤ b`.
+    pub b: usize,
 }
 
 /// Scratch space for [`Model::evaluate`], allocated once per thread of work.
@@ -38,6 +53,7 @@ pub struct ModelWorkspace {
     inputs: Vec<f64>,
     work: Vec<f64>,
     outputs: Vec<f64>,
+    second_work: Vec<f64>,
 }
 
 impl Model {
@@ -75,10 +91,30 @@ impl Model {
         outputs.extend(&jacobian_states.entries);
         outputs.extend(&jacobian_controls.entries);
         let bindings = input_bindings(&states, &controls, &parameters);
+        let n_inputs = states.len() + controls.len();
         let tape = ctx
-            .compile(&outputs, states.len() + controls.len(), &|s| {
-                bindings.get(&s).copied()
-            })
+            .compile(&outputs, n_inputs, &|s| bindings.get(&s).copied())
+            .expect("validation admits only declared symbols");
+        let variables: Vec<SymbolId> = states.iter().chain(&controls).copied().collect();
+        let mut second_derivatives = Vec::new();
+        let mut second_exprs = Vec::new();
+        for (i, &f) in rhs.iter().enumerate() {
+            for a in 0..variables.len() {
+                let da = ctx.derivative(f, variables[a]);
+                if ctx.is_zero(da) {
+                    continue;
+                }
+                for b in a..variables.len() {
+                    let dab = ctx.derivative(da, variables[b]);
+                    if !ctx.is_zero(dab) {
+                        second_derivatives.push(SecondDerivative { state: i, a, b });
+                        second_exprs.push(dab);
+                    }
+                }
+            }
+        }
+        let second_tape = ctx
+            .compile(&second_exprs, n_inputs, &|s| bindings.get(&s).copied())
             .expect("validation admits only declared symbols");
         Model {
             context: ctx,
@@ -88,7 +124,9 @@ impl Model {
             rhs,
             jacobian_states,
             jacobian_controls,
+            second_derivatives,
             tape,
+            second_tape,
         }
     }
 
@@ -108,6 +146,7 @@ impl Model {
             inputs: vec![0.0; self.n_states() + self.n_controls()],
             work: self.tape.workspace(),
             outputs: vec![0.0; self.tape.n_outputs()],
+            second_work: self.second_tape.workspace(),
         }
     }
 
@@ -131,6 +170,21 @@ impl Model {
         f.copy_from_slice(&ws.outputs[..n]);
         jx.copy_from_slice(&ws.outputs[n..n + nx]);
         ju.copy_from_slice(&ws.outputs[n + nx..]);
+    }
+
+    /// Evaluates every [`SecondDerivative`] at `(x, u)` into `out` (same order).
+    pub fn evaluate_second_derivatives(
+        &self,
+        x: &[f64],
+        u: &[f64],
+        ws: &mut ModelWorkspace,
+        out: &mut [f64],
+    ) {
+        let n = self.n_states();
+        ws.inputs[..n].copy_from_slice(x);
+        ws.inputs[n..].copy_from_slice(u);
+        self.second_tape
+            .evaluate(&ws.inputs, &mut ws.second_work, out);
     }
 
     /// The value binding of every symbol for evaluating model expressions at `(x, u)`.

@@ -1,0 +1,288 @@
+//! Newton polish of the discrete optimum, and the KKT residual.
+//!
+//! With the active bounds and the boundary data fixed, the discrete problem's first-order
+//! conditions on the free unknowns F are `e_T + Jᵀy = 0` (restricted to F) and `ζ̂ = 0`.
+//! Newton's method on them solves, per step, the KKT system
+//!
+//! `[H_FF  J_Fᵀ] [d_F]   [-(e_T + Jᵀy)_F]`
+//! `[J_F   0   ] [Δy ] = [-ζ̂            ]`
+//!
+//! with the exact Hessian H of the Lagrangian (node blocks and their coupling with T̂), by a
+//! sparse LU factorisation (faer). Unknowns that a full step carries across a bound are clipped
+//! to it and join the active set; at convergence every bound whose multiplier has the wrong
+//! sign leaves it, and Newton continues (a primal-dual active-set method). The result is the
+//! discrete optimum to near machine precision.
+
+use super::{IterationRecord, Phase, ScpObserver, ScpSettings};
+use crate::conic::ConicStatus;
+use crate::sparse::Pattern;
+use crate::transcription::Transcription;
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use std::time::Instant;
+
+/// Largest proximal weight on the free unknowns (scaled) in the Newton system; the weight
+/// used is the current KKT residual clamped to `[1e-14, PROXIMAL]`, so it vanishes as Newton
+/// converges (a Levenberg-Marquardt-like regularisation) and fast convergence is kept.
+const PROXIMAL: f64 = 1e-8;
+
+/// The polished point.
+pub(super) struct Polished {
+    pub y: Vec<f64>,
+    pub multipliers: Vec<f64>,
+    pub bound_multipliers: Vec<f64>,
+    pub iterations: usize,
+    pub converged: bool,
+}
+
+/// Stationarity `e_T + Jᵀy` of the Lagrangian, per unknown.
+fn lagrangian_gradient(tr: &Transcription, jacobian: &[f64], multipliers: &[f64]) -> Vec<f64> {
+    let pat = &tr.jacobian;
+    let mut stored = vec![0.0; pat.nnz()];
+    pat.scatter(jacobian, &mut stored);
+    let mut g = vec![0.0; tr.layout.len()];
+    pat.multiply_transpose(&stored, multipliers, &mut g);
+    g[tr.layout.time()] += 1.0;
+    g
+}
+
+/// The discrete KKT residual (∞-norm, scaled): stationarity on the unknowns not fixed by the
+/// boundary data, including the bound multipliers; primal infeasibility of the defects; and
+/// complementarity (a bound multiplier away from its bound, or of the wrong sign).
+pub(super) fn kkt_residual(
+    tr: &Transcription,
+    y: &[f64],
+    multipliers: &[f64],
+    bounds: &[f64],
+) -> f64 {
+    let mut ws = tr.model.workspace();
+    let Ok(eval) = tr.evaluate(y, &mut ws) else {
+        return f64::NAN;
+    };
+    let g = lagrangian_gradient(tr, &eval.jacobian, multipliers);
+    let mut r: f64 = eval.defects.iter().fold(0.0, |m, d| m.max(d.abs()));
+    for v in 0..tr.layout.len() {
+        if tr.fixed[v].is_some() {
+            continue;
+        }
+        r = r.max((g[v] + bounds[v]).abs());
+        let nu = bounds[v];
+        let gap = if nu > 0.0 {
+            tr.upper[v] - y[v]
+        } else {
+            y[v] - tr.lower[v]
+        };
+        if nu != 0.0 && gap.is_finite() {
+            r = r.max((nu * gap).abs());
+        }
+    }
+    r
+}
+
+/// Which unknowns are held fixed during a Newton step, and at what value.
+fn initial_active_set(tr: &Transcription, y: &[f64], bounds: &[f64]) -> Vec<Option<f64>> {
+    (0..tr.layout.len())
+        .map(|v| {
+            if let Some(x) = tr.fixed[v] {
+                return Some(x);
+            }
+            let near = 1e-6 * (1.0 + y[v].abs());
+            if (tr.upper[v] - y[v]).abs() <= near || bounds[v] > 1e-9 && tr.upper[v].is_finite() {
+                Some(tr.upper[v])
+            } else if (y[v] - tr.lower[v]).abs() <= near
+                || bounds[v] < -1e-9 && tr.lower[v].is_finite()
+            {
+                Some(tr.lower[v])
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+pub(super) fn polish(
+    tr: &Transcription,
+    settings: &ScpSettings,
+    y0: &[f64],
+    multipliers0: &[f64],
+    bounds0: &[f64],
+    observer: &mut dyn ScpObserver,
+) -> Polished {
+    let l = tr.layout;
+    let p = l.per_node();
+    let time = l.time();
+    let mut y = y0.to_vec();
+    let mut mult = multipliers0.to_vec();
+    let mut active = initial_active_set(tr, &y, bounds0);
+    for (v, a) in active.iter().enumerate() {
+        if let Some(x) = a {
+            y[v] = *x;
+        }
+    }
+    let mut ws = tr.model.workspace();
+    let mut out = Polished {
+        y: y.clone(),
+        multipliers: mult.clone(),
+        bound_multipliers: bounds0.to_vec(),
+        iterations: 0,
+        converged: false,
+    };
+    let mut first_residual = None;
+    for iteration in 1..=settings.polish_iterations {
+        let started = Instant::now();
+        let Ok(eval) = tr.evaluate(&y, &mut ws) else {
+            return out;
+        };
+        let g = lagrangian_gradient(tr, &eval.jacobian, &mult);
+        let free: Vec<usize> = (0..l.len()).filter(|&v| active[v].is_none()).collect();
+        let stationarity = free.iter().fold(0.0f64, |m, &v| m.max(g[v].abs()));
+        let defect = eval.defects.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let residual = stationarity.max(defect);
+        let first = *first_residual.get_or_insert(residual);
+        if residual <= settings.kkt_tolerance {
+            // Bound multipliers of the active set: e_T + Jᵀy + ν = 0.
+            let mut released = 0;
+            let mut nu = vec![0.0; l.len()];
+            for v in 0..l.len() {
+                if active[v].is_none() || tr.fixed[v].is_some() {
+                    continue;
+                }
+                nu[v] = -g[v];
+                let at_upper = active[v] == Some(tr.upper[v]);
+                let wrong = if at_upper { -nu[v] } else { nu[v] };
+                if wrong > settings.kkt_tolerance {
+                    active[v] = None;
+                    nu[v] = 0.0;
+                    released += 1;
+                }
+            }
+            if released == 0 {
+                out.y = y;
+                out.multipliers = mult;
+                out.bound_multipliers = nu;
+                out.converged = true;
+                return out;
+            }
+            continue;
+        }
+        if !residual.is_finite() || residual > 1e6 * first.max(1e-12) {
+            return out;
+        }
+        // Assemble the KKT matrix on the free unknowns and the defect rows.
+        let (blocks, cross) = tr.lagrangian_hessian(&y, &mult, &eval.nodes, &mut ws);
+        let mut index = vec![usize::MAX; l.len()];
+        for (k, &v) in free.iter().enumerate() {
+            index[v] = k;
+        }
+        let nf = free.len();
+        let dim = nf + l.defects();
+        let mut triplets: Vec<(usize, usize)> = Vec::new();
+        let mut values: Vec<f64> = Vec::new();
+        let mut push = |r: usize, c: usize, v: f64| {
+            triplets.push((r, c));
+            values.push(v);
+        };
+        for j in 0..l.nodes {
+            for a in 0..p {
+                let va = index[j * p + a];
+                if va == usize::MAX {
+                    continue;
+                }
+                for b in 0..p {
+                    let vb = index[j * p + b];
+                    if vb != usize::MAX {
+                        push(va, vb, blocks[j][a * p + b]);
+                    }
+                }
+                if index[time] != usize::MAX {
+                    push(va, index[time], cross[j][a]);
+                    push(index[time], va, cross[j][a]);
+                }
+            }
+        }
+        for &v in &free {
+            // A small proximal term makes the step least-norm in the directions the discrete
+            // problem does not determine (the free controls of a non-critical subsystem, the
+            // near-invisible alternating mode on singular arcs); elsewhere it is negligible.
+            push(index[v], index[v], residual.clamp(1e-14, PROXIMAL));
+        }
+        let jac = &tr.jacobian;
+        let mut stored = vec![0.0; jac.nnz()];
+        jac.scatter(&eval.jacobian, &mut stored);
+        for c in 0..jac.cols {
+            if index[c] == usize::MAX {
+                continue;
+            }
+            for k in jac.col_ptr[c]..jac.col_ptr[c + 1] {
+                let r = nf + jac.row_idx[k];
+                push(r, index[c], stored[k]);
+                push(index[c], r, stored[k]);
+            }
+        }
+        let pattern = Pattern::new(dim, dim, &triplets);
+        let mut kkt_values = vec![0.0; pattern.nnz()];
+        pattern.scatter(&values, &mut kkt_values);
+        let mut entries = Vec::with_capacity(pattern.nnz());
+        for c in 0..dim {
+            for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+                entries.push(Triplet::new(pattern.row_idx[k], c, kkt_values[k]));
+            }
+        }
+        let Ok(matrix) = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries)
+        else {
+            return out;
+        };
+        let Ok(lu) = matrix.sp_lu() else {
+            return out;
+        };
+        let mut rhs = faer::Mat::<f64>::zeros(dim, 1);
+        for (k, &v) in free.iter().enumerate() {
+            rhs[(k, 0)] = -g[v];
+        }
+        for (r, &d) in eval.defects.iter().enumerate() {
+            rhs[(nf + r, 0)] = -d;
+        }
+        lu.solve_in_place(rhs.as_mut());
+        // Full Newton step; unknowns that cross a bound are clipped to it and join the active
+        // set (a primal-dual active-set step: all crossings at once, not one per iteration).
+        let mut step_norm: f64 = 0.0;
+        let mut clipped = 0usize;
+        for (k, &v) in free.iter().enumerate() {
+            let d = rhs[(k, 0)];
+            step_norm = step_norm.max(d.abs());
+            y[v] += d;
+            if y[v] > tr.upper[v] {
+                y[v] = tr.upper[v];
+                active[v] = Some(tr.upper[v]);
+                clipped += 1;
+            } else if y[v] < tr.lower[v] {
+                y[v] = tr.lower[v];
+                active[v] = Some(tr.lower[v]);
+                clipped += 1;
+            }
+        }
+        for (r, m) in mult.iter_mut().enumerate() {
+            *m += rhs[(nf + r, 0)];
+        }
+        let alpha = 1.0 - clipped as f64 / free.len().max(1) as f64;
+        out.iterations = iteration;
+        observer.iteration(&IterationRecord {
+            phase: Phase::Polish,
+            intervals: tr.mesh.intervals(),
+            iteration,
+            final_time: tr.final_time(&y),
+            max_defect: defect,
+            step_norm,
+            trust_weight: 0.0,
+            virtual_weight: 0.0,
+            virtual_control: 0.0,
+            ratio: alpha,
+            accepted: true,
+            conic_status: ConicStatus::Solved,
+            conic_iterations: 0,
+            conic_time: 0.0,
+            wall_time: started.elapsed().as_secs_f64(),
+        });
+    }
+    out
+}

@@ -1,0 +1,275 @@
+//! The convex subproblem of one SCP iteration, as a Clarabel QP with a fixed pattern.
+//!
+//! Unknowns `w = [d, v⁺, v⁻]`: the step `d` in the scaled unknowns and the virtual controls
+//! `v = v⁺ - v⁻` (numerics notes §2):
+//!
+//! `min  d_T + ½ dᵀ(H₊ + w_tr I)d + w_vc Σ(v⁺ + v⁻)`
+//! `s.t. ζ̂ + J d = v⁺ - v⁻`,  fixed unknowns `d = ŷ_fix - ȳ`,  `lower ≤ ȳ + d ≤ upper`,  `v± ≥ 0`,
+//!      `|d_T| ≤ ½ T̂` (T changes by at most half per iteration),
+//!
+//! where `H₊` is the Hessian of the Lagrangian made positive semidefinite per node: the
+//! `(n+m+1)`-square "arrow" block of node j (its variables and T̂) is projected onto the PSD
+//! cone, and the blocks are summed, so `H₊` keeps the coupling of every node with T̂.
+
+use super::psd::project_psd;
+use crate::conic::{ConicSolution, QuadraticProgram};
+use crate::sparse::Pattern;
+use crate::transcription::{Evaluation, Transcription};
+
+/// Index bookkeeping of the subproblem.
+pub(super) struct Subproblem {
+    /// The QP whose values are refreshed every iteration.
+    pub qp: QuadraticProgram,
+    steps: usize,
+    defects: usize,
+    fixed: Vec<usize>,
+    upper: Vec<usize>,
+    lower: Vec<usize>,
+    p_triplets: usize,
+    a_triplet_values: Vec<f64>,
+    jacobian_triplets: usize,
+}
+
+/// What the caller reads back from a solved subproblem.
+pub(super) struct SubproblemStep {
+    /// The step in scaled unknowns.
+    pub step: Vec<f64>,
+    /// `Σ|v⁺ - v⁻|`: the linearised defect left after the step.
+    pub virtual_control: f64,
+    /// Multipliers of the defect rows (the discrete costates, scaled rows).
+    pub multipliers: Vec<f64>,
+    /// Multipliers of the bounds, per unknown: positive at an active upper bound, negative at
+    /// an active lower bound.
+    pub bound_multipliers: Vec<f64>,
+}
+
+impl Subproblem {
+    /// Lays out the QP for a transcription.
+    pub fn new(tr: &Transcription) -> Subproblem {
+        let l = tr.layout;
+        let steps = l.len();
+        let defects = l.defects();
+        let p = l.per_node();
+        let time = l.time();
+        let mut p_trip = Vec::new();
+        for j in 0..l.nodes {
+            for a in 0..p {
+                for b in a..p {
+                    p_trip.push((j * p + a, j * p + b));
+                }
+                p_trip.push((j * p + a, time));
+            }
+        }
+        p_trip.push((time, time));
+        let p_triplets = p_trip.len();
+        let p_pattern = Pattern::new(steps + 2 * defects, steps + 2 * defects, &p_trip);
+
+        let fixed: Vec<usize> = (0..steps).filter(|&v| tr.fixed[v].is_some()).collect();
+        let upper: Vec<usize> = (0..steps)
+            .filter(|&v| tr.fixed[v].is_none() && tr.upper[v].is_finite())
+            .collect();
+        let lower: Vec<usize> = (0..steps)
+            .filter(|&v| tr.fixed[v].is_none() && tr.lower[v].is_finite())
+            .collect();
+        let mut a_trip: Vec<(usize, usize)> = Vec::new();
+        let jac = &tr.jacobian;
+        // Rebuild the Jacobian triplets from the pattern's slots (same order as evaluation).
+        let mut triplet_of_slot = vec![(0, 0); jac.nnz()];
+        for c in 0..jac.cols {
+            for k in jac.col_ptr[c]..jac.col_ptr[c + 1] {
+                triplet_of_slot[k] = (jac.row_idx[k], c);
+            }
+        }
+        a_trip.extend(jac.slot.iter().map(|&s| triplet_of_slot[s]));
+        let jacobian_triplets = a_trip.len();
+        for r in 0..defects {
+            a_trip.push((r, steps + r));
+            a_trip.push((r, steps + defects + r));
+        }
+        let mut row = defects;
+        for &v in fixed.iter().chain(&upper).chain(&lower) {
+            a_trip.push((row, v));
+            row += 1;
+        }
+        // |d_T| ≤ ½ T̂: T may change by at most half per iteration (its linearisation, the
+        // product T·f, is the worst part of the model far from the solution).
+        a_trip.push((row, l.time()));
+        a_trip.push((row + 1, l.time()));
+        row += 2;
+        for r in 0..defects {
+            a_trip.push((row + r, steps + r));
+            a_trip.push((row + defects + r, steps + defects + r));
+        }
+        let rows = row + 2 * defects;
+        let a_pattern = Pattern::new(rows, steps + 2 * defects, &a_trip);
+        let mut a_triplet_values = vec![0.0; a_trip.len()];
+        let mut t = jacobian_triplets;
+        for _ in 0..defects {
+            a_triplet_values[t] = -1.0;
+            a_triplet_values[t + 1] = 1.0;
+            t += 2;
+        }
+        for _ in &fixed {
+            a_triplet_values[t] = 1.0;
+            t += 1;
+        }
+        for _ in &upper {
+            a_triplet_values[t] = 1.0;
+            t += 1;
+        }
+        for _ in &lower {
+            a_triplet_values[t] = -1.0;
+            t += 1;
+        }
+        a_triplet_values[t] = 1.0;
+        a_triplet_values[t + 1] = -1.0;
+        t += 2;
+        for v in &mut a_triplet_values[t..] {
+            *v = -1.0;
+        }
+        let qp = QuadraticProgram {
+            p_values: vec![0.0; p_pattern.nnz()],
+            q: vec![0.0; steps + 2 * defects],
+            a_values: vec![0.0; a_pattern.nnz()],
+            b: vec![0.0; rows],
+            equalities: defects + fixed.len(),
+            p_pattern,
+            a_pattern,
+        };
+        Subproblem {
+            qp,
+            steps,
+            defects,
+            fixed,
+            upper,
+            lower,
+            p_triplets,
+            a_triplet_values,
+            jacobian_triplets,
+        }
+    }
+
+    /// Refreshes P, q, A, b at the iterate `y` with evaluation `eval`, Hessian blocks and
+    /// cross terms of the Lagrangian, and the weights.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        tr: &Transcription,
+        y: &[f64],
+        eval: &Evaluation,
+        hessian: &(Vec<Vec<f64>>, Vec<Vec<f64>>),
+        trust_weight: f64,
+        virtual_weight: f64,
+    ) {
+        let l = tr.layout;
+        let p = l.per_node();
+        let mut values = Vec::with_capacity(self.p_triplets);
+        let mut time_diagonal = trust_weight;
+        let mut arrow = vec![0.0; (p + 1) * (p + 1)];
+        for j in 0..l.nodes {
+            let (block, cross) = (&hessian.0[j], &hessian.1[j]);
+            for a in 0..p {
+                for b in 0..p {
+                    arrow[a * (p + 1) + b] = block[a * p + b];
+                }
+                arrow[a * (p + 1) + p] = cross[a];
+                arrow[p * (p + 1) + a] = cross[a];
+            }
+            arrow[p * (p + 1) + p] = 0.0;
+            project_psd(&mut arrow, p + 1);
+            for a in 0..p {
+                for b in a..p {
+                    let mut v = arrow[a * (p + 1) + b];
+                    if a == b {
+                        v += trust_weight;
+                    }
+                    values.push(v);
+                }
+                values.push(arrow[a * (p + 1) + p]);
+            }
+            time_diagonal += arrow[p * (p + 1) + p];
+        }
+        values.push(time_diagonal);
+        self.qp.p_pattern.scatter(&values, &mut self.qp.p_values);
+
+        self.qp.q.iter_mut().for_each(|v| *v = 0.0);
+        self.qp.q[l.time()] = 1.0;
+        for v in &mut self.qp.q[self.steps..] {
+            *v = virtual_weight;
+        }
+
+        self.a_triplet_values[..self.jacobian_triplets].copy_from_slice(&eval.jacobian);
+        self.qp
+            .a_pattern
+            .scatter(&self.a_triplet_values, &mut self.qp.a_values);
+
+        let b = &mut self.qp.b;
+        for (r, &z) in eval.defects.iter().enumerate() {
+            b[r] = -z;
+        }
+        let mut row = self.defects;
+        for &v in &self.fixed {
+            b[row] = tr.fixed[v].unwrap_or(y[v]) - y[v];
+            row += 1;
+        }
+        for &v in &self.upper {
+            b[row] = tr.upper[v] - y[v];
+            row += 1;
+        }
+        for &v in &self.lower {
+            b[row] = y[v] - tr.lower[v];
+            row += 1;
+        }
+        let time_step = 0.5 * y[tr.layout.time()].abs();
+        b[row] = time_step;
+        b[row + 1] = time_step;
+        row += 2;
+        for v in &mut b[row..] {
+            *v = 0.0;
+        }
+    }
+
+    /// Reads the step, virtual control and multipliers from a solution.
+    pub fn read(&self, s: &ConicSolution) -> SubproblemStep {
+        let step = s.x[..self.steps].to_vec();
+        let virtual_control = (0..self.defects)
+            .map(|r| (s.x[self.steps + r] - s.x[self.steps + self.defects + r]).abs())
+            .sum();
+        let multipliers = s.z[..self.defects].to_vec();
+        let mut bound_multipliers = vec![0.0; self.steps];
+        let mut row = self.defects + self.fixed.len();
+        for &v in &self.upper {
+            bound_multipliers[v] += s.z[row];
+            row += 1;
+        }
+        for &v in &self.lower {
+            bound_multipliers[v] -= s.z[row];
+            row += 1;
+        }
+        SubproblemStep {
+            step,
+            virtual_control,
+            multipliers,
+            bound_multipliers,
+        }
+    }
+
+    /// `½ dᵀ H₊ d` of the P currently loaded, without the trust-region part.
+    pub fn curvature(&self, d: &[f64], trust_weight: f64) -> f64 {
+        let pat = &self.qp.p_pattern;
+        let mut acc = 0.0;
+        for c in 0..self.steps {
+            for k in pat.col_ptr[c]..pat.col_ptr[c + 1] {
+                let r = pat.row_idx[k];
+                let mut v = self.qp.p_values[k];
+                if r == c {
+                    v -= trust_weight;
+                    acc += 0.5 * v * d[c] * d[c];
+                } else {
+                    acc += v * d[r] * d[c];
+                }
+            }
+        }
+        acc
+    }
+}

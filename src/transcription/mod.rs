@@ -1,0 +1,280 @@
+//! Trapezoidal collocation with free final time (numerics notes §1).
+//!
+//! Time is normalised, `t = T s` with `s ∈ [0, 1]` on a mesh `0 = s₀ < … < s_N = 1`
+//! (`h_k = s_{k+1} - s_k`; uniform by default, any mesh allowed), so `dx/ds = T f(x, u)`. The
+//! unknowns are the states `X_k` and controls `U_k` at the `N + 1` nodes and `T`; the defects
+//!
+//! `ζ_k = X_{k+1} - X_k - (h_k T / 2) (f(X_k, U_k) + f(X_{k+1}, U_{k+1})) = 0`,  k = 0..N-1,
+//!
+//! with the control (and optional state) bounds at every node, `X_0` fixed, the listed final
+//! states fixed and `T ≥ T_min` make the discrete problem `min T`.
+//!
+//! Every unknown is scaled to O(1): `x = x_off + x_scale · x̂`, `u = u_off + u_scale · û`,
+//! `T = T_ref · T̂`, and defect row i is divided by the scale of state i. The variables are laid
+//! out node by node, `[x̂₀ û₀ x̂₁ û₁ … x̂_N û_N T̂]`, which keeps the KKT systems banded.
+
+mod evaluate;
+
+pub use evaluate::{Evaluation, NodeDerivatives, NonFiniteDynamics};
+
+use crate::model::Model;
+use crate::problem::Problem;
+use crate::sparse::Pattern;
+
+/// Normalised mesh `0 = s₀ < s₁ < … < s_N = 1`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    /// The nodes.
+    pub nodes: Vec<f64>,
+}
+
+impl Mesh {
+    /// `N` equal intervals.
+    pub fn uniform(intervals: usize) -> Mesh {
+        let n = intervals.max(1);
+        Mesh {
+            nodes: (0..=n).map(|k| k as f64 / n as f64).collect(),
+        }
+    }
+
+    /// Number of intervals N.
+    pub fn intervals(&self) -> usize {
+        self.nodes.len() - 1
+    }
+
+    /// `h_k = s_{k+1} - s_k`.
+    pub fn step(&self, k: usize) -> f64 {
+        self.nodes[k + 1] - self.nodes[k]
+    }
+
+    /// Trapezoid weight of node k: `(h_{k-1} + h_k) / 2`.
+    pub fn weight(&self, k: usize) -> f64 {
+        let left = if k > 0 { self.step(k - 1) } else { 0.0 };
+        let right = if k < self.intervals() {
+            self.step(k)
+        } else {
+            0.0
+        };
+        0.5 * (left + right)
+    }
+}
+
+/// Affine scaling of every unknown to O(1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scaling {
+    /// `x = state_offset + state_scale · x̂`.
+    pub state_scale: Vec<f64>,
+    /// See `state_scale`.
+    pub state_offset: Vec<f64>,
+    /// `u = control_offset + control_scale · û`.
+    pub control_scale: Vec<f64>,
+    /// See `control_scale`.
+    pub control_offset: Vec<f64>,
+    /// `T = time_scale · T̂`.
+    pub time_scale: f64,
+}
+
+impl Scaling {
+    /// Scales from the boundary data and bounds: states by their largest magnitude (at least 1),
+    /// controls to `[-1, 1]` over their bounds, time by the reference time.
+    pub fn from_problem(problem: &Problem, time_scale: f64) -> Scaling {
+        let state_scale = (0..problem.states.len())
+            .map(|i| {
+                let mut s = problem.initial[i].abs();
+                if let Some(f) = problem.final_state[i] {
+                    s = s.max(f.abs()).max((f - problem.initial[i]).abs());
+                }
+                let b = problem.state_bounds[i];
+                if let (Some(lo), Some(hi)) = (b.min, b.max) {
+                    s = s.max(0.5 * (hi - lo));
+                }
+                s.max(1.0)
+            })
+            .collect();
+        let control_scale = problem
+            .controls
+            .iter()
+            .map(|c| {
+                let half = 0.5 * (c.max - c.min);
+                if half > 0.0 {
+                    half
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Scaling {
+            state_scale,
+            state_offset: vec![0.0; problem.states.len()],
+            control_scale,
+            control_offset: problem
+                .controls
+                .iter()
+                .map(|c| 0.5 * (c.max + c.min))
+                .collect(),
+            time_scale,
+        }
+    }
+}
+
+/// Where each unknown lives in the variable vector.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    /// Number of states n.
+    pub states: usize,
+    /// Number of controls m.
+    pub controls: usize,
+    /// Number of nodes N + 1.
+    pub nodes: usize,
+}
+
+impl Layout {
+    /// Unknowns per node, `n + m`.
+    pub fn per_node(&self) -> usize {
+        self.states + self.controls
+    }
+    /// Index of state i at node k.
+    pub fn state(&self, k: usize, i: usize) -> usize {
+        k * self.per_node() + i
+    }
+    /// Index of control j at node k.
+    pub fn control(&self, k: usize, j: usize) -> usize {
+        k * self.per_node() + self.states + j
+    }
+    /// Index of T̂.
+    pub fn time(&self) -> usize {
+        self.nodes * self.per_node()
+    }
+    /// Total number of unknowns.
+    pub fn len(&self) -> usize {
+        self.time() + 1
+    }
+    /// Never empty (T̂ is always there); for clippy's `len` convention.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// Number of defect rows, `n · N`.
+    pub fn defects(&self) -> usize {
+        self.states * (self.nodes - 1)
+    }
+    /// Defect row of state i on interval k.
+    pub fn defect(&self, k: usize, i: usize) -> usize {
+        k * self.states + i
+    }
+}
+
+/// The discrete problem of one mesh: layout, scaling, bounds, fixed values and the fixed
+/// sparsity of the defect Jacobian.
+#[derive(Clone, Debug)]
+pub struct Transcription<'m> {
+    /// The dynamics.
+    pub model: &'m Model,
+    /// The mesh.
+    pub mesh: Mesh,
+    /// The layout of the unknowns.
+    pub layout: Layout,
+    /// The scaling.
+    pub scaling: Scaling,
+    /// Scaled lower bound of every unknown (`-inf` when none).
+    pub lower: Vec<f64>,
+    /// Scaled upper bound of every unknown (`+inf` when none).
+    pub upper: Vec<f64>,
+    /// Scaled value of every unknown fixed by the boundary data.
+    pub fixed: Vec<Option<f64>>,
+    /// Pattern of `∂ζ̂/∂ŷ` (rows: defects, columns: unknowns), in [`Evaluation`]'s triplet order.
+    pub jacobian: Pattern,
+}
+
+impl<'m> Transcription<'m> {
+    /// Lays out the discrete problem on `mesh`; `minimum_time` is the lower bound on T.
+    pub fn new(
+        problem: &Problem,
+        model: &'m Model,
+        mesh: Mesh,
+        scaling: Scaling,
+        minimum_time: f64,
+    ) -> Transcription<'m> {
+        let layout = Layout {
+            states: model.n_states(),
+            controls: model.n_controls(),
+            nodes: mesh.nodes.len(),
+        };
+        let mut lower = vec![f64::NEG_INFINITY; layout.len()];
+        let mut upper = vec![f64::INFINITY; layout.len()];
+        let mut fixed = vec![None; layout.len()];
+        for k in 0..layout.nodes {
+            for (j, c) in problem.controls.iter().enumerate() {
+                let v = layout.control(k, j);
+                lower[v] = (c.min - scaling.control_offset[j]) / scaling.control_scale[j];
+                upper[v] = (c.max - scaling.control_offset[j]) / scaling.control_scale[j];
+            }
+            for (i, b) in problem.state_bounds.iter().enumerate() {
+                let v = layout.state(k, i);
+                let to_scaled = |x: f64| (x - scaling.state_offset[i]) / scaling.state_scale[i];
+                if let Some(lo) = b.min {
+                    lower[v] = to_scaled(lo);
+                }
+                if let Some(hi) = b.max {
+                    upper[v] = to_scaled(hi);
+                }
+            }
+        }
+        let scaled_state =
+            |i: usize, x: f64| (x - scaling.state_offset[i]) / scaling.state_scale[i];
+        for i in 0..layout.states {
+            fixed[layout.state(0, i)] = Some(scaled_state(i, problem.initial[i]));
+            if let Some(xf) = problem.final_state[i] {
+                fixed[layout.state(layout.nodes - 1, i)] = Some(scaled_state(i, xf));
+            }
+        }
+        lower[layout.time()] = minimum_time / scaling.time_scale;
+        let jacobian = Pattern::new(
+            layout.defects(),
+            layout.len(),
+            &evaluate::jacobian_triplets(model, &layout),
+        );
+        Transcription {
+            model,
+            mesh,
+            layout,
+            scaling,
+            lower,
+            upper,
+            fixed,
+            jacobian,
+        }
+    }
+
+    /// Unscaled state i at node k of the scaled vector `y`.
+    pub fn state_value(&self, y: &[f64], k: usize, i: usize) -> f64 {
+        self.scaling.state_offset[i] + self.scaling.state_scale[i] * y[self.layout.state(k, i)]
+    }
+
+    /// Unscaled control j at node k of the scaled vector `y`.
+    pub fn control_value(&self, y: &[f64], k: usize, j: usize) -> f64 {
+        self.scaling.control_offset[j]
+            + self.scaling.control_scale[j] * y[self.layout.control(k, j)]
+    }
+
+    /// The final time T of the scaled vector `y`.
+    pub fn final_time(&self, y: &[f64]) -> f64 {
+        self.scaling.time_scale * y[self.layout.time()]
+    }
+
+    /// The scaled vector of given unscaled node values and final time.
+    pub fn pack(&self, states: &[Vec<f64>], controls: &[Vec<f64>], final_time: f64) -> Vec<f64> {
+        let mut y = vec![0.0; self.layout.len()];
+        for k in 0..self.layout.nodes {
+            for i in 0..self.layout.states {
+                y[self.layout.state(k, i)] =
+                    (states[k][i] - self.scaling.state_offset[i]) / self.scaling.state_scale[i];
+            }
+            for j in 0..self.layout.controls {
+                y[self.layout.control(k, j)] = (controls[k][j] - self.scaling.control_offset[j])
+                    / self.scaling.control_scale[j];
+            }
+        }
+        y[self.layout.time()] = final_time / self.scaling.time_scale;
+        y
+    }
+}
