@@ -1,11 +1,13 @@
-//! Command-line interface: argument parsing, file I/O and exit codes. The only layer that
-//! prints; the numerical layers report through return values.
+//! Command-line interface: argument parsing, file I/O, progress and exit codes. The only
+//! layer that prints; the numerical layers report through return values and observers.
 
-use crate::model::Model;
-use crate::pmp::PontryaginSystem;
+mod analyze;
+mod progress;
+mod transcribe;
+
 use crate::problem::Problem;
-use crate::report::analysis::AnalysisReport;
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::Path;
 use std::process::ExitCode;
 
 /// Exit code for invalid input (a problem file or arguments that cannot be used).
@@ -21,6 +23,15 @@ pub struct Cli {
     command: Command,
 }
 
+/// Initial controls of the straight-line guess.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum ControlStart {
+    /// Zero (clamped into the bounds).
+    Zero,
+    /// The middle of the bounds.
+    Midpoint,
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Derive the Pontryagin system of a problem: H, costate equations, switching functions,
@@ -32,12 +43,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Solve the problem by trapezoidal collocation with free final time (sequential convex
+    /// programming on Clarabel, then a Newton polish to the discrete optimum).
+    Transcribe(transcribe::TranscribeArgs),
 }
 
 /// Runs the command line; returns the process exit code.
 pub fn run(cli: Cli) -> ExitCode {
     match cli.command {
-        Command::Analyze { file, json } => analyze(&file, json),
+        Command::Analyze { file, json } => analyze::run(&file, json),
+        Command::Transcribe(args) => transcribe::run(&args),
     }
 }
 
@@ -48,24 +63,10 @@ fn load(file: &str) -> Result<Problem, ExitCode> {
     })
 }
 
-fn analyze(file: &str, json: bool) -> ExitCode {
-    let problem = match load(file) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
-    let model = Model::new(&problem);
-    let system = PontryaginSystem::derive(&problem, &model);
-    let report = AnalysisReport::new(&problem, &system);
-    if json {
-        match serde_json::to_string_pretty(&report) {
-            Ok(s) => println!("{s}"),
-            Err(e) => {
-                eprintln!("error: cannot serialise the report: {e}");
-                return ExitCode::from(EXIT_FAILED);
-            }
-        }
-    } else {
-        print!("{}", report.to_markdown());
-    }
-    ExitCode::SUCCESS
+/// Writes `contents` to `dir/name` through a temporary file and a rename, so that a reader
+/// never sees a half-written result.
+fn write_atomically(dir: &Path, name: &str, contents: &str) -> std::io::Result<()> {
+    let tmp = dir.join(format!(".{name}.partial"));
+    std::fs::write(&tmp, contents)?;
+    std::fs::rename(&tmp, dir.join(name))
 }

@@ -2,3 +2,4 @@
 //! Nothing here computes; it only presents what the numerical layers returned.
 
 pub mod analysis;
+pub mod direct;

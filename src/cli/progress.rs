@@ -1,0 +1,76 @@
+//! The progress display of the direct solve: one line per iteration, rewritten in place on a
+//! terminal and printed as plain lines otherwise.
+
+use crate::scp::{IterationRecord, Phase, ScpObserver};
+use std::io::{IsTerminal, Write};
+
+/// Prints iteration records to standard output.
+pub struct Progress {
+    live: bool,
+    wrote_live_line: bool,
+}
+
+impl Progress {
+    /// A display for standard output; live when it is a terminal.
+    pub fn new() -> Progress {
+        Progress {
+            live: std::io::stdout().is_terminal(),
+            wrote_live_line: false,
+        }
+    }
+
+    /// Ends a live line so that the summary starts on a fresh one.
+    pub fn finish(&mut self) {
+        if self.wrote_live_line {
+            println!();
+            self.wrote_live_line = false;
+        }
+    }
+}
+
+impl Default for Progress {
+    fn default() -> Progress {
+        Progress::new()
+    }
+}
+
+fn line(r: &IterationRecord) -> String {
+    match r.phase {
+        Phase::Scp => format!(
+            "N={:<5} SCP {:>3}  T={:.10}  defect={:.2e}  step={:.2e}  w_tr={:.1e}  w_vc={:.0e}  ratio={:>6.3}  {}  Clarabel {} it {:.1} ms",
+            r.intervals,
+            r.iteration,
+            r.final_time,
+            r.max_defect,
+            r.step_norm,
+            r.trust_weight,
+            r.virtual_weight,
+            r.ratio,
+            if r.accepted { "accepted" } else { "rejected" },
+            r.conic_iterations,
+            1e3 * r.conic_time
+        ),
+        Phase::Polish => format!(
+            "N={:<5} Newton {:>2}  T={:.12}  defect={:.2e}  step={:.2e}  {:.1} ms",
+            r.intervals,
+            r.iteration,
+            r.final_time,
+            r.max_defect,
+            r.step_norm,
+            1e3 * r.wall_time
+        ),
+    }
+}
+
+impl ScpObserver for Progress {
+    fn iteration(&mut self, r: &IterationRecord) {
+        let mut out = std::io::stdout().lock();
+        if self.live {
+            let _ = write!(out, "\r\x1b[2K{}", line(r));
+            let _ = out.flush();
+            self.wrote_live_line = true;
+        } else {
+            let _ = writeln!(out, "{}", line(r));
+        }
+    }
+}

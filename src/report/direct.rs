@@ -1,0 +1,200 @@
+//! The direct-stage report: `solution.json`, `trajectory.csv` and the human summary, as pure
+//! functions of a [`DirectSolution`].
+
+use crate::problem::Problem;
+use crate::scp::{DirectSolution, DirectStatus, Trajectory};
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+
+/// Statistics and outcome of the direct solve (the `direct` object of the JSON).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DirectSummary {
+    /// Final time T of the discrete problem.
+    pub final_time: f64,
+    /// Intervals N of the final mesh.
+    pub intervals: usize,
+    /// SCP iterations over all meshes.
+    pub iterations: usize,
+    /// Whether the discrete optimum was reached (KKT residual within tolerance).
+    pub converged: bool,
+    /// How the solve ended, in words.
+    pub status: String,
+    /// Largest defect, unscaled.
+    pub max_defect: f64,
+    /// Discrete KKT residual (scaled ∞-norm).
+    pub kkt_residual: f64,
+    /// Wall time in seconds.
+    pub wall_time_s: f64,
+    /// SCP iterations on the final mesh.
+    pub final_mesh_iterations: usize,
+    /// Newton steps of the polish.
+    pub polish_iterations: usize,
+    /// Interior-point iterations over all convex subproblems.
+    pub conic_iterations: u64,
+    /// Meshes solved, coarse to fine.
+    pub meshes: Vec<usize>,
+}
+
+/// The trajectory on the mesh (the `trajectory` object of the JSON).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TrajectoryReport {
+    /// Node times.
+    pub t: Vec<f64>,
+    /// State values per name.
+    pub states: IndexMap<String, Vec<f64>>,
+    /// Control values per name.
+    pub controls: IndexMap<String, Vec<f64>>,
+}
+
+/// The whole `solution.json` / `--json` object.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SolutionReport {
+    /// Problem name.
+    pub problem: String,
+    /// Outcome and statistics.
+    pub direct: DirectSummary,
+    /// Node values.
+    pub trajectory: TrajectoryReport,
+    /// Multipliers of the defects per state, one per interval, for the Lagrangian
+    /// `T + Σ λᵀζ` (estimates of the costates at the interval midpoints, minimum form).
+    pub defect_multipliers: IndexMap<String, Vec<f64>>,
+}
+
+impl SolutionReport {
+    /// Collects the report of a solve.
+    pub fn new(problem: &Problem, s: &DirectSolution) -> SolutionReport {
+        let traj = &s.trajectory;
+        let column = |rows: &[Vec<f64>], j: usize| rows.iter().map(|r| r[j]).collect::<Vec<_>>();
+        SolutionReport {
+            problem: problem.name.clone(),
+            direct: DirectSummary {
+                final_time: traj.final_time,
+                intervals: s.intervals,
+                iterations: s.scp_iterations,
+                converged: s.status == DirectStatus::Converged,
+                status: s.status.describe(),
+                max_defect: s.max_defect,
+                kkt_residual: s.kkt_residual,
+                wall_time_s: s.wall_time,
+                final_mesh_iterations: s.final_mesh_iterations,
+                polish_iterations: s.polish_iterations,
+                conic_iterations: s.conic_iterations,
+                meshes: s.meshes.clone(),
+            },
+            trajectory: TrajectoryReport {
+                t: traj.s.iter().map(|x| x * traj.final_time).collect(),
+                states: problem
+                    .states
+                    .iter()
+                    .enumerate()
+                    .map(|(i, st)| (st.name.clone(), column(&traj.states, i)))
+                    .collect(),
+                controls: problem
+                    .controls
+                    .iter()
+                    .enumerate()
+                    .map(|(j, c)| (c.name.clone(), column(&traj.controls, j)))
+                    .collect(),
+            },
+            defect_multipliers: problem
+                .states
+                .iter()
+                .enumerate()
+                .map(|(i, st)| (st.name.clone(), column(&s.defect_multipliers, i)))
+                .collect(),
+        }
+    }
+
+    /// The trajectory as a starting guess for another solve.
+    pub fn to_trajectory(&self, problem: &Problem) -> Result<Trajectory, String> {
+        let t = &self.trajectory.t;
+        let tf = self.direct.final_time;
+        if t.len() < 2 || !(tf > 0.0) {
+            return Err("the guess has fewer than two nodes or a non-positive final time".into());
+        }
+        let get = |table: &IndexMap<String, Vec<f64>>, name: &str| -> Result<Vec<f64>, String> {
+            match table.get(name) {
+                Some(v) if v.len() == t.len() => Ok(v.clone()),
+                Some(_) => Err(format!(
+                    "`{name}` in the guess has the wrong number of values"
+                )),
+                None => Err(format!("the guess has no values for `{name}`")),
+            }
+        };
+        let mut states = vec![vec![0.0; problem.states.len()]; t.len()];
+        for (i, st) in problem.states.iter().enumerate() {
+            for (k, v) in get(&self.trajectory.states, &st.name)?
+                .into_iter()
+                .enumerate()
+            {
+                states[k][i] = v;
+            }
+        }
+        let mut controls = vec![vec![0.0; problem.controls.len()]; t.len()];
+        for (j, c) in problem.controls.iter().enumerate() {
+            for (k, v) in get(&self.trajectory.controls, &c.name)?
+                .into_iter()
+                .enumerate()
+            {
+                controls[k][j] = v.clamp(c.min, c.max);
+            }
+        }
+        Ok(Trajectory {
+            s: t.iter().map(|x| x / tf).collect(),
+            states,
+            controls,
+            final_time: tf,
+        })
+    }
+
+    /// `trajectory.csv`: columns t, states, controls.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from("t");
+        for name in self
+            .trajectory
+            .states
+            .keys()
+            .chain(self.trajectory.controls.keys())
+        {
+            out.push(',');
+            out.push_str(name);
+        }
+        out.push('\n');
+        for (k, t) in self.trajectory.t.iter().enumerate() {
+            let _ = write!(out, "{t:.17e}");
+            for v in self
+                .trajectory
+                .states
+                .values()
+                .chain(self.trajectory.controls.values())
+            {
+                let _ = write!(out, ",{:.17e}", v[k]);
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// The human summary printed after a solve.
+    pub fn summary(&self) -> String {
+        let d = &self.direct;
+        let mut s = String::new();
+        let _ = writeln!(s, "{}: {}", self.problem, d.status);
+        let _ = writeln!(s, "  final time T      {:.12}", d.final_time);
+        let _ = writeln!(
+            s,
+            "  intervals N       {} (meshes {:?})",
+            d.intervals, d.meshes
+        );
+        let _ = writeln!(
+            s,
+            "  iterations        {} SCP ({} on the final mesh), {} Newton polish, {} interior-point",
+            d.iterations, d.final_mesh_iterations, d.polish_iterations, d.conic_iterations
+        );
+        let _ = writeln!(s, "  max defect        {:.3e}", d.max_defect);
+        let _ = writeln!(s, "  KKT residual      {:.3e}", d.kkt_residual);
+        let _ = writeln!(s, "  wall time         {:.3} s", d.wall_time_s);
+        s
+    }
+}
