@@ -2,9 +2,8 @@
 //!
 //! The straight-line guess interpolates the boundary data linearly in s (free final states held
 //! at their initial value), puts the controls at zero (clamped into their bounds) or at the
-//! middle of their bounds, and takes T from `[guess] final_time` or from an estimate: for each
-//! fixed final state, `|Δxᵢ| / max |fᵢ|` over the initial state and the corners of the control
-//! box, T ≈ 2·max over i (clamped to [0.01, 1000]).
+//! middle of their bounds, and takes T from `[guess] final_time` or from
+//! [`estimate_final_time`].
 
 use crate::model::Model;
 use crate::problem::Problem;
@@ -32,7 +31,11 @@ pub struct Trajectory {
     pub final_time: f64,
 }
 
-/// An estimate of the minimum time from the boundary data and the dynamics at x(0).
+/// An estimate of the minimum time from the boundary data and the dynamics at x(0): for each
+/// fixed final state the time to cover `|Δxᵢ|` at the largest rate `|fᵢ|` over the corners of
+/// the control box, or, when that rate vanishes (a position starting at rest), at the largest
+/// second derivative `|Σⱼ ∂fᵢ/∂xⱼ fⱼ|` from rest: `2·sqrt(|Δxᵢ|/a)`. T ≈ 2·max over i, clamped to
+/// [0.01, 1000].
 pub fn estimate_final_time(problem: &Problem, model: &Model) -> f64 {
     let n = model.n_states();
     let m = model.n_controls();
@@ -41,6 +44,7 @@ pub fn estimate_final_time(problem: &Problem, model: &Model) -> f64 {
     let mut jx = vec![0.0; model.jacobian_states.entries.len()];
     let mut ju = vec![0.0; model.jacobian_controls.entries.len()];
     let mut rate = vec![0.0f64; n];
+    let mut acceleration = vec![0.0f64; n];
     let corners = 1usize << m.min(10);
     for corner in 0..corners {
         let u: Vec<f64> = problem
@@ -50,9 +54,17 @@ pub fn estimate_final_time(problem: &Problem, model: &Model) -> f64 {
             .map(|(j, c)| if corner >> j & 1 == 1 { c.max } else { c.min })
             .collect();
         model.evaluate(&problem.initial, &u, &mut ws, &mut f, &mut jx, &mut ju);
+        let mut second = vec![0.0; n];
+        let js = &model.jacobian_states;
+        for (e, (&i, &j)) in js.rows.iter().zip(&js.cols).enumerate() {
+            second[i] += jx[e] * f[j];
+        }
         for i in 0..n {
             if f[i].is_finite() {
                 rate[i] = rate[i].max(f[i].abs());
+            }
+            if second[i].is_finite() {
+                acceleration[i] = acceleration[i].max(second[i].abs());
             }
         }
     }
@@ -60,8 +72,22 @@ pub fn estimate_final_time(problem: &Problem, model: &Model) -> f64 {
     for i in 0..n {
         if let Some(xf) = problem.final_state[i] {
             let distance = (xf - problem.initial[i]).abs();
-            if distance > 0.0 {
-                t = t.max(distance / rate[i].max(1e-3));
+            if distance == 0.0 {
+                continue;
+            }
+            let first = if rate[i] > 1e-9 {
+                distance / rate[i]
+            } else {
+                f64::INFINITY
+            };
+            let second = if acceleration[i] > 1e-9 {
+                2.0 * (distance / acceleration[i]).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            let ti = first.min(second);
+            if ti.is_finite() {
+                t = t.max(ti);
             }
         }
     }

@@ -130,7 +130,7 @@ impl DirectStatus {
             DirectStatus::Converged => "converged to the discrete optimum".into(),
             DirectStatus::IterationLimit => "the iteration limit was reached before the tolerances were met".into(),
             DirectStatus::SubproblemFailed(s) => format!("a convex subproblem could not be solved (Clarabel: {s}) even with the largest trust-region weight"),
-            DirectStatus::Infeasible => "the convex subproblem is infeasible: the boundary data or bounds cannot be met".into(),
+            DirectStatus::Infeasible => "the defects cannot be closed: the final state is unreachable from the initial state under the bounds (the iterates settled with a non-zero virtual control)".into(),
             DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),
             DirectStatus::TimeCollapsed => "the final time collapsed to its lower bound: the target may equal the start, or the problem is degenerate".into(),
             DirectStatus::SolverError(e) => format!("the conic solver rejected the subproblem: {e}"),
@@ -265,6 +265,8 @@ pub fn solve_direct(
             node: e.node,
             time: e.time,
         },
+        MeshStop::Infeasible(_) => DirectStatus::Infeasible,
+        MeshStop::TimeCollapsed => DirectStatus::TimeCollapsed,
     };
     let mut y = outcome.y.clone();
     let mut multipliers = outcome.multipliers.clone();

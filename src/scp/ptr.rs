@@ -28,6 +28,11 @@ pub(super) enum MeshStop {
     SolverError(String),
     /// The dynamics are not finite at the iterate.
     NonFinite(NonFiniteDynamics),
+    /// The loop settled at a point whose linearised defects cannot be closed: the boundary
+    /// data are (locally) unreachable. Carries the remaining virtual control.
+    Infeasible(f64),
+    /// T stayed at its lower bound for several accepted iterations.
+    TimeCollapsed,
 }
 
 /// The state of the loop when it stops.
@@ -91,6 +96,8 @@ pub(super) fn solve_on_mesh(
     let mut w_tr = trust_weight;
     let mut w_vc = settings.virtual_weight;
     let mut bound_multipliers = vec![0.0; tr.layout.len()];
+    let mut stalled_infeasible = 0;
+    let mut at_minimum_time = 0;
     for iteration in 1..=settings.max_iterations {
         let started = Instant::now();
         // 1. Linearise about y, with the Hessian of the Lagrangian from the last multipliers.
@@ -181,7 +188,25 @@ pub(super) fn solve_on_mesh(
             wall_time: started.elapsed().as_secs_f64(),
         });
         outcome.iterations = iteration;
-        // 6. Test convergence.
+        // 6. Test convergence, or a stall with defects the linearisation cannot close.
+        if step_norm <= 1e-6 && step.virtual_control > 1e-6 {
+            stalled_infeasible += 1;
+            if stalled_infeasible >= 5 {
+                outcome.stop = MeshStop::Infeasible(step.virtual_control);
+                break;
+            }
+        } else {
+            stalled_infeasible = 0;
+        }
+        if accepted && y[time] <= tr.lower[time] * (1.0 + 1e-6) {
+            at_minimum_time += 1;
+            if at_minimum_time >= 3 {
+                outcome.stop = MeshStop::TimeCollapsed;
+                break;
+            }
+        } else if accepted {
+            at_minimum_time = 0;
+        }
         if accepted {
             let done = step_norm <= settings.step_tolerance
                 && max_defect <= settings.defect_tolerance
