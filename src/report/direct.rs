@@ -110,7 +110,7 @@ impl SolutionReport {
     pub fn to_trajectory(&self, problem: &Problem) -> Result<Trajectory, String> {
         let t = &self.trajectory.t;
         let tf = self.direct.final_time;
-        if t.len() < 2 || !(tf > 0.0) {
+        if t.len() < 2 || tf.is_nan() || tf <= 0.0 {
             return Err("the guess has fewer than two nodes or a non-positive final time".into());
         }
         let get = |table: &IndexMap<String, Vec<f64>>, name: &str| -> Result<Vec<f64>, String> {
