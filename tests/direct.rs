@@ -1,0 +1,115 @@
+//! The direct stage reaches the optimum of the discrete problem: the same T(N) as an
+//! independent NLP solver (IPOPT, numbers in tests/reference/discrete_optimum.toml, produced by
+//! tests/reference/discrete_optimum.py), from any reasonable starting guess, with a small
+//! discrete KKT residual.
+
+use rigid_tmin::model::Model;
+use rigid_tmin::problem::Problem;
+use rigid_tmin::scp::{
+    solve_direct, straight_line, ControlGuess, DirectOptions, DirectSolution, DirectStatus,
+    ScpSettings, Silent,
+};
+use rigid_tmin::transcription::Mesh;
+
+fn load(name: &str) -> (Problem, Model) {
+    let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let problem = Problem::load(&path).expect("problem loads");
+    let model = Model::new(&problem);
+    (problem, model)
+}
+
+/// The IPOPT optimum of the discrete problem with `intervals` intervals.
+fn reference(problem: &str, intervals: usize) -> f64 {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/reference/discrete_optimum.toml"
+    );
+    let text = std::fs::read_to_string(path).expect("reference file");
+    let table: toml::Table = toml::from_str(&text).expect("reference TOML");
+    table[problem]["final_time"][&intervals.to_string()]
+        .as_float()
+        .unwrap_or_else(|| panic!("no reference for {problem} at N = {intervals}"))
+}
+
+fn solve(problem: &Problem, model: &Model, options: DirectOptions) -> DirectSolution {
+    let s = solve_direct(problem, model, &options, &mut Silent);
+    assert_eq!(
+        s.status,
+        DirectStatus::Converged,
+        "{}: {}",
+        problem.name,
+        s.status.describe()
+    );
+    assert!(s.kkt_residual <= 1e-9, "KKT residual {}", s.kkt_residual);
+    assert!(s.max_defect <= 1e-9, "max defect {}", s.max_defect);
+    s
+}
+
+fn options(intervals: usize, final_time: Option<f64>) -> DirectOptions {
+    DirectOptions {
+        intervals,
+        settings: ScpSettings::default(),
+        guess: None,
+        final_time,
+        controls: ControlGuess::Zero,
+    }
+}
+
+#[test]
+fn double_integrator_matches_the_independent_discrete_optimum() {
+    let (problem, model) = load("double_integrator");
+    for n in [20, 50, 100] {
+        let s = solve(&problem, &model, options(n, None));
+        let want = reference("double_integrator", n);
+        let got = s.trajectory.final_time;
+        assert!((got - want).abs() <= 1e-8, "N = {n}: {got} vs IPOPT {want}");
+    }
+}
+
+#[test]
+fn manipulator3_reaches_the_same_discrete_optimum_from_five_guesses() {
+    let (problem, model) = load("manipulator3");
+    let n = 100;
+    let want = reference("manipulator3", n);
+    let mut guesses: Vec<DirectOptions> = [2.0, 3.0, 4.0, 6.0]
+        .iter()
+        .map(|&t| options(n, Some(t)))
+        .collect();
+    // A perturbed start: the straight line at T = 3.5 with a wave on every state and the
+    // controls at the middle of their bounds plus a wave.
+    let mesh = Mesh::uniform(40);
+    let mut perturbed = straight_line(&problem, &mesh.nodes, 3.5, ControlGuess::Midpoint);
+    for (k, s) in mesh.nodes.iter().enumerate() {
+        let wave = (std::f64::consts::PI * s).sin();
+        for x in perturbed.states[k].iter_mut() {
+            *x += 0.3 * wave;
+        }
+        for (j, u) in perturbed.controls[k].iter_mut().enumerate() {
+            let c = &problem.controls[j];
+            *u = (0.5 * c.max * (3.0 * s + j as f64).sin()).clamp(c.min, c.max);
+        }
+    }
+    guesses.push(DirectOptions {
+        guess: Some(perturbed),
+        ..options(n, None)
+    });
+    for (g, opts) in guesses.into_iter().enumerate() {
+        let s = solve(&problem, &model, opts);
+        let got = s.trajectory.final_time;
+        assert!(
+            (got - want).abs() <= 1e-8,
+            "guess {g}: T({n}) = {got} but IPOPT gives {want}"
+        );
+    }
+}
+
+#[test]
+fn every_catalogue_problem_matches_its_discrete_optimum() {
+    for name in ["brachistochrone", "rigid_rotor", "pendulum"] {
+        let (problem, model) = load(name);
+        let s = solve(&problem, &model, options(50, None));
+        let want = reference(name, 50);
+        let got = s.trajectory.final_time;
+        assert!((got - want).abs() <= 1e-8, "{name}: {got} vs IPOPT {want}");
+    }
+}
