@@ -645,6 +645,12 @@ def run_all(toml_path=None):
 
 
 NOTES = {
+    "double_integrator": [
+        "# From several guesses IPOPT ends with Infeasible_Problem_Detected at T = 1: its",
+        "# restoration phase stops at a local minimiser of the infeasibility, u = -1 everywhere",
+        "# and T = 1 (v_N = 1 - T, x_N = 1 + T - T^2/2: |c|^2 is stationary in T there). These",
+        "# solves are discarded; at least 3 of the 9 guesses converge for every N.",
+    ],
     "manipulator3": [
         "# The eigenvalues ~0 of the reduced Hessian (N - 1 of them) are the directions of u3:",
         "# the {q3, p3} subsystem is not critical, so u3 is not unique. The smallest positive one",
@@ -700,7 +706,7 @@ def write_toml(path, out, banner, di_checks=()):
             "# double integrator solved by scipy SLSQP (own start), and by Newton in 60-digit",
             "# arithmetic on the KKT system with SLSQP's active set (states eliminated exactly):",
         ] + [f"#   N = {N}: Newton T = {t_nt}, SLSQP - Newton = {dsq:.0e}, "
-             f"value below - Newton = {dip:.0e}" for N, t_nt, dsq, dip in di_checks]
+             f"table value - Newton = {dip:.0e}" for N, t_nt, dsq, dip in di_checks]
     for problem, rows in out.items():
         lines.append(f"[{problem}]")
         lines.append(f'solver = "{solver_string()}"')
