@@ -212,6 +212,7 @@ pub fn solve_direct(
     let mut multipliers_per_interval: Option<(Vec<f64>, Vec<Vec<f64>>)> = None;
     let (mut scp_iterations, mut conic_iterations) = (0, 0u64);
     let mut final_mesh_iterations = 0;
+    let mut polish_iterations = 0;
     let mut result = None;
     for (level, &n) in levels.iter().enumerate() {
         let last = level + 1 == levels.len();
@@ -226,6 +227,37 @@ pub fn solve_direct(
             Some((at, values)) => interpolate(at, values, &midpoints).concat(),
             None => vec![0.0; tr.layout.defects()],
         };
+        // On a refined mesh the interpolated solution is usually within Newton's reach: try
+        // the polish first and fall back to SCP on this mesh when it fails.
+        if level > 0 && settings.newton_on_refined_meshes {
+            let zero_bounds = vec![0.0; tr.layout.len()];
+            let polished = polish::polish(&tr, settings, &y0, &y_mult, &zero_bounds, observer);
+            polish_iterations += polished.iterations;
+            if polished.converged {
+                current = unpack(&tr, &polished.y);
+                let per_interval: Vec<Vec<f64>> = polished
+                    .multipliers
+                    .chunks(tr.layout.states)
+                    .map(|c| c.to_vec())
+                    .collect();
+                multipliers_per_interval = Some((midpoints, per_interval));
+                if last {
+                    let outcome = ptr::MeshOutcome {
+                        y: polished.y,
+                        multipliers: polished.multipliers,
+                        bound_multipliers: polished.bound_multipliers,
+                        iterations: 0,
+                        conic_iterations: 0,
+                        trust_weight: settings.trust_weight,
+                        stop: MeshStop::Converged,
+                        max_defect: 0.0,
+                    };
+                    result = Some((tr, outcome));
+                    break;
+                }
+                continue;
+            }
+        }
         let handoff = (settings.polish_step, settings.polish_defect);
         let outcome = solve_on_mesh(
             &tr,
@@ -271,7 +303,6 @@ pub fn solve_direct(
     let mut y = outcome.y.clone();
     let mut multipliers = outcome.multipliers.clone();
     let mut bounds = outcome.bound_multipliers.clone();
-    let mut polish_iterations = 0;
     // Newton polish; when it fails, more SCP iterations with a 10× tighter hand-over.
     let mut handoff = (settings.polish_step, settings.polish_defect);
     let mut trust_weight = outcome.trust_weight;

@@ -22,9 +22,13 @@ use faer::sparse::{SparseColMat, Triplet};
 use std::time::Instant;
 
 /// Largest proximal weight on the free unknowns (scaled) in the Newton system; the weight
-/// used is the current KKT residual clamped to `[1e-14, PROXIMAL]`, so it vanishes as Newton
-/// converges (a Levenberg-Marquardt-like regularisation) and fast convergence is kept.
-const PROXIMAL: f64 = 1e-8;
+/// used is a tenth of the current KKT residual clamped to `[1e-14, PROXIMAL]`, so it damps
+/// steps far from the solution and vanishes as Newton converges (a Levenberg-Marquardt-like
+/// regularisation that keeps the fast local convergence).
+const PROXIMAL: f64 = 1e-2;
+
+/// Largest Newton step (∞-norm, scaled unknowns are O(1)); longer steps are shortened.
+const MAX_STEP: f64 = 2.0;
 
 /// The polished point.
 pub(super) struct Polished {
@@ -204,7 +208,7 @@ pub(super) fn polish(
             // A small proximal term makes the step least-norm in the directions the discrete
             // problem does not determine (the free controls of a non-critical subsystem, the
             // near-invisible alternating mode on singular arcs); elsewhere it is negligible.
-            push(index[v], index[v], residual.clamp(1e-14, PROXIMAL));
+            push(index[v], index[v], (0.1 * residual).clamp(1e-14, PROXIMAL));
         }
         let jac = &tr.jacobian;
         let mut stored = vec![0.0; jac.nnz()];
@@ -245,10 +249,16 @@ pub(super) fn polish(
         lu.solve_in_place(rhs.as_mut());
         // Full Newton step; unknowns that cross a bound are clipped to it and join the active
         // set (a primal-dual active-set step: all crossings at once, not one per iteration).
+        let longest = (0..free.len()).fold(0.0f64, |m, k| m.max(rhs[(k, 0)].abs()));
+        let scale = if longest > MAX_STEP {
+            MAX_STEP / longest
+        } else {
+            1.0
+        };
         let mut step_norm: f64 = 0.0;
         let mut clipped = 0usize;
         for (k, &v) in free.iter().enumerate() {
-            let d = rhs[(k, 0)];
+            let d = scale * rhs[(k, 0)];
             step_norm = step_norm.max(d.abs());
             y[v] += d;
             if y[v] > tr.upper[v] {
@@ -262,9 +272,9 @@ pub(super) fn polish(
             }
         }
         for (r, m) in mult.iter_mut().enumerate() {
-            *m += rhs[(nf + r, 0)];
+            *m += scale * rhs[(nf + r, 0)];
         }
-        let alpha = 1.0 - clipped as f64 / free.len().max(1) as f64;
+        let alpha = scale * (1.0 - clipped as f64 / free.len().max(1) as f64);
         out.iterations = iteration;
         observer.iteration(&IterationRecord {
             phase: Phase::Polish,

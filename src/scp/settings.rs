@@ -38,6 +38,9 @@ pub struct ScpSettings {
     pub coarsest_intervals: usize,
     /// Interior-point tolerance of the subproblems.
     pub conic_tolerance: f64,
+    /// On every mesh after the first, try the Newton polish from the interpolated solution
+    /// before any SCP iteration.
+    pub newton_on_refined_meshes: bool,
 }
 
 impl Default for ScpSettings {
@@ -58,6 +61,7 @@ impl Default for ScpSettings {
             minimum_time_fraction: 1e-3,
             coarsest_intervals: 25,
             conic_tolerance: 1e-9,
+            newton_on_refined_meshes: true,
         }
     }
 }
