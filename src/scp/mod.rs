@@ -175,8 +175,8 @@ fn mesh_sequence(intervals: usize, coarsest: usize) -> Vec<usize> {
     let mut levels = vec![intervals];
     if coarsest > 0 {
         let mut n = intervals;
-        while n % 2 == 0 && n / 2 >= coarsest {
-            n /= 2;
+        while n.div_ceil(2) >= coarsest && n > 1 {
+            n = n.div_ceil(2);
             levels.push(n);
         }
     }
