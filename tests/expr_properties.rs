@@ -166,6 +166,11 @@ fn algebraic_identities() {
         let (mut c, syms) = context();
         let a = lower(&mut c, &a_ast)?;
         let b = lower(&mut c, &b_ast)?;
+        // An expression holding a constant that is not finite (asin(2), 1/0) is NaN or ±inf
+        // everywhere, and a constant NaN minus itself stays NaN by design: the identities
+        // below are for expressions with a finite value at a generic point.
+        let generic = |c: &Context, e: ExprId| c.evaluate(e, &|_| 0.37).is_finite();
+        prop_assume!(generic(&c, a) && generic(&c, b));
         let a_minus_a = c.sub(a, a);
         prop_assert!(c.is_zero(a_minus_a), "a - a = `{}`", c.display(a_minus_a));
         let ab = c.mul(a, b);

@@ -161,7 +161,8 @@ fn singular_arc_of_u2_is_eq_17() {
         .all(|e| *e == ControlEntry::Affine));
     let arc = system.singular[1].arc().expect("u2 has a singular arc");
     assert_eq!(arc.order, 1);
-    assert!(arc.possible);
+    assert_eq!(arc.possible, Some(true));
+    assert_eq!(arc.coefficient_vanishes_on_surface, Some(false));
     assert_eq!(arc.derivatives.len(), 3);
     let eq17a = "nu2";
     let eq17b = "(-(1 + q1^2)*lambda2 - 2*q1*p2*nu1)/(1 + q1^2)^2";
@@ -220,7 +221,7 @@ fn u1_is_order_two_and_u3_is_undetermined() {
             possible,
         } => {
             assert_eq!(derivatives.len(), 2);
-            assert!(*possible);
+            assert_eq!(*possible, Some(true));
         }
         other => panic!("u3 should never appear in the derivatives of nu3: {other:?}"),
     }

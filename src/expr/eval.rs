@@ -87,4 +87,29 @@ impl Context {
         memo.insert(e, v);
         v
     }
+
+    /// Number of nodes of `e` as a tree (shared sub-expressions counted at every use), a
+    /// measure of the printed size; saturates at `usize::MAX`. Linear in the DAG.
+    pub fn tree_size(&self, e: ExprId) -> usize {
+        let mut memo: HashMap<ExprId, usize> = HashMap::new();
+        let mut order = Vec::new();
+        let mut stack = vec![e];
+        while let Some(n) = stack.pop() {
+            if memo.contains_key(&n) {
+                continue;
+            }
+            memo.insert(n, 0);
+            order.push(n);
+            stack.extend(self.children(n));
+        }
+        order.sort();
+        for n in order {
+            let size = self
+                .children(n)
+                .iter()
+                .fold(1usize, |acc, c| acc.saturating_add(memo[c]));
+            memo.insert(n, size);
+        }
+        memo[&e]
+    }
 }

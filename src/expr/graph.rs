@@ -302,7 +302,7 @@ impl Context {
                 _ => merged.push((t, Real::new(c))),
             }
         }
-        merged.retain(|&(_, c)| c.get() != 0.0);
+        merged.retain(|&(t, c)| c.get() != 0.0 || self.holds_kept_number(t));
         match merged.len() {
             0 => self.number(acc_constant),
             1 if acc_constant == 0.0 => {
@@ -342,6 +342,13 @@ impl Context {
             }
             _ => acc.push((e, c)),
         }
+    }
+
+    /// True when `t` is a constant that could not be folded (`1/0`, `log(0)`, a root of a
+    /// negative number): a zero multiple of it is NaN, not zero, and must stay visible. (A
+    /// symbolic term like `x·log(0)` cancels against itself as in any CAS.)
+    fn holds_kept_number(&self, t: ExprId) -> bool {
+        self.free_symbols(t).is_empty() && !self.evaluate(t, &|_| f64::NAN).is_finite()
     }
 
     /// `c · t` for a term `t` that is not a number, a sum or a scaled product.
@@ -398,7 +405,13 @@ impl Context {
         for &(b, k) in factors {
             self.push_factor(&mut acc_coef, &mut acc, b, k);
         }
-        if acc_coef == 0.0 {
+        // 0·x = 0, except where a kept constant (1/0, log(0)) makes the product 0·∞ = NaN.
+        let kept = |ctx: &Context, b: ExprId, k: f64| {
+            ctx.as_number(b)
+                .is_some_and(|v| !real_pow(v, k).is_finite())
+                || ctx.holds_kept_number(b)
+        };
+        if acc_coef == 0.0 && !acc.iter().any(|&(b, k)| kept(self, b, k)) {
             return self.zero();
         }
         acc.sort_by_key(|&(b, _)| b);
@@ -560,6 +573,19 @@ mod tests {
         assert_ne!(r, x);
         let v = c.evaluate(r, &|_| -3.0);
         assert_eq!(v, 3.0);
+    }
+
+    #[test]
+    fn zero_times_infinity_is_not_zero() {
+        let mut c = Context::new();
+        for src in ["0/0", "0*(1/0)", "log(0)*0", "x + 0/0"] {
+            let e = c.parse_expression(src).unwrap();
+            assert!(
+                c.evaluate(e, &|_| 1.0).is_nan(),
+                "{src} printed {}",
+                c.display(e)
+            );
+        }
     }
 
     #[test]

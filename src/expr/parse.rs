@@ -53,8 +53,13 @@ pub enum AstKind {
     Name(String),
     /// Unary minus.
     Neg(Box<Ast>),
-    /// A binary operator: one of `+ - * / ^`.
-    Binary(char, Box<Ast>, Box<Ast>),
+    /// A chain `a ± b ± …`: each term with its sign (±1). Chains are flat, so a long sum
+    /// does not make the tree deep.
+    Sum(Vec<(f64, Ast)>),
+    /// A chain `a * b / …`: each factor with its exponent (±1).
+    Product(Vec<(f64, Ast)>),
+    /// `base ^ exponent`.
+    Power(Box<Ast>, Box<Ast>),
     /// A function call.
     Call(String, Vec<Ast>),
 }
@@ -72,7 +77,10 @@ impl Ast {
             AstKind::Number(_) => {}
             AstKind::Name(n) => out.push((n.as_str(), self.span)),
             AstKind::Neg(a) => a.collect_names(out),
-            AstKind::Binary(_, a, b) => {
+            AstKind::Sum(items) | AstKind::Product(items) => {
+                items.iter().for_each(|(_, a)| a.collect_names(out))
+            }
+            AstKind::Power(a, b) => {
                 a.collect_names(out);
                 b.collect_names(out);
             }
@@ -165,10 +173,15 @@ impl<'a> Lexer<'a> {
     }
 }
 
+/// Deepest nesting of parentheses, calls, powers and signs the parser accepts: deeper input
+/// is an error, not a stack overflow.
+pub const MAX_DEPTH: usize = 200;
+
 struct Parser<'a> {
     lexer: Lexer<'a>,
     token: Token,
     span: Span,
+    depth: usize,
 }
 
 fn describe(t: &Token) -> String {
@@ -195,32 +208,65 @@ impl<'a> Parser<'a> {
         })
     }
 
+    fn enter(&mut self) -> Result<(), ExprError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ExprError {
+                span: self.span,
+                message: format!(
+                    "expression nested too deeply (more than {MAX_DEPTH} levels of parentheses, function calls, powers or signs)"
+                ),
+            });
+        }
+        Ok(())
+    }
+
     fn expression(&mut self) -> Result<Ast, ExprError> {
-        let mut lhs = self.term()?;
+        let first = self.term()?;
+        if !matches!(self.token, Token::Op('+' | '-')) {
+            return Ok(first);
+        }
+        let start = first.span.start;
+        let mut items = vec![(1.0, first)];
         while let Token::Op(op @ ('+' | '-')) = self.token {
             self.advance()?;
             let rhs = self.term()?;
-            lhs = binary(op, lhs, rhs);
+            items.push((if op == '+' { 1.0 } else { -1.0 }, rhs));
         }
-        Ok(lhs)
+        let end = items.last().map_or(start, |(_, a)| a.span.end);
+        Ok(Ast {
+            kind: AstKind::Sum(items),
+            span: Span { start, end },
+        })
     }
 
     fn term(&mut self) -> Result<Ast, ExprError> {
-        let mut lhs = self.unary()?;
+        let first = self.unary()?;
+        if !matches!(self.token, Token::Op('*' | '/')) {
+            return Ok(first);
+        }
+        let start = first.span.start;
+        let mut items = vec![(1.0, first)];
         while let Token::Op(op @ ('*' | '/')) = self.token {
             self.advance()?;
             let rhs = self.unary()?;
-            lhs = binary(op, lhs, rhs);
+            items.push((if op == '*' { 1.0 } else { -1.0 }, rhs));
         }
-        Ok(lhs)
+        let end = items.last().map_or(start, |(_, a)| a.span.end);
+        Ok(Ast {
+            kind: AstKind::Product(items),
+            span: Span { start, end },
+        })
     }
 
     fn unary(&mut self) -> Result<Ast, ExprError> {
         match self.token {
             Token::Op('-') => {
                 let start = self.span.start;
+                self.enter()?;
                 self.advance()?;
                 let inner = self.unary()?;
+                self.depth -= 1;
                 let span = Span {
                     start,
                     end: inner.span.end,
@@ -231,8 +277,11 @@ impl<'a> Parser<'a> {
                 })
             }
             Token::Op('+') => {
+                self.enter()?;
                 self.advance()?;
-                self.unary()
+                let inner = self.unary();
+                self.depth -= 1;
+                inner
             }
             _ => self.power(),
         }
@@ -241,9 +290,18 @@ impl<'a> Parser<'a> {
     fn power(&mut self) -> Result<Ast, ExprError> {
         let base = self.atom()?;
         if self.token == Token::Op('^') {
+            self.enter()?;
             self.advance()?;
             let exponent = self.unary()?;
-            return Ok(binary('^', base, exponent));
+            self.depth -= 1;
+            let span = Span {
+                start: base.span.start,
+                end: exponent.span.end,
+            };
+            return Ok(Ast {
+                kind: AstKind::Power(Box::new(base), Box::new(exponent)),
+                span,
+            });
         }
         Ok(base)
     }
@@ -266,6 +324,7 @@ impl<'a> Parser<'a> {
                         span,
                     });
                 }
+                self.enter()?;
                 self.advance()?;
                 let mut args = Vec::new();
                 if self.token != Token::Op(')') {
@@ -282,6 +341,7 @@ impl<'a> Parser<'a> {
                     return self.error("`,` or `)`");
                 }
                 let end = self.span.end;
+                self.depth -= 1;
                 self.advance()?;
                 Ok(Ast {
                     kind: AstKind::Call(name, args),
@@ -292,11 +352,13 @@ impl<'a> Parser<'a> {
                 })
             }
             Token::Op('(') => {
+                self.enter()?;
                 self.advance()?;
                 let inner = self.expression()?;
                 if self.token != Token::Op(')') {
                     return self.error("`)`");
                 }
+                self.depth -= 1;
                 self.advance()?;
                 Ok(inner)
             }
@@ -305,28 +367,14 @@ impl<'a> Parser<'a> {
     }
 }
 
-fn binary(op: char, a: Ast, b: Ast) -> Ast {
-    let span = Span {
-        start: a.span.start,
-        end: b.span.end,
-    };
-    Ast {
-        kind: AstKind::Binary(op, Box::new(a), Box::new(b)),
-        span,
-    }
-}
-
-/// The factors of a `*`/`/` chain with exponents ±1; a unary minus inside the chain
-/// (`-a/b` parses as `(-a)/b`) becomes a factor -1 of the coefficient.
+/// The factors of a product chain with exponents ±1, nested chains flattened; a unary minus
+/// inside the chain (`-a/b` parses as `(-a)/b`) becomes a factor -1 of the coefficient.
 fn collect_factors<'a>(ast: &'a Ast, sign: f64, out: &mut Vec<(&'a Ast, f64)>, coef: &mut f64) {
     match &ast.kind {
-        AstKind::Binary('*', a, b) => {
-            collect_factors(a, sign, out, coef);
-            collect_factors(b, sign, out, coef);
-        }
-        AstKind::Binary('/', a, b) => {
-            collect_factors(a, sign, out, coef);
-            collect_factors(b, -sign, out, coef);
+        AstKind::Product(items) => {
+            for (k, a) in items {
+                collect_factors(a, sign * k, out, coef);
+            }
         }
         AstKind::Neg(a) => {
             *coef = -*coef;
@@ -342,6 +390,7 @@ pub fn parse(src: &str) -> Result<Ast, ExprError> {
         lexer: Lexer { src, pos: 0 },
         token: Token::End,
         span: Span { start: 0, end: 0 },
+        depth: 0,
     };
     p.advance()?;
     if p.token == Token::End {
@@ -377,7 +426,7 @@ impl Context {
                 let a = self.lower(a, resolve)?;
                 self.neg(a)
             }
-            AstKind::Binary('*' | '/', _, _) => {
+            AstKind::Product(_) => {
                 // A chain a*b/c*d is one product: building it pairwise would distribute a
                 // leading number into a sum too early (2*(1 + x)/y ≠ (2 + 2*x)/y as nodes).
                 let mut chain = Vec::new();
@@ -389,14 +438,17 @@ impl Context {
                 }
                 self.power_product(coef, &factors)
             }
-            AstKind::Binary(op, a, b) => {
+            AstKind::Sum(items) => {
+                let mut terms = Vec::with_capacity(items.len());
+                for (sign, a) in items {
+                    terms.push((self.lower(a, resolve)?, *sign));
+                }
+                self.linear_combination(0.0, &terms)
+            }
+            AstKind::Power(a, b) => {
                 let a = self.lower(a, resolve)?;
                 let b = self.lower(b, resolve)?;
-                match op {
-                    '+' => self.add(a, b),
-                    '-' => self.sub(a, b),
-                    _ => self.pow(a, b),
-                }
+                self.pow(a, b)
             }
             AstKind::Call(name, args) => {
                 let arity = if name == "atan2" { 2 } else { 1 };
@@ -480,6 +532,29 @@ mod tests {
         let e = c.parse_expression("atan2(x, 1) - sqrt(x)").unwrap();
         let v = c.evaluate(e, &|s| if s == x { 4.0 } else { 0.0 });
         assert!((v - (4.0f64.atan2(1.0) - 2.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_and_long_chains_are_flat() {
+        let deep = format!("{}x{}", "(".repeat(10_000), ")".repeat(10_000));
+        let err = parse(&deep).unwrap_err();
+        assert!(err.message.contains("nested too deeply"), "{}", err.message);
+        assert!(parse(&format!("{}x", "-".repeat(50_000))).is_err());
+        let calls = format!("{}x{}", "sin(".repeat(10_000), ")".repeat(10_000));
+        assert!(parse(&calls).is_err());
+        let ok = format!(
+            "{}x{}",
+            "(".repeat(MAX_DEPTH - 1),
+            ")".repeat(MAX_DEPTH - 1)
+        );
+        assert!(parse(&ok).is_ok());
+        let mut c = Context::new();
+        let long = vec!["x"; 50_000].join(" + ");
+        let e = c.parse_expression(&long).unwrap();
+        assert_eq!(c.display(e), "50000*x");
+        let long_product = vec!["x"; 50_000].join("*");
+        let e = c.parse_expression(&long_product).unwrap();
+        assert_eq!(c.display(e), "x^50000");
     }
 
     #[test]

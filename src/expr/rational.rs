@@ -11,6 +11,9 @@ use super::graph::Node;
 use super::{Context, ExprId};
 use std::collections::HashMap;
 
+/// Largest tree size [`Context::readable`] works on.
+pub const READABLE_LIMIT: usize = 3000;
+
 /// Largest number of terms a multiplied-out numerator may have.
 pub const EXPANSION_LIMIT: usize = 48;
 
@@ -24,7 +27,12 @@ fn gcd(a: u64, b: u64) -> u64 {
 
 impl Context {
     /// An equivalent expression that prints at most as long as `e`; see the module docs.
+    /// Expressions larger than [`READABLE_LIMIT`] tree nodes are returned as they are (the
+    /// search compares printed forms, whose cost grows with the printed size).
     pub fn readable(&mut self, e: ExprId) -> ExprId {
+        if self.tree_size(e) > READABLE_LIMIT {
+            return e;
+        }
         let mut memo = HashMap::new();
         let (plain, combined) = self.readable_pair(e, &mut memo);
         self.shorter(plain, combined)

@@ -63,6 +63,11 @@ pub struct PontryaginSystem {
     pub singular: Vec<SingularAnalysis>,
     /// Independent subsystems.
     pub subsystems: Vec<Subsystem>,
+    /// Per state, the interval where the singular analysis samples it (around the boundary
+    /// data, within the state bounds).
+    pub sample_box: Vec<(f64, f64)>,
+    /// Per control, the interval where the singular analysis samples it (inside the bounds).
+    pub control_box: Vec<(f64, f64)>,
 }
 
 /// The costate name of a state: `lambda_<q>` for coordinates and general states, `nu_<p>` for
@@ -72,6 +77,23 @@ pub fn costate_name(state: &str, kind: StateKind) -> String {
         StateKind::Momentum => format!("nu_{state}"),
         StateKind::Coordinate | StateKind::General => format!("lambda_{state}"),
     }
+}
+
+/// Sampling intervals of the states: from the initial to the final value (the initial value
+/// for a free final state), widened by a quarter of the distance (at least 0.25), within the
+/// state bounds.
+fn sample_box(problem: &Problem) -> Vec<(f64, f64)> {
+    (0..problem.states.len())
+        .map(|i| {
+            let a = problem.initial[i];
+            let b = problem.final_state[i].unwrap_or(a);
+            let margin = 0.25 * (b - a).abs().max(1.0);
+            let bound = problem.state_bounds[i];
+            let lo = (a.min(b) - margin).max(bound.min.unwrap_or(f64::NEG_INFINITY));
+            let hi = (a.max(b) + margin).min(bound.max.unwrap_or(f64::INFINITY));
+            (lo, hi)
+        })
+        .collect()
 }
 
 impl PontryaginSystem {
@@ -136,6 +158,15 @@ impl PontryaginSystem {
             control_curvature,
             singular: Vec::new(),
             subsystems: Vec::new(),
+            sample_box: sample_box(problem),
+            control_box: problem
+                .controls
+                .iter()
+                .map(|c| {
+                    let pad = 0.05 * (c.max - c.min);
+                    (c.min + pad, c.max - pad)
+                })
+                .collect(),
         };
         system.singular = (0..system.controls.len())
             .map(|k| singular::analyse(&mut system, k))
@@ -212,8 +243,9 @@ v = 0
                 possible,
             } => {
                 assert_eq!(derivatives.len(), 2);
-                assert!(
-                    !possible,
+                assert_eq!(
+                    *possible,
+                    Some(false),
                     "lambda_v = lambda_x = 0 and H = 0 force lambda0 = 0"
                 );
             }

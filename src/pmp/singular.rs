@@ -10,7 +10,9 @@
 //! On the arc the conditions `d^j νᵏ/dt^j = 0` (j < 2q) and `H = 0` are linear and homogeneous in
 //! `(λ0, λ)`. If at generic points they force `λ0 = 0`, a singular arc is impossible
 //! (Pontryagin's theorem needs λ0 < 0 here; paper §2 uses this argument when all controls are
-//! singular): [`SingularArc::possible`] records that test.
+//! singular): [`SingularArc::possible`] records that test. When B itself vanishes wherever the
+//! conditions hold, the law is 0/0 on the surface: [`SingularArc::coefficient_vanishes_on_surface`].
+//! Both are decided numerically at points sampled near the problem's own data.
 
 use super::PontryaginSystem;
 use crate::expr::{ExprId, SymbolId};
@@ -36,8 +38,14 @@ pub struct SingularArc {
     pub kelley: ExprId,
     /// Other controls the law depends on (held at their bang values on the arc).
     pub other_controls: Vec<SymbolId>,
-    /// Whether the singular-surface conditions leave room for λ0 ≠ 0 at generic points.
-    pub possible: bool,
+    /// Whether the singular-surface conditions leave room for λ0 ≠ 0 at generic points:
+    /// `Some(false)` when they force λ0 = 0 (no singular arc), `None` when no sample point
+    /// near the problem's data could be evaluated.
+    pub possible: Option<bool>,
+    /// Whether B vanishes at generic points of the singular surface (B is a combination of
+    /// the surface conditions): then the law is 0/0 there and a singular arc can only lie on a
+    /// thinner set, where a finer analysis is needed. `None` when undecided.
+    pub coefficient_vanishes_on_surface: Option<bool>,
 }
 
 /// The result of the singular analysis of one control.
@@ -53,7 +61,7 @@ pub enum SingularAnalysis {
         /// `d^j νᵏ/dt^j` for `j < m`.
         derivatives: Vec<ExprId>,
         /// As in [`SingularArc::possible`].
-        possible: bool,
+        possible: Option<bool>,
     },
     /// uₖ first appears in an odd derivative (not a classical singular arc).
     OddDerivative {
@@ -89,7 +97,7 @@ pub(super) fn analyse(system: &mut PontryaginSystem, k: usize) -> SingularAnalys
         let g = derivatives[m];
         if system.context.is_zero(g) {
             derivatives.pop();
-            let possible = surface_is_possible(system, &derivatives);
+            let possible = examine_surface(system, &derivatives, None).possible;
             return SingularAnalysis::Vanishes {
                 derivatives,
                 possible,
@@ -126,7 +134,11 @@ fn arc_of(system: &mut PontryaginSystem, k: usize, derivatives: Vec<ExprId>) -> 
         .into_iter()
         .filter(|s| system.controls.contains(s) && *s != u)
         .collect();
-    let possible = surface_is_possible(system, &derivatives[..derivatives.len() - 1]);
+    let surface = examine_surface(
+        system,
+        &derivatives[..derivatives.len() - 1],
+        Some(coefficient),
+    );
     SingularArc {
         order,
         derivatives,
@@ -135,7 +147,8 @@ fn arc_of(system: &mut PontryaginSystem, k: usize, derivatives: Vec<ExprId>) -> 
         law,
         kelley,
         other_controls,
-        possible,
+        possible: surface.possible,
+        coefficient_vanishes_on_surface: surface.coefficient_vanishes,
     }
 }
 
@@ -152,56 +165,100 @@ impl Sampler {
     }
 }
 
-/// Whether `{conditions = 0, H = 0}` admits `λ0 ≠ 0` at some of a few generic points: λ0 is
-/// forced to zero exactly when the unit vector of λ0 lies in the row space of the coefficient
-/// matrix of these linear homogeneous equations in `(λ0, λ)`.
-fn surface_is_possible(system: &mut PontryaginSystem, conditions: &[ExprId]) -> bool {
+/// What sampling the singular surface found.
+struct SurfaceVerdict {
+    possible: Option<bool>,
+    coefficient_vanishes: Option<bool>,
+}
+
+/// Samples points near the problem's data (states between their initial and final values
+/// widened by a margin, within their bounds; controls inside their bounds; costates random)
+/// and tests, on the linear homogeneous equations `{conditions = 0, H = 0}` in `(λ0, λ)`:
+/// whether they force λ0 = 0 (the unit vector of λ0 lies in the row space of their coefficient
+/// matrix), and whether `coefficient` (linear in λ) vanishes wherever they hold (its row lies in
+/// that row space). A verdict needs at least three usable points.
+fn examine_surface(
+    system: &mut PontryaginSystem,
+    conditions: &[ExprId],
+    coefficient: Option<ExprId>,
+) -> SurfaceVerdict {
     let mut unknowns = vec![system.lambda0];
     unknowns.extend(system.costates.iter().copied());
     let mut equations = conditions.to_vec();
     equations.push(system.hamiltonian);
-    let coefficients: Vec<Vec<ExprId>> = equations
-        .iter()
-        .map(|&g| {
-            unknowns
-                .iter()
-                .map(|&l| system.context.derivative(g, l))
-                .collect()
-        })
-        .collect();
+    let rows_of = |system: &mut PontryaginSystem, g: ExprId| -> Vec<ExprId> {
+        unknowns
+            .iter()
+            .map(|&l| system.context.derivative(g, l))
+            .collect()
+    };
+    let coefficients: Vec<Vec<ExprId>> = equations.iter().map(|&g| rows_of(system, g)).collect();
+    let coefficient_row = coefficient.map(|b| rows_of(system, b));
     let mut sampler = Sampler(0x9E37_79B9_7F4A_7C15);
-    for _ in 0..5 {
+    let (mut usable, mut possible, mut vanishes) = (0, false, true);
+    for _ in 0..40 {
+        if usable >= 6 {
+            break;
+        }
         let mut values: HashMap<SymbolId, f64> = system.parameters.iter().copied().collect();
-        for &x in &system.states {
-            values.insert(x, sampler.uniform(0.3, 1.7));
+        for (i, &x) in system.states.iter().enumerate() {
+            let (lo, hi) = system.sample_box[i];
+            values.insert(x, sampler.uniform(lo, hi));
         }
         for &l in &system.costates {
             values.insert(l, sampler.uniform(-1.0, 1.0));
         }
         values.insert(system.lambda0, -1.0);
-        for &u in &system.controls {
-            values.insert(u, sampler.uniform(-0.9, 0.9));
+        for (k, &u) in system.controls.iter().enumerate() {
+            let (lo, hi) = system.control_box[k];
+            values.insert(u, sampler.uniform(lo, hi));
         }
-        let rows: Vec<Vec<f64>> = coefficients
+        let evaluate = |system: &PontryaginSystem, row: &[ExprId]| -> Vec<f64> {
+            row.iter()
+                .map(|&c| system.context.evaluate(c, &|s| values[&s]))
+                .collect()
+        };
+        let rows: Vec<Vec<f64>> = coefficients.iter().map(|r| evaluate(system, r)).collect();
+        let b_row = coefficient_row.as_ref().map(|r| evaluate(system, r));
+        if rows
             .iter()
-            .map(|row| {
-                row.iter()
-                    .map(|&c| system.context.evaluate(c, &|s| values[&s]))
-                    .collect()
-            })
-            .collect();
-        if rows.iter().flatten().any(|v| !v.is_finite()) {
+            .flatten()
+            .chain(b_row.iter().flatten())
+            .any(|v| !v.is_finite())
+        {
             continue;
         }
+        usable += 1;
+        let base = rank(&rows);
         let mut extended = rows.clone();
         let mut e0 = vec![0.0; unknowns.len()];
         e0[0] = 1.0;
         extended.push(e0);
-        if rank(&extended) > rank(&rows) {
-            return true;
+        if rank(&extended) > base {
+            possible = true;
+        }
+        if let Some(b) = b_row {
+            let mut with_b = rows.clone();
+            with_b.push(b);
+            if rank(&with_b) > base {
+                vanishes = false;
+            }
         }
     }
-    false
+    let decided = usable >= 3;
+    SurfaceVerdict {
+        possible: if possible {
+            Some(true)
+        } else if decided {
+            Some(false)
+        } else {
+            None
+        },
+        coefficient_vanishes: match (coefficient, decided) {
+            (Some(_), true) => Some(vanishes),
+            _ => None,
+        },
+    }
 }
 
 /// Numerical rank by Gaussian elimination with complete pivoting.

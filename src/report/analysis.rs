@@ -10,6 +10,8 @@ use std::fmt::Write;
 /// Singular-arc data of one control, in the JSON report.
 #[derive(Clone, Debug, Serialize)]
 pub struct SingularReport {
+    /// `singular`, `degenerate` or `unknown` (see [`AnalysisReport::singular_status`]).
+    pub status: String,
     /// The order q.
     pub order: usize,
     /// The feedback law `u = ...`.
@@ -21,8 +23,10 @@ pub struct SingularReport {
     pub derivatives: Vec<String>,
     /// Other controls the law depends on.
     pub other_controls: Vec<String>,
-    /// Whether the singular surface admits λ0 ≠ 0 at generic points.
-    pub possible: bool,
+    /// Whether the singular surface admits λ0 ≠ 0 at generic points (null: undecided).
+    pub possible: Option<bool>,
+    /// Whether L vanishes at generic points of the singular surface (null: undecided).
+    pub coefficient_vanishes_on_surface: Option<bool>,
     /// The junction condition that applies.
     pub junction: String,
 }
@@ -56,8 +60,12 @@ pub struct AnalysisReport {
     pub control_entry: IndexMap<String, String>,
     /// `∂²H/∂u²` per control.
     pub control_curvature: IndexMap<String, String>,
-    /// Singular arc per control, or null.
+    /// Singular arc per control, or null when there is none of finite order (not affine,
+    /// impossible, undetermined, not found).
     pub singular: IndexMap<String, Option<SingularReport>>,
+    /// Per control: `singular`, `degenerate`, `impossible`, `undetermined`, `not_affine`,
+    /// `odd_derivative`, `not_found` or `unknown`.
+    pub singular_status: IndexMap<String, String>,
     /// A sentence per control explaining its singular analysis.
     pub singular_notes: IndexMap<String, String>,
     /// Independent subsystems as lists of state names.
@@ -71,8 +79,15 @@ struct Printer {
     context: crate::expr::Context,
 }
 
+/// Expressions whose tree has more nodes than this are not printed in full.
+const PRINT_LIMIT: usize = 200_000;
+
 impl Printer {
     fn show(&mut self, e: crate::expr::ExprId) -> String {
+        let size = self.context.tree_size(e);
+        if size > PRINT_LIMIT {
+            return format!("(too large to print: {size} nodes as a tree)");
+        }
         let r = self.context.readable(e);
         self.context.display(r)
     }
@@ -101,40 +116,44 @@ impl AnalysisReport {
         };
         let mut singular = IndexMap::new();
         let mut notes = IndexMap::new();
+        let mut statuses = IndexMap::new();
         for (k, name) in control_names.iter().enumerate() {
-            let (entry, note) = match &system.singular[k] {
-                SingularAnalysis::NotAffine => (None, format!("{name} enters H non-affinely: no bang-singular structure; interior arcs are regular, where dH/d{name} = 0")),
+            let (status, entry, note) = match &system.singular[k] {
+                SingularAnalysis::NotAffine => ("not_affine", None, format!("{name} enters H non-affinely: no bang-singular structure; interior arcs are regular, where dH/d{name} = 0")),
                 SingularAnalysis::Arc(arc) => {
-                    let note = if arc.possible {
-                        format!("{name} can be singular, of order {}: on the arc d^j nu/dt^j = 0 for j < {} and {name} follows the law below", arc.order, 2 * arc.order)
-                    } else {
-                        format!("{name} has a formal singular law of order {}, but on its singular surface H = 0 forces lambda0 = 0 at generic points: a singular arc is impossible (paper §2)", arc.order)
+                    let (status, note) = match (arc.possible, arc.coefficient_vanishes_on_surface) {
+                        (Some(false), _) => ("impossible", format!("{name} has a formal singular law of order {}, but on its singular surface H = 0 forces lambda0 = 0 at generic points: a singular arc is impossible (paper §2); {name} is bang-bang", arc.order)),
+                        (_, Some(true)) => ("degenerate", format!("{name} first appears in d^{0} nu/dt^{0} (formal order {1}), but its coefficient L vanishes at generic points of the singular surface: the law below is 0/0 there, and a singular arc of {name} can only lie on a thinner set where a finer analysis is needed", 2 * arc.order, arc.order)),
+                        (None, _) => ("unknown", format!("{name} has a formal singular law of order {}; whether its singular surface admits lambda0 < 0 could not be decided (no sample point near the problem's data could be evaluated)", arc.order)),
+                        _ => ("singular", format!("{name} can be singular, of order {}: on the arc d^j nu/dt^j = 0 for j < {} and {name} follows the law below", arc.order, 2 * arc.order)),
                     };
-                    let report = SingularReport {
+                    let report = (status != "impossible").then(|| SingularReport {
+                        status: status.to_string(),
                         order: arc.order,
                         law: printer.show(arc.law),
                         kelley: printer.show(arc.kelley),
                         derivatives: arc.derivatives.iter().map(|&d| printer.show(d)).collect(),
                         other_controls: arc.other_controls.iter().map(|&s| system.name(s).to_string()).collect(),
                         possible: arc.possible,
+                        coefficient_vanishes_on_surface: arc.coefficient_vanishes_on_surface,
                         junction: junction_text(arc.order),
-                    };
-                    (Some(report), note)
+                    });
+                    (status, report, note)
                 }
                 SingularAnalysis::Vanishes { derivatives, possible } => {
                     let m = derivatives.len();
-                    let note = if *possible {
-                        format!("d^{m} nu/dt^{m} of {name} vanishes identically before {name} appears: on a singular arc {name} is not determined by the maximum principle (any admissible value; typical of a non-critical independent subsystem)")
-                    } else {
-                        format!("d^{m} nu/dt^{m} of {name} vanishes identically, and nu = ... = d^{} nu/dt^{} = 0 with H = 0 forces lambda0 = 0: no singular arc; {name} is bang-bang", m.saturating_sub(1), m.saturating_sub(1))
-                    };
-                    (None, note)
+                    match possible {
+                        Some(true) => ("undetermined", None, format!("d^{m} nu/dt^{m} of {name} vanishes identically before {name} appears: on a singular arc {name} is not determined by the maximum principle (any admissible value; typical of a non-critical independent subsystem)")),
+                        Some(false) => ("impossible", None, format!("d^{m} nu/dt^{m} of {name} vanishes identically, and the conditions d^j nu/dt^j = 0 (j < {m}) with H = 0 force lambda0 = 0: no singular arc; {name} is bang-bang")),
+                        None => ("unknown", None, format!("d^{m} nu/dt^{m} of {name} vanishes identically before {name} appears; whether a singular arc is possible could not be decided")),
+                    }
                 }
-                SingularAnalysis::OddDerivative { derivatives } => (None, format!("{name} first appears in the odd derivative d^{0} nu/dt^{0}: not a classical singular arc", derivatives.len() - 1)),
-                SingularAnalysis::NotFound { derivatives } => (None, format!("{name} does not appear up to d^{0} nu/dt^{0}: singular order above {1} (not searched)", derivatives.len() - 1, crate::pmp::singular::MAX_ORDER)),
+                SingularAnalysis::OddDerivative { derivatives } => ("odd_derivative", None, format!("{name} first appears in the odd derivative d^{0} nu/dt^{0}: not a classical singular arc", derivatives.len() - 1)),
+                SingularAnalysis::NotFound { derivatives } => ("not_found", None, format!("{name} does not appear up to d^{0} nu/dt^{0}: singular order above {1} (not searched)", derivatives.len() - 1, crate::pmp::singular::MAX_ORDER)),
             };
             singular.insert(name.clone(), entry);
             notes.insert(name.clone(), note);
+            statuses.insert(name.clone(), status.to_string());
         }
         let names_of = |idx: &[usize], names: &[String]| {
             idx.iter().map(|&i| names[i].clone()).collect::<Vec<_>>()
@@ -188,6 +207,7 @@ impl AnalysisReport {
                 .zip(system.control_curvature.iter().map(|&e| printer.show(e)))
                 .collect(),
             singular,
+            singular_status: statuses,
             singular_notes: notes,
             subsystems: system
                 .subsystems
@@ -248,10 +268,10 @@ impl AnalysisReport {
         for (u, e) in &self.switching_functions {
             let _ = writeln!(md, "dH/d{u} = {e}    [{}]", self.control_entry[u]);
         }
-        let _ = writeln!(
-            md,
-            "```\n\nOn bang arcs (eq. 7): u_k = max where nu^k > 0, u_k = min where nu^k < 0.\n"
-        );
+        let _ = writeln!(md, "```\n");
+        if self.control_entry.values().any(|e| e == "affine") {
+            let _ = writeln!(md, "On bang arcs of the affine controls (eq. 7): u_k = max where nu^k > 0, u_k = min where nu^k < 0.\n");
+        }
         let _ = writeln!(md, "## Singular arcs (eqs. 9, 10)\n");
         for (u, entry) in &self.singular {
             let _ = writeln!(md, "### {u}\n\n{}\n", self.singular_notes[u]);
