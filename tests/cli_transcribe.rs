@@ -72,14 +72,16 @@ fn json_output_and_files() {
     let t = v["trajectory"]["t"].as_array().unwrap();
     assert_eq!(t.len(), 31);
     assert_eq!(v["trajectory"]["states"]["v"].as_array().unwrap().len(), 31);
-    assert_eq!(v["trajectory"]["controls"]["u"].as_array().unwrap().len(), 31);
+    assert_eq!(
+        v["trajectory"]["controls"]["u"].as_array().unwrap().len(),
+        31
+    );
     let tf = d["final_time"].as_f64().unwrap();
     assert!((t[30].as_f64().unwrap() - tf).abs() < 1e-12);
     assert!((tf - (1.0 + 6f64.sqrt())).abs() < 0.05);
 
     let saved: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("solution.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("solution.json")).unwrap()).unwrap();
     assert_eq!(saved["direct"]["final_time"], d["final_time"]);
     let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();

@@ -1,7 +1,7 @@
 //! Boundary data and reference values: `[initial]`, `[final]`, `[state_bounds]` and
 //! `[reference]`, checked against the declared names and against each other.
 
-use super::schema::{NamedTable, RawBound, RawProblem, RawReference};
+use super::schema::{NamedTable, RawBound, RawProblem, RawReference, RawReferenceSubsystem};
 use super::validate::{bound_pair, Role, Validator};
 use super::*;
 use toml::Spanned;
@@ -153,12 +153,12 @@ pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference
         None => None,
     };
     let tolerance = match &r.tolerance {
-        Some(t) if *t.get_ref() < 0.0 => {
+        Some(t) if t.get_ref().0 < 0.0 => {
             return Err(v
                 .src
                 .error(t.span(), "reference.tolerance must not be negative"))
         }
-        Some(t) => Some(*t.get_ref()),
+        Some(t) => Some(t.get_ref().0),
         None => None,
     };
     let mut switching_times = IndexMap::new();
@@ -197,25 +197,8 @@ pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference
         switching_times.insert(name.get_ref().clone(), list);
     }
     let mut subsystems = Vec::new();
-    for s in &r.subsystems {
-        let mut names = Vec::new();
-        for name in &s.get_ref().states {
-            if !matches!(
-                v.role_of(name.get_ref()),
-                Some(Role::Coordinate | Role::Momentum | Role::State)
-            ) {
-                return Err(v.src.error(
-                    name.span(),
-                    format!("reference.subsystems: `{}` is not a state", name.get_ref()),
-                ));
-            }
-            names.push(name.get_ref().clone());
-        }
-        let final_time = v.constant(&s.get_ref().final_time, "reference.subsystems.final_time")?;
-        subsystems.push(ReferenceSubsystem {
-            states: names,
-            final_time,
-        });
+    for (k, s) in r.subsystems.iter().enumerate() {
+        subsystems.push(subsystem(v, k, s.get_ref(), final_time)?);
     }
     Ok(Reference {
         source: r.source.clone(),
@@ -224,5 +207,63 @@ pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference
         switching_times,
         subsystems,
         note: r.note.clone(),
+    })
+}
+
+/// Entry `k` of `[[reference.subsystems]]`: a non-empty list of distinct states and a positive
+/// minimum time no larger than the whole system's (which must bring these states to their
+/// targets too).
+fn subsystem(
+    v: &mut Validator,
+    k: usize,
+    s: &RawReferenceSubsystem,
+    overall: Option<f64>,
+) -> Result<ReferenceSubsystem, ProblemError> {
+    if s.states.get_ref().is_empty() {
+        return Err(v.src.error(
+            s.states.span(),
+            format!("reference.subsystems[{k}].states is empty; list the states of the subsystem"),
+        ));
+    }
+    let mut names: Vec<String> = Vec::new();
+    for name in s.states.get_ref() {
+        if !matches!(
+            v.role_of(name.get_ref()),
+            Some(Role::Coordinate | Role::Momentum | Role::State)
+        ) {
+            return Err(v.src.error(
+                name.span(),
+                format!("reference.subsystems: `{}` is not a state", name.get_ref()),
+            ));
+        }
+        if names.contains(name.get_ref()) {
+            return Err(v.src.error(
+                name.span(),
+                format!(
+                    "reference.subsystems[{k}].states lists `{}` twice",
+                    name.get_ref()
+                ),
+            ));
+        }
+        names.push(name.get_ref().clone());
+    }
+    let final_time = v.constant(&s.final_time, "reference.subsystems.final_time")?;
+    if final_time <= 0.0 {
+        return Err(v.src.error(
+            s.final_time.span(),
+            format!("reference.subsystems[{k}].final_time must be positive, found {final_time}"),
+        ));
+    }
+    if let Some(overall) = overall.filter(|&t| final_time > t) {
+        return Err(v.src.error(
+            s.final_time.span(),
+            format!(
+                "reference.subsystems[{k}].final_time = {final_time} is larger than reference.final_time = {overall}: the whole system cannot reach its target before one of its subsystems"
+            ),
+        ));
+    }
+    Ok(ReferenceSubsystem {
+        states: names,
+        final_time,
     })
 }

@@ -1,9 +1,42 @@
-//! Consistency checks of the dynamics: symmetry and positive definiteness of `a^{ij}` and
-//! finiteness of every expression at the initial state.
+//! Consistency checks of the dynamics: symmetry and positive definiteness of `a^{ij}`, every
+//! control entering the dynamics, and finiteness of every expression at the initial state.
 
-use super::schema::{RawMechanics, RawProblem};
+use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem};
 use super::validate::Validator;
 use super::*;
+use std::collections::HashSet;
+use toml::Spanned;
+
+/// Every control must appear in some equation of the dynamics (`forces` in mechanics form, the
+/// `[dynamics]` right-hand sides in general form): one that appears in none has no effect, and
+/// its Pontryagin switching function would vanish identically.
+pub(super) fn check_controls_used(
+    v: &Validator,
+    table: &Spanned<NamedTable<RawBound>>,
+    form: &Form,
+    controls: &[Control],
+) -> Result<(), ProblemError> {
+    let equations = match form {
+        Form::Mechanics(m) => &m.forces,
+        Form::General { rhs } => rhs,
+    };
+    let used: HashSet<SymbolId> = equations
+        .iter()
+        .flat_map(|&e| v.ctx.free_symbols(e))
+        .collect();
+    for (control, name) in controls.iter().zip(table.get_ref().keys()) {
+        if !used.contains(&control.symbol) {
+            return Err(v.src.error(
+                name.span(),
+                format!(
+                    "control `{}` appears in no equation of the dynamics; remove it or use it",
+                    control.name
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// `a^{ij} = a^{ji}`: identical canonical forms, or equal values at a few sample points.
 pub(super) fn check_symmetric(

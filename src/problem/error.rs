@@ -90,22 +90,24 @@ impl SourceFile {
             }
         }
         let mut decoded = 0;
-        while decoded < inner && raw < bytes.len() {
+        while raw < bytes.len() {
             let rest = &token[raw..];
             let Some(c) = rest.chars().next() else { break };
+            let after = &rest[c.len_utf8()..];
+            if multiline && !literal && c == '\\' && ends_line(after) {
+                // A line-ending backslash removes itself and the white space (newlines
+                // included) that follows. It decodes to nothing, so it is skipped even once
+                // `inner` is reached: byte `inner` is the first character after it.
+                let skipped = after.len() - after.trim_start().len();
+                raw += 1 + skipped;
+                continue;
+            }
+            if decoded >= inner {
+                break;
+            }
             if literal || c != '\\' {
                 raw += c.len_utf8();
                 decoded += c.len_utf8();
-                continue;
-            }
-            let after = &rest[1..];
-            let line_end = after
-                .find('\n')
-                .is_some_and(|k| after[..k].trim_end_matches('\r').trim().is_empty());
-            if multiline && line_end {
-                // A line-ending backslash removes itself and the white space that follows.
-                let skipped = after.len() - after.trim_start().len();
-                raw += 1 + skipped;
             } else if let Some(digits) = match after.as_bytes().first() {
                 Some(b'u') => Some(4),
                 Some(b'U') => Some(8),
@@ -125,6 +127,14 @@ impl SourceFile {
         }
         value.start + raw
     }
+}
+
+/// Whether only white space separates the start of `after` from the end of its line (the text
+/// after a backslash in a multi-line basic string: a line-ending backslash).
+fn ends_line(after: &str) -> bool {
+    after
+        .find('\n')
+        .is_some_and(|k| after[..k].trim_end_matches('\r').trim().is_empty())
 }
 
 #[cfg(test)]

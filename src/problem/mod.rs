@@ -11,6 +11,7 @@ mod boundary;
 mod checks;
 mod error;
 mod schema;
+mod toml_errors;
 mod validate;
 
 pub use error::{ProblemError, SourceFile};

@@ -41,12 +41,64 @@ impl<'de> Deserialize<'de> for Scalar {
     }
 }
 
+/// A TOML integer (`intervals`): its own type so that a wrong value says "expected an integer",
+/// not "expected i64".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Integer(pub i64);
+
+impl<'de> Deserialize<'de> for Integer {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Integer, D::Error> {
+        struct IntegerVisitor;
+        impl Visitor<'_> for IntegerVisitor {
+            type Value = Integer;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("an integer")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Integer, E> {
+                Ok(Integer(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Integer, E> {
+                i64::try_from(v)
+                    .map(Integer)
+                    .map_err(|_| E::custom(format!("integer {v} is too large")))
+            }
+        }
+        d.deserialize_any(IntegerVisitor)
+    }
+}
+
+/// A TOML number, integer or float, but not an expression (`tolerance`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Number(pub f64);
+
+impl<'de> Deserialize<'de> for Number {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Number, D::Error> {
+        struct NumberVisitor;
+        impl Visitor<'_> for NumberVisitor {
+            type Value = Number;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number (an integer or a float; not an expression)")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Number, E> {
+                Ok(Number(v))
+            }
+        }
+        d.deserialize_any(NumberVisitor)
+    }
+}
+
 /// A table whose keys are names, in file order.
 pub type NamedTable<T> = IndexMap<Spanned<String>, Spanned<T>>;
 
 /// The whole file.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a problem file (a TOML table)")]
 pub struct RawProblem {
     pub name: Spanned<String>,
     #[serde(default)]
@@ -73,7 +125,10 @@ pub struct RawProblem {
 
 /// `[mechanics]`: the canonical form of paper eq. (1).
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table [mechanics] with coordinates, momenta, inverse_mass, forces and optionally potential"
+)]
 pub struct RawMechanics {
     pub coordinates: Vec<Spanned<String>>,
     pub momenta: Vec<Spanned<String>>,
@@ -85,7 +140,7 @@ pub struct RawMechanics {
 
 /// `{ min = ..., max = ... }`.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table { min = ..., max = ... }")]
 pub struct RawBound {
     #[serde(default)]
     pub min: Option<Spanned<Scalar>>,
@@ -95,7 +150,7 @@ pub struct RawBound {
 
 /// `[guess]`.
 #[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table [guess] with final_time")]
 pub struct RawGuess {
     #[serde(default)]
     pub final_time: Option<Spanned<Scalar>>,
@@ -103,21 +158,27 @@ pub struct RawGuess {
 
 /// `[transcription]`: defaults for the direct stage.
 #[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table [transcription] with intervals"
+)]
 pub struct RawTranscription {
     #[serde(default)]
-    pub intervals: Option<Spanned<i64>>,
+    pub intervals: Option<Spanned<Integer>>,
 }
 
 /// `[reference]`: published or analytic results to compare with.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table [reference] with source and optionally final_time, tolerance, switching_times, subsystems, note"
+)]
 pub struct RawReference {
     pub source: String,
     #[serde(default)]
     pub final_time: Option<Spanned<Scalar>>,
     #[serde(default)]
-    pub tolerance: Option<Spanned<f64>>,
+    pub tolerance: Option<Spanned<Number>>,
     #[serde(default)]
     pub switching_times: NamedTable<Vec<Spanned<Scalar>>>,
     #[serde(default)]
@@ -128,8 +189,11 @@ pub struct RawReference {
 
 /// One `[[reference.subsystems]]` entry: a group of states and its own minimum time.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table { states = [...], final_time = ... }"
+)]
 pub struct RawReferenceSubsystem {
-    pub states: Vec<Spanned<String>>,
+    pub states: Spanned<Vec<Spanned<String>>>,
     pub final_time: Spanned<Scalar>,
 }

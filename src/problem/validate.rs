@@ -4,8 +4,11 @@
 use super::boundary::{
     check_boundary_within_bounds, final_state, initial_state, reference, state_bounds,
 };
-use super::checks::{check_finite_at_initial_state, check_positive_definite, check_symmetric};
+use super::checks::{
+    check_controls_used, check_finite_at_initial_state, check_positive_definite, check_symmetric,
+};
 use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, Scalar};
+use super::toml_errors::toml_error;
 use super::*;
 use crate::expr::{parse, ExprError, Func};
 use std::collections::HashMap;
@@ -65,6 +68,8 @@ pub(super) struct Validator<'a> {
     pub(super) located: Vec<Located>,
     /// Parameters not yet declared (for the message when one is used too early).
     pub(super) pending_parameters: Vec<String>,
+    /// The parameter whose value is being read (for the message when it uses itself).
+    pub(super) defining: Option<String>,
 }
 
 fn is_identifier(name: &str) -> bool {
@@ -177,8 +182,13 @@ impl<'a> Validator<'a> {
             _ => plurals.join(""),
         };
         let names = &self.names;
+        let defining = self.defining.as_deref();
         let mut resolve = |name: &str, s: crate::expr::Span| {
             match names.get(name) {
+            None if defining == Some(name) => Err(ExprError {
+                span: s,
+                message: format!("`{name}` is used in its own definition; {what} may use only the parameters above it"),
+            }),
             None if pending.iter().any(|p| p == name) => Err(ExprError {
                 span: s,
                 message: format!("`{name}` is a parameter defined further down; {what} may use only the parameters above it"),
@@ -232,19 +242,6 @@ fn count(n: usize, singular: &str, plural: &str) -> String {
     format!("{n} {}", if n == 1 { singular } else { plural })
 }
 
-/// Turns a TOML parse or schema error into a located error.
-fn toml_error(src: &SourceFile, e: toml::de::Error) -> ProblemError {
-    let message = e.message().trim().to_string();
-    if message.starts_with("missing field") {
-        // The span of a missing key is the whole table: no useful place to point at.
-        return src.error_without_location(message);
-    }
-    match e.span() {
-        Some(span) => src.error(span, message),
-        None => src.error_without_location(message),
-    }
-}
-
 pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     let raw: RawProblem = toml::from_str(&src.text).map_err(|e| toml_error(src, e))?;
     let mut v = Validator {
@@ -254,6 +251,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         values: HashMap::new(),
         located: Vec::new(),
         pending_parameters: raw.parameters.keys().map(|k| k.get_ref().clone()).collect(),
+        defining: None,
     };
     if raw.name.get_ref().trim().is_empty() {
         return Err(src.error(raw.name.span(), "`name` must not be empty"));
@@ -261,7 +259,9 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
 
     let mut parameters = Vec::new();
     for (name, value) in &raw.parameters {
+        v.defining = Some(name.get_ref().clone());
         let val = v.constant(value, &format!("parameter `{}`", name.get_ref()))?;
+        v.defining = None;
         let symbol = v.declare(name, Role::Parameter)?;
         v.pending_parameters.retain(|p| p != name.get_ref());
         v.values.insert(symbol, val);
@@ -291,6 +291,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         }
         _ => unreachable!("declare_states checked that exactly one form is given"),
     };
+    check_controls_used(&v, &raw.controls, &form, &controls)?;
 
     let initial = initial_state(&mut v, &raw, &states)?;
     let final_state = final_state(&mut v, &raw, &states)?;
@@ -313,7 +314,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     let intervals = match &raw.transcription.intervals {
         None => None,
         Some(n) => {
-            let count = *n.get_ref();
+            let count = n.get_ref().0;
             if !(1..=10_000_000).contains(&count) {
                 return Err(src.error(n.span(), format!("transcription.intervals must be an integer from 1 to 10000000, found {count}")));
             }
