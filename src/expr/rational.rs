@@ -27,7 +27,7 @@ fn gcd(a: u64, b: u64) -> u64 {
 
 impl Context {
     /// An equivalent expression that prints at most as long as `e`; see the module docs.
-    /// Expressions larger than [`READABLE_LIMIT`] tree nodes are returned as they are (the
+    /// Expressions larger than `READABLE_LIMIT` tree nodes are returned as they are (the
     /// search compares printed forms, whose cost grows with the printed size).
     pub fn readable(&mut self, e: ExprId) -> ExprId {
         if self.tree_size(e) > READABLE_LIMIT {

@@ -29,7 +29,7 @@ pub struct Evaluation {
     pub nodes: Vec<NodeDerivatives>,
     /// Scaled defects `ζ̂`, row `layout.defect(k, i)`.
     pub defects: Vec<f64>,
-    /// Values of `∂ζ̂/∂ŷ`, one per triplet of [`jacobian_triplets`].
+    /// Values of `∂ζ̂/∂ŷ`, one per triplet of `jacobian_triplets`.
     pub jacobian: Vec<f64>,
 }
 
