@@ -27,6 +27,9 @@ use std::time::Instant;
 /// regularisation that keeps the fast local convergence).
 const PROXIMAL: f64 = 1e-2;
 
+/// Residual below which wrong-sign bounds leave the active set.
+const RELEASE_RESIDUAL: f64 = 1e-6;
+
 /// Largest Newton step (∞-norm, scaled unknowns are O(1)); longer steps are shortened.
 const MAX_STEP: f64 = 2.0;
 
@@ -143,8 +146,10 @@ pub(super) fn polish(
         let defect = eval.defects.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let residual = stationarity.max(defect);
         let first = *first_residual.get_or_insert(residual);
-        if residual <= settings.kkt_tolerance {
-            // Bound multipliers of the active set: e_T + Jᵀy + ν = 0.
+        // Bound multipliers of the active set, from e_T + Jᵀy + ν = 0. Once Newton is close
+        // (residual ≤ RELEASE_RESIDUAL), every bound whose multiplier has the wrong sign is
+        // released at once, without waiting for full convergence on the current active set.
+        if residual <= settings.kkt_tolerance.max(RELEASE_RESIDUAL) {
             let mut released = 0;
             let mut nu = vec![0.0; l.len()];
             for v in 0..l.len() {
@@ -160,14 +165,16 @@ pub(super) fn polish(
                     released += 1;
                 }
             }
-            if released == 0 {
+            if released == 0 && residual <= settings.kkt_tolerance {
                 out.y = y;
                 out.multipliers = mult;
                 out.bound_multipliers = nu;
                 out.converged = true;
                 return out;
             }
-            continue;
+            if released > 0 {
+                continue;
+            }
         }
         if !residual.is_finite() || residual > 1e6 * first.max(1e-12) {
             return out;

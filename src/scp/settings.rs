@@ -52,7 +52,7 @@ impl Default for ScpSettings {
             virtual_control_tolerance: 1e-10,
             polish_step: 1e-6,
             polish_defect: 1e-8,
-            polish_iterations: 30,
+            polish_iterations: 50,
             kkt_tolerance: 1e-11,
             trust_weight: 1e-2,
             trust_weight_min: 1e-10,
