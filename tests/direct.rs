@@ -113,3 +113,15 @@ fn every_catalogue_problem_matches_its_discrete_optimum() {
         assert!((got - want).abs() <= 1e-8, "{name}: {got} vs IPOPT {want}");
     }
 }
+
+/// With N = 7 the discrete optimum of the double integrator is a vertex: every control sits at
+/// a bound (u = -1 on nodes 0-4, +1 on 5-7) and T = 3.5 exactly (h = 1/2 closes v and x), so
+/// more bounds are active than the defects need and the KKT matrix of the polish is singular.
+#[test]
+fn a_vertex_discrete_optimum_is_reached() {
+    let (problem, model) = load("double_integrator");
+    let s = solve(&problem, &model, options(7, None));
+    assert!((s.trajectory.final_time - 3.5).abs() <= 1e-10);
+    let u: Vec<f64> = s.trajectory.controls.iter().map(|c| c[0]).collect();
+    assert_eq!(u, vec![-1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0, 1.0]);
+}

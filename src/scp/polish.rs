@@ -107,6 +107,25 @@ fn initial_active_set(tr: &Transcription, y: &[f64], bounds: &[f64]) -> Vec<Opti
         .collect()
 }
 
+/// Sparse LU of the square matrix given by summed triplets, or `None` when faer fails.
+fn factorise(
+    dim: usize,
+    triplets: &[(usize, usize)],
+    values: &[f64],
+) -> Option<faer::sparse::linalg::solvers::Lu<usize, f64>> {
+    let pattern = Pattern::new(dim, dim, triplets);
+    let mut stored = vec![0.0; pattern.nnz()];
+    pattern.scatter(values, &mut stored);
+    let mut entries = Vec::with_capacity(pattern.nnz());
+    for c in 0..dim {
+        for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+            entries.push(Triplet::new(pattern.row_idx[k], c, stored[k]));
+        }
+    }
+    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries).ok()?;
+    matrix.sp_lu().ok()
+}
+
 pub(super) fn polish(
     tr: &Transcription,
     settings: &ScpSettings,
@@ -230,20 +249,19 @@ pub(super) fn polish(
                 push(index[c], r, stored[k]);
             }
         }
-        let pattern = Pattern::new(dim, dim, &triplets);
-        let mut kkt_values = vec![0.0; pattern.nnz()];
-        pattern.scatter(&values, &mut kkt_values);
-        let mut entries = Vec::with_capacity(pattern.nnz());
-        for c in 0..dim {
-            for k in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
-                entries.push(Triplet::new(pattern.row_idx[k], c, kkt_values[k]));
+        // When the matrix is singular because more bounds are active than the defects need (a
+        // vertex solution, degenerate multipliers), retry with a small negative diagonal on
+        // the multiplier block; it vanishes with the residual like the proximal term. (Always
+        // adding it changes faer's pivoting and costs several times more fill.)
+        let mut lu = factorise(dim, &triplets, &values);
+        if lu.is_none() {
+            for r in 0..l.defects() {
+                triplets.push((nf + r, nf + r));
+                values.push(-(0.1 * residual).clamp(1e-12, 1e-8));
             }
+            lu = factorise(dim, &triplets, &values);
         }
-        let Ok(matrix) = SparseColMat::<usize, f64>::try_new_from_triplets(dim, dim, &entries)
-        else {
-            return out;
-        };
-        let Ok(lu) = matrix.sp_lu() else {
+        let Some(lu) = lu else {
             return out;
         };
         let mut rhs = faer::Mat::<f64>::zeros(dim, 1);
