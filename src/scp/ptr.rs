@@ -188,12 +188,19 @@ pub(super) fn solve_on_mesh(
             wall_time: started.elapsed().as_secs_f64(),
         });
         outcome.iterations = iteration;
-        // 6. Test convergence, or a stall with defects the linearisation cannot close.
-        if step_norm <= 1e-6 && step.virtual_control > 1e-6 {
+        // 6. Test convergence, or a stall with defects the linearisation cannot close: the
+        // iterates settle at a minimiser of the penalised merit that is not feasible. Raise
+        // the virtual-control weight (×10 up to 1e6) before calling the target unreachable.
+        if step_norm <= 1e-3 && step.virtual_control > 1e-6 {
             stalled_infeasible += 1;
             if stalled_infeasible >= 5 {
-                outcome.stop = MeshStop::Infeasible(step.virtual_control);
-                break;
+                if w_vc < 1e6 {
+                    w_vc *= 10.0;
+                    stalled_infeasible = 0;
+                } else {
+                    outcome.stop = MeshStop::Infeasible(step.virtual_control);
+                    break;
+                }
             }
         } else {
             stalled_infeasible = 0;
