@@ -125,3 +125,20 @@ fn a_vertex_discrete_optimum_is_reached() {
     let u: Vec<f64> = s.trajectory.controls.iter().map(|c| c[0]).collect();
     assert_eq!(u, vec![-1.0, -1.0, -1.0, -1.0, -1.0, 1.0, 1.0, 1.0]);
 }
+
+/// Meshes whose halvings miss the coarsest mesh still start there: the pendulum swing-up (many
+/// local optima) failed from the straight line on 37 intervals before every sequence began on
+/// the same coarse mesh.
+#[test]
+fn odd_mesh_sizes_converge_through_the_coarse_start() {
+    let (problem, model) = load("pendulum");
+    let at_50 = reference("pendulum", 50);
+    for n in [37, 150] {
+        let s = solve(&problem, &model, options(n, None));
+        assert!(
+            (s.trajectory.final_time - at_50).abs() < 0.02,
+            "N = {n}: T = {}",
+            s.trajectory.final_time
+        );
+    }
+}

@@ -15,18 +15,37 @@ use crate::scp::estimate_final_time;
 use crate::transcription::{Mesh, Scaling, Transcription};
 use std::time::Instant;
 
-/// The mesh sequence N, ⌈N/2⌉, … down to no fewer than `coarsest` intervals, coarse first.
+/// The mesh sequence, coarse first: `coarsest`, then N halved (rounding up) down to no fewer
+/// than `coarsest` intervals, then N. Every sequence starts on the same coarse mesh, so the
+/// hardest part of the solve (from the straight line) does not depend on N.
 fn mesh_sequence(intervals: usize, coarsest: usize) -> Vec<usize> {
     let mut levels = vec![intervals];
-    if coarsest > 0 {
+    if coarsest > 0 && intervals > coarsest {
         let mut n = intervals;
         while n.div_ceil(2) >= coarsest && n > 1 {
             n = n.div_ceil(2);
             levels.push(n);
         }
+        if levels.last() != Some(&coarsest) {
+            levels.push(coarsest);
+        }
     }
     levels.reverse();
     levels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::mesh_sequence;
+
+    #[test]
+    fn sequences_start_on_the_coarsest_mesh() {
+        assert_eq!(mesh_sequence(100, 25), vec![25, 50, 100]);
+        assert_eq!(mesh_sequence(37, 25), vec![25, 37]);
+        assert_eq!(mesh_sequence(150, 25), vec![25, 38, 75, 150]);
+        assert_eq!(mesh_sequence(10, 25), vec![10]);
+        assert_eq!(mesh_sequence(400, 0), vec![400]);
+    }
 }
 
 /// Iteration counts over the whole solve.
