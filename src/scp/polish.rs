@@ -42,13 +42,17 @@ pub(super) struct Polished {
     pub converged: bool,
 }
 
-/// Stationarity `e_T + Jᵀy` of the Lagrangian, per unknown.
-fn lagrangian_gradient(tr: &Transcription, jacobian: &[f64], multipliers: &[f64]) -> Vec<f64> {
-    let pat = &tr.jacobian;
-    let mut stored = vec![0.0; pat.nnz()];
-    pat.scatter(jacobian, &mut stored);
+/// The defect Jacobian's values in its compressed-column storage.
+fn stored_jacobian(tr: &Transcription, jacobian: &[f64]) -> Vec<f64> {
+    let mut stored = vec![0.0; tr.jacobian.nnz()];
+    tr.jacobian.scatter(jacobian, &mut stored);
+    stored
+}
+
+/// Stationarity `e_T + Jᵀy` of the Lagrangian, per unknown, from the stored Jacobian.
+fn lagrangian_gradient(tr: &Transcription, stored: &[f64], multipliers: &[f64]) -> Vec<f64> {
     let mut g = vec![0.0; tr.layout.len()];
-    pat.multiply_transpose(&stored, multipliers, &mut g);
+    tr.jacobian.multiply_transpose(stored, multipliers, &mut g);
     g[tr.layout.time()] += 1.0;
     g
 }
@@ -66,7 +70,7 @@ pub(super) fn kkt_residual(
     let Ok(eval) = tr.evaluate(y, &mut ws) else {
         return f64::NAN;
     };
-    let g = lagrangian_gradient(tr, &eval.jacobian, multipliers);
+    let g = lagrangian_gradient(tr, &stored_jacobian(tr, &eval.jacobian), multipliers);
     let mut r: f64 = eval.defects.iter().fold(0.0, |m, d| m.max(d.abs()));
     for v in 0..tr.layout.len() {
         if tr.fixed[v].is_some() {
@@ -159,7 +163,8 @@ pub(super) fn polish(
         let Ok(eval) = tr.evaluate(&y, &mut ws) else {
             return out;
         };
-        let g = lagrangian_gradient(tr, &eval.jacobian, &mult);
+        let stored = stored_jacobian(tr, &eval.jacobian);
+        let g = lagrangian_gradient(tr, &stored, &mult);
         let free: Vec<usize> = (0..l.len()).filter(|&v| active[v].is_none()).collect();
         let stationarity = free.iter().fold(0.0f64, |m, &v| m.max(g[v].abs()));
         let defect = eval.defects.iter().fold(0.0f64, |m, d| m.max(d.abs()));
@@ -237,8 +242,6 @@ pub(super) fn polish(
             push(index[v], index[v], (0.1 * residual).clamp(1e-14, PROXIMAL));
         }
         let jac = &tr.jacobian;
-        let mut stored = vec![0.0; jac.nnz()];
-        jac.scatter(&eval.jacobian, &mut stored);
         for c in 0..jac.cols {
             if index[c] == usize::MAX {
                 continue;

@@ -44,7 +44,6 @@ pub(super) struct MeshOutcome {
     pub conic_iterations: u64,
     pub trust_weight: f64,
     pub stop: MeshStop,
-    pub max_defect: f64,
 }
 
 fn merit(y_time: f64, defects: &[f64], mu: f64) -> f64 {
@@ -79,7 +78,6 @@ pub(super) fn solve_on_mesh(
         conic_iterations: 0,
         trust_weight,
         stop: MeshStop::IterationLimit,
-        max_defect: f64::INFINITY,
     };
     let mut eval: Evaluation = match tr.evaluate(&y, &mut ws) {
         Ok(e) => e,
@@ -231,7 +229,6 @@ pub(super) fn solve_on_mesh(
             }
         }
     }
-    outcome.max_defect = max_abs(&eval.defects);
     outcome.y = y;
     outcome.multipliers = multipliers;
     outcome.bound_multipliers = bound_multipliers;
