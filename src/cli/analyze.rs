@@ -1,6 +1,6 @@
 //! `rigid-tmin analyze`.
 
-use super::{load, EXIT_FAILED};
+use super::{emit, load, EXIT_FAILED};
 use crate::model::Model;
 use crate::pmp::PontryaginSystem;
 use crate::report::analysis::AnalysisReport;
@@ -16,14 +16,14 @@ pub(super) fn run(file: &str, json: bool) -> ExitCode {
     let report = AnalysisReport::new(&problem, &system);
     if json {
         match serde_json::to_string_pretty(&report) {
-            Ok(s) => println!("{s}"),
+            Ok(s) => emit(&format!("{s}\n")),
             Err(e) => {
                 eprintln!("error: cannot serialise the report: {e}");
                 return ExitCode::from(EXIT_FAILED);
             }
         }
     } else {
-        print!("{}", report.to_markdown());
+        emit(&report.to_markdown());
     }
     ExitCode::SUCCESS
 }

@@ -56,6 +56,14 @@ pub fn run(cli: Cli) -> ExitCode {
     }
 }
 
+/// Writes `text` to standard output. A reader that has gone away (`| head`) is not an error
+/// of the solve: the text is dropped instead of panicking as `print!` would.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+}
+
 fn load(file: &str) -> Result<Problem, ExitCode> {
     Problem::load(file).map_err(|e| {
         eprintln!("error: {e}");

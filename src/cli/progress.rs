@@ -22,7 +22,7 @@ impl Progress {
     /// Ends a live line so that the summary starts on a fresh one.
     pub fn finish(&mut self) {
         if self.wrote_live_line {
-            println!();
+            let _ = writeln!(std::io::stdout());
             self.wrote_live_line = false;
         }
     }

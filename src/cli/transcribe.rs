@@ -1,7 +1,7 @@
 //! `rigid-tmin transcribe`: the direct solve, its progress display, summary and files.
 
 use super::progress::Progress;
-use super::{load, write_atomically, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::{emit, load, write_atomically, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::model::Model;
 use crate::report::direct::SolutionReport;
 use crate::scp::{solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent};
@@ -117,9 +117,9 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         }
     }
     if args.json {
-        println!("{json}");
+        emit(&format!("{json}\n"));
     } else if !args.quiet {
-        print!("{}", report.summary());
+        emit(&report.summary());
     }
     if solution.status != DirectStatus::Converged {
         eprintln!(

@@ -120,7 +120,10 @@ pub(super) fn solve_on_mesh(
         }
         let step = sub.read(&solution);
         // 3. Measure the merit at the trial point.
-        let mu = w_vc.min((1.5 * max_abs(&multipliers)).max(1.0));
+        // The subproblem's own multipliers count too: on the first iteration the old ones are
+        // zero, and μ = 1 would let the merit trade defects for a collapsing T.
+        let largest = max_abs(&multipliers).max(max_abs(&step.multipliers));
+        let mu = w_vc.min((1.5 * largest).max(1.0));
         let trial: Vec<f64> = y.iter().zip(&step.step).map(|(a, d)| a + d).collect();
         let trial_eval = tr.evaluate(&trial, &mut ws);
         let defect_l1: f64 = eval.defects.iter().map(|d| d.abs()).sum();
