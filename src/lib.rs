@@ -21,4 +21,5 @@ pub mod problem;
 pub mod report;
 pub mod scp;
 pub mod sparse;
+pub mod structure;
 pub mod transcription;

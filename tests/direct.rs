@@ -45,10 +45,15 @@ fn solve(problem: &Problem, model: &Model, options: DirectOptions) -> DirectSolu
     s
 }
 
+/// Options for the plain discrete problem: IPOPT solved it without the control-variation
+/// penalty, so it is off here (its own effect on T is tested below).
 fn options(intervals: usize, final_time: Option<f64>) -> DirectOptions {
     DirectOptions {
         intervals,
-        settings: ScpSettings::default(),
+        settings: ScpSettings {
+            control_variation_weight: 0.0,
+            ..ScpSettings::default()
+        },
         guess: None,
         final_time,
         controls: ControlGuess::Zero,
@@ -141,4 +146,41 @@ fn odd_mesh_sizes_converge_through_the_coarse_start() {
             s.trajectory.final_time
         );
     }
+}
+
+/// The default control-variation penalty suppresses the ringing of u2 on its singular arc
+/// (numerics notes §4) and changes T by less than 1e-6 relative at N = 200.
+#[test]
+fn ringing_penalty_is_small_and_smooths_the_singular_arc() {
+    let (problem, model) = load("manipulator3");
+    let plain = solve(&problem, &model, options(200, None));
+    let penalised = solve(
+        &problem,
+        &model,
+        DirectOptions {
+            settings: ScpSettings::default(),
+            ..options(200, None)
+        },
+    );
+    assert!(penalised.control_variation_weight > 0.0);
+    let (t0, t1) = (plain.trajectory.final_time, penalised.trajectory.final_time);
+    assert!((t1 - t0).abs() / t0 < 1e-6, "T {t0} → {t1}");
+    // Node-to-node jumps of u2 inside the singular arc [0.2, 2.5].
+    let jump = |s: &DirectSolution| {
+        let tr = &s.trajectory;
+        (1..tr.s.len())
+            .filter(|&k| (0.2..2.5).contains(&(tr.s[k] * tr.final_time)))
+            .map(|k| (tr.controls[k][1] - tr.controls[k - 1][1]).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        jump(&plain) > 1.0,
+        "the plain problem rings: {}",
+        jump(&plain)
+    );
+    assert!(
+        jump(&penalised) < 0.05,
+        "still ringing: {}",
+        jump(&penalised)
+    );
 }

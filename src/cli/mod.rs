@@ -3,6 +3,7 @@
 
 mod analyze;
 mod progress;
+mod structure_stage;
 mod transcribe;
 
 use crate::problem::Problem;

@@ -1,10 +1,13 @@
 //! `rigid-tmin transcribe`: the direct solve, its progress display, summary and files.
 
 use super::progress::Progress;
+use super::structure_stage;
 use super::{emit, load, write_atomically, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::model::Model;
+use crate::problem::parse_normalization;
 use crate::report::direct::SolutionReport;
 use crate::scp::{solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent};
+use crate::structure::StructureSettings;
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,6 +38,19 @@ pub struct TranscribeArgs {
     /// Controls of the straight-line guess.
     #[arg(long, value_enum, default_value = "zero")]
     controls: ControlStart,
+    /// Weight γ of the control-variation penalty γ Σ(û_{k+1} - û_k)² (scaled controls) that
+    /// suppresses ringing on singular arcs; 0 turns it off.
+    #[arg(long)]
+    variation_weight: Option<f64>,
+    /// Rescale the costates, e.g. "lambda_q1(3.1155) = -10" (default: λ0 = -1).
+    #[arg(long)]
+    normalize: Option<String>,
+    /// Skip the structure stage (costates, arcs, subsystems, checks).
+    #[arg(long)]
+    no_structure: bool,
+    /// Skip the refinement check of the structure on 2N intervals.
+    #[arg(long)]
+    no_refine: bool,
 }
 
 pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
@@ -80,10 +96,28 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
     }
+    let mut settings = ScpSettings::default();
+    if let Some(gamma) = args.variation_weight {
+        settings.control_variation_weight = gamma;
+    }
+    if let Err(e) = settings.validate() {
+        eprintln!("error: --variation-weight: {e}");
+        return ExitCode::from(EXIT_INVALID_INPUT);
+    }
+    let mut structure_settings = StructureSettings::default();
+    if let Some(text) = &args.normalize {
+        match parse_normalization(text, &problem) {
+            Ok(n) => structure_settings.normalization = Some(n),
+            Err(e) => {
+                eprintln!("error: --normalize: {e}");
+                return ExitCode::from(EXIT_INVALID_INPUT);
+            }
+        }
+    }
     let model = Model::new(&problem);
     let options = DirectOptions {
         intervals,
-        settings: ScpSettings::default(),
+        settings,
         guess,
         final_time: args.final_time,
         controls: match args.controls {
@@ -100,7 +134,31 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
     } else {
         solve_direct(&problem, &model, &options, &mut Silent)
     };
-    let report = SolutionReport::new(&problem, &solution);
+    let mut report = SolutionReport::new(&problem, &solution);
+    let mut structure_markdown = None;
+    let mut structure_summary = None;
+    if solution.status == DirectStatus::Converged && !args.no_structure {
+        match structure_stage::run(
+            &problem,
+            &model,
+            &options,
+            &solution,
+            &structure_settings,
+            !args.no_refine,
+        ) {
+            Ok(outcome) => {
+                report.structure = Some(outcome.report);
+                report.costates = Some(outcome.costates);
+                report.switching_functions = Some(outcome.switching_functions);
+                structure_markdown = Some(outcome.markdown);
+                structure_summary = Some(outcome.summary);
+            }
+            Err(e) => {
+                eprintln!("error: {}: the structure stage failed: {e}", args.file);
+                return ExitCode::from(EXIT_FAILED);
+            }
+        }
+    }
     let json = match serde_json::to_string_pretty(&report) {
         Ok(j) => j,
         Err(e) => {
@@ -109,8 +167,20 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         }
     };
     if let Some(dir) = &args.out {
-        let written = write_atomically(dir, "solution.json", &json)
+        let mut written = write_atomically(dir, "solution.json", &json)
             .and_then(|_| write_atomically(dir, "trajectory.csv", &report.to_csv()));
+        if let (Some(md), Some(structure)) = (&structure_markdown, &report.structure) {
+            let structure_json = serde_json::to_string_pretty(&serde_json::json!({
+                "structure": structure,
+                "costates": report.costates,
+                "switching_functions": report.switching_functions,
+            }))
+            .map_err(std::io::Error::other);
+            written = written
+                .and(structure_json)
+                .and_then(|j| write_atomically(dir, "structure.json", &j))
+                .and_then(|_| write_atomically(dir, "structure.md", md));
+        }
         if let Err(e) = written {
             eprintln!("error: cannot write into {}: {e}", dir.display());
             return ExitCode::from(EXIT_FAILED);
@@ -120,6 +190,9 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         emit(&format!("{json}\n"));
     } else if !args.quiet {
         emit(&report.summary());
+        if let Some(s) = &structure_summary {
+            emit(s);
+        }
     }
     if solution.status != DirectStatus::Converged {
         eprintln!(

@@ -1,5 +1,6 @@
 //! Boundary data and reference values: `[initial]`, `[final]`, `[state_bounds]` and
-//! `[reference]`, checked against the declared names and against each other.
+//! `[reference]` (its table in `reference.rs`), checked against the declared names and against
+//! each other.
 
 use super::schema::{NamedTable, RawBound, RawProblem, RawReference, RawReferenceSubsystem};
 use super::validate::{bound_pair, Role, Validator};
@@ -138,7 +139,12 @@ pub(super) fn check_boundary_within_bounds(
     Ok(())
 }
 
-pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference, ProblemError> {
+/// `[reference]`, with its optional `[reference.table]` checked against `states`.
+pub(super) fn reference(
+    v: &mut Validator,
+    r: &RawReference,
+    states: &[State],
+) -> Result<Reference, ProblemError> {
     let final_time = match &r.final_time {
         Some(t) => {
             let value = v.constant(t, "reference.final_time")?;
@@ -200,6 +206,10 @@ pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference
     for (k, s) in r.subsystems.iter().enumerate() {
         subsystems.push(subsystem(v, k, s.get_ref(), final_time)?);
     }
+    let table = match &r.table {
+        Some(t) => Some(super::reference::table(v, t, states)?),
+        None => None,
+    };
     Ok(Reference {
         source: r.source.clone(),
         final_time,
@@ -207,6 +217,7 @@ pub(super) fn reference(v: &mut Validator, r: &RawReference) -> Result<Reference
         switching_times,
         subsystems,
         note: r.note.clone(),
+        table,
     })
 }
 

@@ -10,11 +10,13 @@
 mod boundary;
 mod checks;
 mod error;
+mod reference;
 mod schema;
 mod toml_errors;
 mod validate;
 
 pub use error::{ProblemError, SourceFile};
+pub use reference::parse_normalization;
 pub use schema::Scalar;
 
 use crate::expr::{Context, ExprId, SymbolId};
@@ -122,6 +124,57 @@ pub struct Reference {
     pub subsystems: Vec<ReferenceSubsystem>,
     /// Free text.
     pub note: Option<String>,
+    /// A published table of the trajectory (`[reference.table]`), if given.
+    pub table: Option<ReferenceTable>,
+}
+
+/// How the costates of a published table are scaled: the costates of a minimum-time problem are
+/// determined only up to a positive factor (H is homogeneous in `(lambda0, costates)`), so a
+/// table fixes one costate at one instant, as in `lambda_q1(3.115) = -10`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Normalization {
+    /// Index (into [`Problem::states`]) of the state whose costate is fixed.
+    pub costate: usize,
+    /// The costate's name as written, e.g. `lambda_q1` or `nu_p2`.
+    pub name: String,
+    /// The instant at which it is fixed, `≥ 0`.
+    pub time: f64,
+    /// Its value there, finite and non-zero.
+    pub value: f64,
+}
+
+/// A published table of the optimal trajectory (`[reference.table]`): one row per instant, one
+/// column per quantity. The first column is the time `t`; every other column is a state or a
+/// costate (`lambda_<q>`, `nu_<p>`, see [`crate::pmp::costate_name`]). The entries are as
+/// printed, misprints included: this is the data that later stages compare with, not a truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceTable {
+    /// Where the table comes from (free text), if stated.
+    pub source: Option<String>,
+    /// How its costates are scaled, if stated.
+    pub normalize: Option<Normalization>,
+    /// Number of decimals printed for every entry (0 to 15): the rounding of the printed
+    /// numbers, half a unit of the last decimal (`0.5·10^-decimals`), which bounds how closely
+    /// they can agree with a computed trajectory (their accuracy may be worse).
+    pub decimals: u32,
+    /// Column names: `t` first, then distinct state and costate names.
+    pub columns: Vec<String>,
+    /// The rows, each with one finite entry per column; `t` (entry 0) is `≥ 0` and increases
+    /// strictly from row to row.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl ReferenceTable {
+    /// The entries of the column called `name`, one per row (`None` if there is no such column).
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.columns.iter().position(|c| c == name)?;
+        Some(self.rows.iter().map(|row| row[k]).collect())
+    }
+
+    /// The instants of the rows (the column `t`).
+    pub fn times(&self) -> Vec<f64> {
+        self.rows.iter().map(|row| row[0]).collect()
+    }
 }
 
 /// A validated problem.

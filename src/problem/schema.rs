@@ -171,7 +171,7 @@ pub struct RawTranscription {
 #[derive(Debug, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a table [reference] with source and optionally final_time, tolerance, switching_times, subsystems, note"
+    expecting = "a table [reference] with source and optionally final_time, tolerance, switching_times, subsystems, note, table"
 )]
 pub struct RawReference {
     pub source: String,
@@ -185,6 +185,24 @@ pub struct RawReference {
     pub subsystems: Vec<Spanned<RawReferenceSubsystem>>,
     #[serde(default)]
     pub note: Option<String>,
+    #[serde(default)]
+    pub table: Option<Spanned<RawReferenceTable>>,
+}
+
+/// `[reference.table]`: a published table of the trajectory, entries as printed.
+#[derive(Debug, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table [reference.table] with decimals, columns, rows and optionally source, normalize"
+)]
+pub struct RawReferenceTable {
+    #[serde(default)]
+    pub source: Option<String>,
+    #[serde(default)]
+    pub normalize: Option<Spanned<String>>,
+    pub decimals: Spanned<Integer>,
+    pub columns: Spanned<Vec<Spanned<String>>>,
+    pub rows: Spanned<Vec<Spanned<Vec<Spanned<Number>>>>>,
 }
 
 /// One `[[reference.subsystems]]` entry: a group of states and its own minimum time.

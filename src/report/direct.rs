@@ -1,6 +1,7 @@
 //! The direct-stage report: `solution.json`, `trajectory.csv` and the human summary, as pure
 //! functions of a [`DirectSolution`].
 
+use super::structure::{SeriesReport, StructureReport};
 use crate::problem::Problem;
 use crate::scp::{DirectSolution, DirectStatus, Trajectory};
 use indexmap::IndexMap;
@@ -24,6 +25,12 @@ pub struct DirectSummary {
     pub max_defect: f64,
     /// Discrete KKT residual (scaled ∞-norm).
     pub kkt_residual: f64,
+    /// Weight γ of the control-variation penalty that suppresses ringing (0: off).
+    #[serde(default)]
+    pub control_variation_weight: f64,
+    /// Its value at the solution in units of T (the objective is T plus this).
+    #[serde(default)]
+    pub variation_penalty: f64,
     /// Wall time in seconds.
     pub wall_time_s: f64,
     /// SCP iterations on the final mesh.
@@ -59,6 +66,15 @@ pub struct SolutionReport {
     /// Multipliers of the defects per state, one per interval, for the Lagrangian
     /// `T + Σ λᵀζ` (estimates of the costates at the interval midpoints, minimum form).
     pub defect_multipliers: IndexMap<String, Vec<f64>>,
+    /// The structure stage's report (absent when it did not run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureReport>,
+    /// Costates at the nodes, paper's convention (absent without the structure stage).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub costates: Option<SeriesReport>,
+    /// Switching functions per control and H at the nodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub switching_functions: Option<SeriesReport>,
 }
 
 impl SolutionReport {
@@ -76,6 +92,8 @@ impl SolutionReport {
                 status: s.status.describe(),
                 max_defect: s.max_defect,
                 kkt_residual: s.kkt_residual,
+                control_variation_weight: s.control_variation_weight,
+                variation_penalty: s.variation_penalty,
                 wall_time_s: s.wall_time,
                 final_mesh_iterations: s.final_mesh_iterations,
                 polish_iterations: s.polish_iterations,
@@ -103,6 +121,9 @@ impl SolutionReport {
                 .enumerate()
                 .map(|(i, st)| (st.name.clone(), column(&s.defect_multipliers, i)))
                 .collect(),
+            structure: None,
+            costates: None,
+            switching_functions: None,
         }
     }
 
@@ -194,6 +215,11 @@ impl SolutionReport {
         );
         let _ = writeln!(s, "  max defect        {:.3e}", d.max_defect);
         let _ = writeln!(s, "  KKT residual      {:.3e}", d.kkt_residual);
+        let _ = writeln!(
+            s,
+            "  ringing penalty   weight {:.0e}, value {:.3e} (in units of T)",
+            d.control_variation_weight, d.variation_penalty
+        );
         let _ = writeln!(s, "  wall time         {:.3} s", d.wall_time_s);
         s
     }

@@ -3,3 +3,4 @@
 
 pub mod analysis;
 pub mod direct;
+pub mod structure;

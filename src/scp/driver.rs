@@ -164,6 +164,36 @@ pub fn solve_direct(
     options: &DirectOptions,
     observer: &mut dyn ScpObserver,
 ) -> DirectSolution {
+    let levels = mesh_sequence(
+        options.intervals.max(1),
+        options.settings.coarsest_intervals,
+    );
+    let meshes = levels.into_iter().map(Mesh::uniform).collect();
+    solve_over(problem, model, options, meshes, false, observer)
+}
+
+/// Solves the discrete problem on one given (possibly non-uniform) mesh, from
+/// `options.guess` (the straight line without one); `options.intervals` is ignored. Newton
+/// is tried first when there is a guess.
+pub fn solve_direct_on_mesh(
+    problem: &Problem,
+    model: &Model,
+    options: &DirectOptions,
+    mesh: Mesh,
+    observer: &mut dyn ScpObserver,
+) -> DirectSolution {
+    let newton_first = options.guess.is_some() && options.settings.newton_on_refined_meshes;
+    solve_over(problem, model, options, vec![mesh], newton_first, observer)
+}
+
+fn solve_over(
+    problem: &Problem,
+    model: &Model,
+    options: &DirectOptions,
+    meshes: Vec<Mesh>,
+    newton_first: bool,
+    observer: &mut dyn ScpObserver,
+) -> DirectSolution {
     let started = Instant::now();
     let settings = &options.settings;
     let final_time = options
@@ -181,14 +211,16 @@ pub fn solve_direct(
     };
     let scaling = Scaling::from_problem(problem, current.final_time.max(1e-6));
     let minimum_time = settings.minimum_time_fraction * current.final_time;
-    let levels = mesh_sequence(options.intervals.max(1), settings.coarsest_intervals);
+    let levels: Vec<usize> = meshes.iter().map(Mesh::intervals).collect();
     let mut multipliers_per_interval: Option<(Vec<f64>, Vec<Vec<f64>>)> = None;
     let mut counts = Counts::default();
     let mut result = None;
-    for (level, &n) in levels.iter().enumerate() {
+    for (level, mesh) in meshes.into_iter().enumerate() {
         let last = level + 1 == levels.len();
-        let mesh = Mesh::uniform(n);
-        let tr = Transcription::new(problem, model, mesh.clone(), scaling.clone(), minimum_time);
+        let n = mesh.intervals();
+        let mut tr =
+            Transcription::new(problem, model, mesh.clone(), scaling.clone(), minimum_time);
+        tr.variation_weight = settings.control_variation_weight;
         let traj = current.resample(&mesh.nodes);
         let y0 = tr.pack(&traj.states, &traj.controls, traj.final_time);
         let midpoints: Vec<f64> = (0..n)
@@ -201,7 +233,7 @@ pub fn solve_direct(
         // On a refined mesh the interpolated solution is usually within Newton's reach: try
         // the polish first and fall back to SCP on this mesh when it fails.
         let mut settled = None;
-        if level > 0 && settings.newton_on_refined_meshes {
+        if (level > 0 && settings.newton_on_refined_meshes) || (level == 0 && newton_first) {
             let zero_bounds = vec![0.0; tr.layout.len()];
             let polished = polish(&tr, settings, &y0, &y_mult, &zero_bounds, observer);
             counts.polish += polished.iterations;
@@ -263,6 +295,8 @@ pub fn solve_direct(
         control_bound_multipliers,
         max_defect,
         kkt_residual: kkt,
+        control_variation_weight: tr.variation_weight,
+        variation_penalty: tr.scaling.time_scale * tr.variation_penalty(&y),
         scp_iterations: counts.scp,
         final_mesh_iterations: counts.final_mesh,
         polish_iterations: counts.polish,

@@ -18,7 +18,7 @@ mod ptr;
 mod settings;
 mod subproblem;
 
-pub use driver::solve_direct;
+pub use driver::{solve_direct, solve_direct_on_mesh};
 pub use guess::{estimate_final_time, interpolate, straight_line, ControlGuess, Trajectory};
 pub use settings::ScpSettings;
 
@@ -154,6 +154,11 @@ pub struct DirectSolution {
     pub max_defect: f64,
     /// Discrete KKT stationarity residual (scaled, ∞-norm) built from the multipliers.
     pub kkt_residual: f64,
+    /// Weight γ of the control-variation penalty (0: the plain discrete problem).
+    pub control_variation_weight: f64,
+    /// The penalty's value at the solution in units of T, `T_ref γ Σ(Δû)²`: the objective
+    /// is `T` plus this.
+    pub variation_penalty: f64,
     /// SCP iterations over all meshes.
     pub scp_iterations: usize,
     /// SCP iterations on the final mesh.

@@ -1,13 +1,15 @@
 //! Newton polish of the discrete optimum, and the KKT residual.
 //!
 //! With the active bounds and the boundary data fixed, the discrete problem's first-order
-//! conditions on the free unknowns F are `e_T + Jᵀy = 0` (restricted to F) and `ζ̂ = 0`.
+//! conditions on the free unknowns F are `∇φ + Jᵀy = 0` (restricted to F) and `ζ̂ = 0`, φ the
+//! objective (`T̂` plus the control-variation penalty, see `transcription::objective`).
 //! Newton's method on them solves, per step, the KKT system
 //!
-//! `[H_FF  J_Fᵀ] [d_F]   [-(e_T + Jᵀy)_F]`
+//! `[H_FF  J_Fᵀ] [d_F]   [-(∇φ + Jᵀy)_F]`
 //! `[J_F   0   ] [Δy ] = [-ζ̂            ]`
 //!
-//! with the exact Hessian H of the Lagrangian (node blocks and their coupling with T̂), by a
+//! with the exact Hessian H of the Lagrangian (node blocks, their coupling with T̂, and the
+//! penalty's couplings of neighbouring controls), by a
 //! sparse LU factorisation (faer). Unknowns that a full step carries across a bound are clipped
 //! to it and join the active set; at convergence every bound whose multiplier has the wrong
 //! sign leaves it, and Newton continues (a primal-dual active-set method). The result is the
@@ -49,11 +51,16 @@ fn stored_jacobian(tr: &Transcription, jacobian: &[f64]) -> Vec<f64> {
     stored
 }
 
-/// Stationarity `e_T + Jᵀy` of the Lagrangian, per unknown, from the stored Jacobian.
-fn lagrangian_gradient(tr: &Transcription, stored: &[f64], multipliers: &[f64]) -> Vec<f64> {
+/// Stationarity `∇φ + Jᵀy` of the Lagrangian, per unknown, from the stored Jacobian.
+fn lagrangian_gradient(
+    tr: &Transcription,
+    y: &[f64],
+    stored: &[f64],
+    multipliers: &[f64],
+) -> Vec<f64> {
     let mut g = vec![0.0; tr.layout.len()];
     tr.jacobian.multiply_transpose(stored, multipliers, &mut g);
-    g[tr.layout.time()] += 1.0;
+    tr.add_objective_gradient(y, &mut g);
     g
 }
 
@@ -70,7 +77,7 @@ pub(super) fn kkt_residual(
     let Ok(eval) = tr.evaluate(y, &mut ws) else {
         return f64::NAN;
     };
-    let g = lagrangian_gradient(tr, &stored_jacobian(tr, &eval.jacobian), multipliers);
+    let g = lagrangian_gradient(tr, y, &stored_jacobian(tr, &eval.jacobian), multipliers);
     let mut r: f64 = eval.defects.iter().fold(0.0, |m, d| m.max(d.abs()));
     for v in 0..tr.layout.len() {
         if tr.fixed[v].is_some() {
@@ -164,13 +171,13 @@ pub(super) fn polish(
             return out;
         };
         let stored = stored_jacobian(tr, &eval.jacobian);
-        let g = lagrangian_gradient(tr, &stored, &mult);
+        let g = lagrangian_gradient(tr, &y, &stored, &mult);
         let free: Vec<usize> = (0..l.len()).filter(|&v| active[v].is_none()).collect();
         let stationarity = free.iter().fold(0.0f64, |m, &v| m.max(g[v].abs()));
         let defect = eval.defects.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let residual = stationarity.max(defect);
         let first = *first_residual.get_or_insert(residual);
-        // Bound multipliers of the active set, from e_T + Jᵀy + ν = 0. Once Newton is close
+        // Bound multipliers of the active set, from ∇φ + Jᵀy + ν = 0. Once Newton is close
         // (residual ≤ RELEASE_RESIDUAL), every bound whose multiplier has the wrong sign is
         // released at once, without waiting for full convergence on the current active set.
         if residual <= settings.kkt_tolerance.max(RELEASE_RESIDUAL) {
@@ -232,6 +239,15 @@ pub(super) fn polish(
                 if index[time] != usize::MAX {
                     push(va, index[time], cross[j][a]);
                     push(index[time], va, cross[j][a]);
+                }
+            }
+        }
+        for (r, c, v) in tr.objective_hessian() {
+            let (ir, ic) = (index[r], index[c]);
+            if ir != usize::MAX && ic != usize::MAX {
+                push(ir, ic, v);
+                if ir != ic {
+                    push(ic, ir, v);
                 }
             }
         }

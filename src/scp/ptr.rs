@@ -2,7 +2,7 @@
 //! linearise → solve the subproblem → measure the merit → accept or reject → adapt weights →
 //! test convergence.
 //!
-//! Merit `φ = T̂ + μ‖ζ̂‖₁`, with `μ = min(w_vc, max(1.5·max|y|, 1))` tied to the last defect
+//! Merit `Φ = φ + μ‖ζ̂‖₁` (φ the objective, `T̂` plus the control-variation penalty), with `μ = min(w_vc, max(1.5·max|y|, 1))` tied to the last defect
 //! multipliers y. The ratio of actual to predicted decrease of φ (the prediction uses the
 //! subproblem's model with `H₊`) steers `w_tr`: reject and ×4 when it is ≤ 0, ×2 below 0.1,
 //! ÷2 above 0.5, within `[trust_weight_min, trust_weight_max]`.
@@ -46,8 +46,8 @@ pub(super) struct MeshOutcome {
     pub stop: MeshStop,
 }
 
-fn merit(y_time: f64, defects: &[f64], mu: f64) -> f64 {
-    y_time + mu * defects.iter().map(|d| d.abs()).sum::<f64>()
+fn merit(objective: f64, defects: &[f64], mu: f64) -> f64 {
+    objective + mu * defects.iter().map(|d| d.abs()).sum::<f64>()
 }
 
 fn max_abs(v: &[f64]) -> f64 {
@@ -127,12 +127,15 @@ pub(super) fn solve_on_mesh(
         let trial: Vec<f64> = y.iter().zip(&step.step).map(|(a, d)| a + d).collect();
         let trial_eval = tr.evaluate(&trial, &mut ws);
         let defect_l1: f64 = eval.defects.iter().map(|d| d.abs()).sum();
-        let predicted = -(step.step[time] + sub.curvature(&step.step, w_tr))
-            + mu * (defect_l1 - step.virtual_control);
-        let phi0 = merit(y[time], &eval.defects, mu);
+        let mut gradient = vec![0.0; y.len()];
+        tr.add_objective_gradient(&y, &mut gradient);
+        let slope: f64 = gradient.iter().zip(&step.step).map(|(g, d)| g * d).sum();
+        let predicted =
+            -(slope + sub.curvature(&step.step, w_tr)) + mu * (defect_l1 - step.virtual_control);
+        let phi0 = merit(tr.objective(&y), &eval.defects, mu);
         let (ratio, trial_eval) = match trial_eval {
             Ok(te) => {
-                let actual = phi0 - merit(trial[time], &te.defects, mu);
+                let actual = phi0 - merit(tr.objective(&trial), &te.defects, mu);
                 let ratio = if predicted.abs() <= 1e-14 * (1.0 + phi0.abs()) {
                     if actual >= -1e-14 * (1.0 + phi0.abs()) {
                         1.0

@@ -41,6 +41,9 @@ pub struct ScpSettings {
     /// On every mesh after the first, try the Newton polish from the interpolated solution
     /// before any SCP iteration.
     pub newton_on_refined_meshes: bool,
+    /// Weight γ of the control-variation penalty `γ Σ (û_{k+1} - û_k)²` (scaled controls,
+    /// objective T̂ = T / T_ref) that suppresses ringing on singular arcs; 0 turns it off.
+    pub control_variation_weight: f64,
 }
 
 impl Default for ScpSettings {
@@ -62,6 +65,7 @@ impl Default for ScpSettings {
             coarsest_intervals: 25,
             conic_tolerance: 1e-9,
             newton_on_refined_meshes: true,
+            control_variation_weight: 1e-7,
         }
     }
 }
@@ -87,6 +91,12 @@ impl ScpSettings {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} must be a positive number, found {v}"));
             }
+        }
+        let gamma = self.control_variation_weight;
+        if !(gamma.is_finite() && gamma >= 0.0) {
+            return Err(format!(
+                "control_variation_weight must be a non-negative number, found {gamma}"
+            ));
         }
         if self.trust_weight_min > self.trust_weight_max {
             return Err("trust_weight_min must not exceed trust_weight_max".into());

@@ -3,13 +3,14 @@
 //! Unknowns `w = [d, v⁺, v⁻]`: the step `d` in the scaled unknowns and the virtual controls
 //! `v = v⁺ - v⁻` (numerics notes §2):
 //!
-//! `min  d_T + ½ dᵀ(H₊ + w_tr I)d + w_vc Σ(v⁺ + v⁻)`
+//! `min  ∇φᵀd + ½ dᵀ(H₊ + w_tr I)d + w_vc Σ(v⁺ + v⁻)`
 //! `s.t. ζ̂ + J d = v⁺ - v⁻`,  fixed unknowns `d = ŷ_fix - ȳ`,  `lower ≤ ȳ + d ≤ upper`,  `v± ≥ 0`,
 //!      `|d_T| ≤ ½ T̂` (T changes by at most half per iteration),
 //!
 //! where `H₊` is the Hessian of the Lagrangian made positive semidefinite per node: the
 //! `(n+m+1)`-square "arrow" block of node j (its variables and T̂) is projected onto the PSD
-//! cone, and the blocks are summed, so `H₊` keeps the coupling of every node with T̂.
+//! cone, and the blocks are summed, so `H₊` keeps the coupling of every node with T̂. φ is the
+//! objective (`T̂` plus the control-variation penalty, whose Hessian is PSD and added as is).
 
 use super::psd::project_psd;
 use crate::conic::{ConicSolution, QuadraticProgram};
@@ -26,6 +27,7 @@ pub(super) struct Subproblem {
     upper: Vec<usize>,
     lower: Vec<usize>,
     p_triplets: usize,
+    objective_hessian: Vec<f64>,
     a_triplet_values: Vec<f64>,
     jacobian_triplets: usize,
 }
@@ -61,6 +63,8 @@ impl Subproblem {
             }
         }
         p_trip.push((time, time));
+        let objective_hessian = tr.objective_hessian();
+        p_trip.extend(objective_hessian.iter().map(|&(r, c, _)| (r, c)));
         let p_triplets = p_trip.len();
         let p_pattern = Pattern::new(steps + 2 * defects, steps + 2 * defects, &p_trip);
 
@@ -144,6 +148,7 @@ impl Subproblem {
             upper,
             lower,
             p_triplets,
+            objective_hessian: objective_hessian.iter().map(|e| e.2).collect(),
             a_triplet_values,
             jacobian_triplets,
         }
@@ -190,10 +195,11 @@ impl Subproblem {
             time_diagonal += arrow[p * (p + 1) + p];
         }
         values.push(time_diagonal);
+        values.extend(&self.objective_hessian);
         self.qp.p_pattern.scatter(&values, &mut self.qp.p_values);
 
         self.qp.q.iter_mut().for_each(|v| *v = 0.0);
-        self.qp.q[l.time()] = 1.0;
+        tr.add_objective_gradient(y, &mut self.qp.q[..self.steps]);
         for v in &mut self.qp.q[self.steps..] {
             *v = virtual_weight;
         }

@@ -14,6 +14,7 @@
 //! out node by node, `[x̂₀ û₀ x̂₁ û₁ … x̂_N û_N T̂]`, which keeps the KKT systems banded.
 
 mod evaluate;
+mod objective;
 
 pub use evaluate::{Evaluation, NodeDerivatives, NonFiniteDynamics};
 
@@ -35,6 +36,30 @@ impl Mesh {
         Mesh {
             nodes: (0..=n).map(|k| k as f64 / n as f64).collect(),
         }
+    }
+
+    /// This mesh with every interval that lies within `reach` intervals of one of the
+    /// normalised times `at` split into `factor` equal parts (local refinement around
+    /// junctions, where the discrete solution resolves a switch only to O(h)).
+    pub fn refined_at(&self, at: &[f64], reach: usize, factor: usize) -> Mesh {
+        let n = self.intervals();
+        let mut split = vec![false; n];
+        for &s in at {
+            let k = self.nodes.partition_point(|&x| x <= s).clamp(1, n) - 1;
+            for i in k.saturating_sub(reach)..=(k + reach).min(n - 1) {
+                split[i] = true;
+            }
+        }
+        let mut nodes = vec![self.nodes[0]];
+        for k in 0..n {
+            let parts = if split[k] { factor.max(1) } else { 1 };
+            let h = self.step(k) / parts as f64;
+            for p in 1..parts {
+                nodes.push(self.nodes[k] + p as f64 * h);
+            }
+            nodes.push(self.nodes[k + 1]);
+        }
+        Mesh { nodes }
     }
 
     /// Number of intervals N.
@@ -183,6 +208,8 @@ pub struct Transcription<'m> {
     pub fixed: Vec<Option<f64>>,
     /// Pattern of `∂ζ̂/∂ŷ` (rows: defects, columns: unknowns), in [`Evaluation`]'s triplet order.
     pub jacobian: Pattern,
+    /// Weight γ of the control-variation penalty in the objective (see [`Transcription::objective`]).
+    pub variation_weight: f64,
 }
 
 impl<'m> Transcription<'m> {
@@ -242,6 +269,7 @@ impl<'m> Transcription<'m> {
             upper,
             fixed,
             jacobian,
+            variation_weight: 0.0,
         }
     }
 
@@ -276,5 +304,21 @@ impl<'m> Transcription<'m> {
         }
         y[self.layout.time()] = final_time / self.scaling.time_scale;
         y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Mesh;
+
+    #[test]
+    fn refinement_splits_the_intervals_around_each_time() {
+        let mesh = Mesh::uniform(10).refined_at(&[0.35], 1, 4);
+        // Intervals 2, 3, 4 (around [0.3, 0.4]) split into four: 10 + 3·3 intervals.
+        assert_eq!(mesh.intervals(), 19);
+        assert!(mesh.nodes.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!((mesh.nodes[0], *mesh.nodes.last().unwrap()), (0.0, 1.0));
+        assert!((mesh.step(2) - 0.025).abs() < 1e-15);
+        assert!((mesh.step(0) - 0.1).abs() < 1e-15);
     }
 }

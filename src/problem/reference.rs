@@ -1,0 +1,238 @@
+//! `[reference.table]`, a published table of the trajectory, and the costate normalisation
+//! `<costate>(<time>) = <value>` that says how the table's costates are scaled.
+//!
+//! The normalisation parser is public ([`parse_normalization`]) so that the command line can
+//! read the same syntax from an option; it works on a validated [`Problem`] and knows nothing of
+//! TOML.
+
+use super::schema::RawReferenceTable;
+use super::validate::Validator;
+use super::*;
+use crate::pmp::costate_name;
+use toml::Spanned;
+
+/// Parses a costate normalisation `<costate>(<time>) = <value>`, e.g. `lambda_q1(3.115) = -10`
+/// or `nu_p2(0) = 1e-3`, against the states of `problem`.
+///
+/// White space is allowed around every part. The costate is named as in
+/// [`crate::pmp::costate_name`] (`lambda_<q>` for a coordinate or general state, `nu_<p>` for
+/// a momentum); the time and the value are plain decimal or scientific numbers (Rust's `f64`
+/// syntax); the time must be finite and `≥ 0`, the value finite and non-zero. The error says
+/// what is wrong, e.g. `unknown costate "lambda_q9" (the costates are lambda_q1, …, nu_p3)`.
+pub fn parse_normalization(text: &str, problem: &Problem) -> Result<Normalization, String> {
+    normalization(text, &problem.states)
+}
+
+/// [`parse_normalization`] for the states of a problem under validation.
+fn normalization(text: &str, states: &[State]) -> Result<Normalization, String> {
+    let costates: Vec<String> = states
+        .iter()
+        .map(|s| costate_name(&s.name, s.kind))
+        .collect();
+    let first = costates.first().map_or("lambda_x", String::as_str);
+    let form = format!("expected <costate>(<time>) = <value>, e.g. \"{first}(3.1155) = -10\"");
+    let syntax = |what: &str| format!("{what}: {form}; found \"{}\"", text.trim());
+
+    let Some(open) = text.find('(') else {
+        return Err(syntax("no \"(\" after the costate name"));
+    };
+    let name = text[..open].trim();
+    if name.is_empty() {
+        return Err(syntax("no costate name before \"(\""));
+    }
+    let after_open = &text[open + 1..];
+    let Some(close) = after_open.find(')') else {
+        return Err(syntax("no \")\" after the time"));
+    };
+    let time_text = after_open[..close].trim();
+    let Some(value_text) = after_open[close + 1..].trim_start().strip_prefix('=') else {
+        return Err(syntax("no \"=\" after \")\""));
+    };
+    let value_text = value_text.trim();
+
+    let Some(costate) = costates.iter().position(|c| c == name) else {
+        let list = costates.join(", ");
+        return Err(match states.iter().position(|s| s.name == name) {
+            Some(i) => format!(
+                "\"{name}\" is a state, not a costate; its costate is {} (the costates are {list})",
+                costates[i]
+            ),
+            None => format!("unknown costate \"{name}\" (the costates are {list})"),
+        });
+    };
+    let time: f64 = time_text
+        .parse()
+        .map_err(|_| format!("the time \"{time_text}\" is not a number; {form}"))?;
+    if !time.is_finite() || time < 0.0 {
+        return Err(format!(
+            "the time must be finite and ≥ 0, found {time_text}"
+        ));
+    }
+    let value: f64 = value_text
+        .parse()
+        .map_err(|_| format!("the value \"{value_text}\" is not a number; {form}"))?;
+    if !value.is_finite() {
+        return Err(format!("the value must be finite, found {value_text}"));
+    }
+    if value == 0.0 {
+        return Err(
+            "the value must be non-zero: a zero costate does not fix the scale".to_string(),
+        );
+    }
+    Ok(Normalization {
+        costate,
+        name: name.to_string(),
+        time,
+        value,
+    })
+}
+
+/// The byte offset of the key `key` in `key = value` (bare or quoted, possibly the last part of
+/// a dotted key), found by walking back from the value; the value's own offset when the text
+/// before it has another shape.
+fn key_offset(text: &str, value_start: usize, key: &str) -> usize {
+    let before = text[..value_start].trim_end();
+    let Some(before) = before.strip_suffix('=') else {
+        return value_start;
+    };
+    let before = before.trim_end();
+    for spelling in [key.to_string(), format!("\"{key}\""), format!("'{key}'")] {
+        if before.ends_with(spelling.as_str()) {
+            return before.len() - spelling.len();
+        }
+    }
+    value_start
+}
+
+/// Validates `[reference.table]` against the states of the problem (rules in
+/// `docs/problem-format.md`, group 6), in this order: `normalize`, `decimals`, `columns`,
+/// `rows`.
+pub(super) fn table(
+    v: &Validator,
+    raw: &Spanned<RawReferenceTable>,
+    states: &[State],
+) -> Result<ReferenceTable, ProblemError> {
+    let src = v.src;
+    let r = raw.get_ref();
+    let normalize = match &r.normalize {
+        None => None,
+        Some(text) => {
+            let at = key_offset(&src.text, text.span().start, "normalize");
+            let n = normalization(text.get_ref(), states)
+                .map_err(|e| src.error(at..at + 1, format!("reference.table.normalize: {e}")))?;
+            Some(n)
+        }
+    };
+    let decimals = r.decimals.get_ref().0;
+    if !(0..=15).contains(&decimals) {
+        return Err(src.error(
+            r.decimals.span(),
+            format!("reference.table.decimals must be an integer from 0 to 15, found {decimals}"),
+        ));
+    }
+
+    let columns = r.columns.get_ref();
+    let Some(first) = columns.first() else {
+        return Err(src.error(
+            r.columns.span(),
+            "reference.table.columns is empty; the first column must be `t`, followed by states or costates",
+        ));
+    };
+    if first.get_ref() != "t" {
+        return Err(src.error(
+            first.span(),
+            format!(
+                "reference.table.columns[0] is `{}`; the first column must be `t`, the time",
+                first.get_ref()
+            ),
+        ));
+    }
+    let mut known: Vec<String> = states.iter().map(|s| s.name.clone()).collect();
+    known.extend(states.iter().map(|s| costate_name(&s.name, s.kind)));
+    let mut names: Vec<String> = vec!["t".to_string()];
+    for column in &columns[1..] {
+        let name = column.get_ref();
+        if names.contains(name) {
+            return Err(src.error(
+                column.span(),
+                format!("reference.table.columns lists `{name}` twice"),
+            ));
+        }
+        if !known.contains(name) {
+            let what = match v.role_of(name) {
+                Some(role) => format!("`{name}` is {}, not a state or a costate", role.describe()),
+                None => format!("unknown column `{name}`"),
+            };
+            return Err(src.error(
+                column.span(),
+                format!(
+                    "{what} in reference.table.columns; the columns after `t` are states or costates: {}",
+                    known.join(" ")
+                ),
+            ));
+        }
+        names.push(name.clone());
+    }
+
+    let raw_rows = r.rows.get_ref();
+    if raw_rows.is_empty() {
+        return Err(src.error(
+            r.rows.span(),
+            "reference.table.rows is empty; give at least one row",
+        ));
+    }
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(raw_rows.len());
+    for (k, row) in raw_rows.iter().enumerate() {
+        let entries = row.get_ref();
+        if entries.len() != names.len() {
+            return Err(src.error(
+                row.span(),
+                format!(
+                    "reference.table.rows[{k}] has {} {}, expected {} (one per column)",
+                    entries.len(),
+                    if entries.len() == 1 {
+                        "entry"
+                    } else {
+                        "entries"
+                    },
+                    names.len()
+                ),
+            ));
+        }
+        for (j, entry) in entries.iter().enumerate() {
+            let x = entry.get_ref().0;
+            if !x.is_finite() {
+                return Err(src.error(
+                    entry.span(),
+                    format!(
+                        "reference.table.rows[{k}][{j}] (column `{}`) is not a finite number, found {x}",
+                        names[j]
+                    ),
+                ));
+            }
+        }
+        let t = entries[0].get_ref().0;
+        if t < 0.0 {
+            return Err(src.error(
+                entries[0].span(),
+                format!("reference.table.rows[{k}]: t = {t} is negative; the times must be ≥ 0"),
+            ));
+        }
+        if let Some(above) = rows.last().map(|r| r[0]).filter(|&above| t <= above) {
+            return Err(src.error(
+                entries[0].span(),
+                format!(
+                    "reference.table.rows[{k}]: t = {t} does not follow t = {above} of the row above; the times must increase strictly"
+                ),
+            ));
+        }
+        rows.push(entries.iter().map(|e| e.get_ref().0).collect());
+    }
+    Ok(ReferenceTable {
+        source: r.source.clone(),
+        normalize,
+        decimals: decimals as u32,
+        columns: names,
+        rows,
+    })
+}

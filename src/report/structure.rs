@@ -1,0 +1,437 @@
+//! The structure report: arcs and switching times per control, subsystem times, the checks
+//! of the maximum principle, the refinement check and the comparison with `[reference]`, as
+//! JSON (`structure.json`, the `structure` object of `--json`) and Markdown (`structure.md`).
+
+use crate::pmp::costate_name;
+use crate::problem::Problem;
+use crate::structure::{
+    Check, ReferenceComparison, RefinementCheck, StructureAnalysis, StructureSettings,
+};
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::fmt::Write;
+
+/// One arc as reported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArcReport {
+    /// `bang`, `singular`, `interior` or `free`.
+    pub kind: String,
+    /// The bound of a bang arc.
+    pub bound: Option<f64>,
+    /// Start time.
+    pub start: f64,
+    /// End time.
+    pub end: f64,
+}
+
+/// One subsystem as reported.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SubsystemReport {
+    /// State names.
+    pub states: Vec<String>,
+    /// Control names.
+    pub controls: Vec<String>,
+    /// Its own minimum time (null when not solved).
+    pub final_time: Option<f64>,
+    /// Whether it sets the time of the whole problem.
+    pub critical: bool,
+    /// How its solve went.
+    pub status: String,
+    /// SCP iterations of its solve.
+    pub scp_iterations: usize,
+    /// Newton steps of its solve.
+    pub newton_iterations: usize,
+    /// Wall time of its solve.
+    pub wall_time_s: f64,
+}
+
+/// The mesh the structure was read from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JunctionMesh {
+    /// Intervals of the uniform direct solution.
+    pub uniform: usize,
+    /// Intervals after the junction refinement (null when it was not run or failed).
+    pub refined: Option<usize>,
+    /// T on the mesh the structure was read from.
+    pub final_time: f64,
+    /// Why the refinement failed, if it did.
+    pub failure: Option<String>,
+}
+
+/// The `structure` object.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StructureReport {
+    /// Arcs per control.
+    pub controls: IndexMap<String, Vec<ArcReport>>,
+    /// Junction times per control.
+    pub switching_times: IndexMap<String, Vec<f64>>,
+    /// Independent subsystems.
+    pub subsystems: Vec<SubsystemReport>,
+    /// The checks, failed first (`check`, `value`, `tolerance`, `passed`, `note`).
+    pub checks: Vec<Value>,
+    /// Whether every check passed.
+    pub all_checks_passed: bool,
+    /// `max |H|` on the mesh.
+    pub max_abs_hamiltonian: f64,
+    /// `∫ H dt`.
+    pub hamiltonian_integral: f64,
+    /// λ0 after the normalisation.
+    pub lambda0: f64,
+    /// The normalisation applied to the costates, in words.
+    pub normalization: String,
+    /// Intervals of the solution analysed.
+    pub intervals: usize,
+    /// The uniform mesh and its junction refinement.
+    pub mesh: JunctionMesh,
+    /// The thresholds used.
+    pub settings: IndexMap<String, f64>,
+    /// N against 2N (null when not run).
+    pub refinement: Option<Value>,
+    /// Against the file's `[reference]` (null without one).
+    pub reference: Option<Value>,
+}
+
+/// Node series keyed by name, with their times (`costates`, `switching_functions`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SeriesReport {
+    /// Node times.
+    pub t: Vec<f64>,
+    /// Values per name.
+    #[serde(flatten)]
+    pub series: IndexMap<String, Vec<f64>>,
+}
+
+fn to_value<T: Serialize>(v: &T) -> Value {
+    serde_json::to_value(v).unwrap_or(Value::Null)
+}
+
+impl StructureReport {
+    /// The report of an analysis.
+    pub fn new(
+        problem: &Problem,
+        analysis: &StructureAnalysis,
+        settings: &StructureSettings,
+        refinement: Option<&RefinementCheck>,
+        reference: Option<&ReferenceComparison>,
+        mesh: JunctionMesh,
+    ) -> StructureReport {
+        let names = |idx: &[usize], controls: bool| -> Vec<String> {
+            idx.iter()
+                .map(|&i| {
+                    if controls {
+                        problem.controls[i].name.clone()
+                    } else {
+                        problem.states[i].name.clone()
+                    }
+                })
+                .collect()
+        };
+        let mut thresholds = IndexMap::new();
+        thresholds.insert("bound_tolerance".into(), settings.arcs.bound_tolerance);
+        thresholds.insert(
+            "singular_min_intervals".into(),
+            settings.arcs.singular_min_intervals as f64,
+        );
+        thresholds.insert(
+            "junction_fit_points".into(),
+            settings.arcs.junction_fit_points as f64,
+        );
+        thresholds.insert("switching_tolerance".into(), settings.switching_tolerance);
+        thresholds.insert(
+            "hamiltonian_tolerance".into(),
+            settings.hamiltonian_tolerance,
+        );
+        thresholds.insert(
+            "singular_law_tolerance".into(),
+            settings.singular_law_tolerance,
+        );
+        StructureReport {
+            controls: analysis
+                .controls
+                .iter()
+                .map(|c| {
+                    let arcs = c
+                        .arcs
+                        .iter()
+                        .map(|a| ArcReport {
+                            kind: a.kind.name().into(),
+                            bound: a.bound,
+                            start: a.start,
+                            end: a.end,
+                        })
+                        .collect();
+                    (c.name.clone(), arcs)
+                })
+                .collect(),
+            switching_times: analysis
+                .controls
+                .iter()
+                .map(|c| (c.name.clone(), c.switching_times.clone()))
+                .collect(),
+            subsystems: analysis
+                .subsystems
+                .iter()
+                .map(|s| SubsystemReport {
+                    states: names(&s.states, false),
+                    controls: names(&s.controls, true),
+                    final_time: s.final_time,
+                    critical: s.critical,
+                    status: s.status.clone(),
+                    scp_iterations: s.iterations.0,
+                    newton_iterations: s.iterations.1,
+                    wall_time_s: s.wall_time,
+                })
+                .collect(),
+            checks: analysis.checks.iter().map(to_value).collect(),
+            all_checks_passed: analysis.all_passed(),
+            max_abs_hamiltonian: analysis.max_abs_hamiltonian,
+            hamiltonian_integral: analysis.hamiltonian_integral,
+            lambda0: analysis.costates.lambda0,
+            normalization: match &settings.normalization {
+                Some(n) => format!("{}({}) = {}", n.name, n.time, n.value),
+                None => "λ0 = -1".into(),
+            },
+            intervals: analysis.costates.node_times.len() - 1,
+            mesh,
+            settings: thresholds,
+            refinement: refinement.map(to_value),
+            reference: reference.map(to_value),
+        }
+    }
+
+    /// `costates` object: node values per costate name.
+    pub fn costates(problem: &Problem, analysis: &StructureAnalysis) -> SeriesReport {
+        SeriesReport {
+            t: analysis.costates.node_times.clone(),
+            series: problem
+                .states
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    (
+                        costate_name(&s.name, s.kind),
+                        analysis.costates.nodes.iter().map(|l| l[i]).collect(),
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// `switching_functions` object: νᵏ per control name, and `H`.
+    pub fn switching_functions(problem: &Problem, analysis: &StructureAnalysis) -> SeriesReport {
+        let mut series: IndexMap<String, Vec<f64>> = problem
+            .controls
+            .iter()
+            .zip(&analysis.switching)
+            .map(|(c, v)| (c.name.clone(), v.clone()))
+            .collect();
+        series.insert("H".into(), analysis.hamiltonian.clone());
+        SeriesReport {
+            t: analysis.costates.node_times.clone(),
+            series,
+        }
+    }
+}
+
+fn arc_text(a: &ArcReport) -> String {
+    match a.bound {
+        Some(b) => format!("{}({})", a.kind, b),
+        None => a.kind.clone(),
+    }
+}
+
+fn number(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.6}"),
+        Some(x) => format!("{x}"),
+        None => "—".into(),
+    }
+}
+
+fn check_line(out: &mut String, c: &Check) {
+    let _ = writeln!(
+        out,
+        "| {} | {} | {:.3e} | {:.1e} | {} |",
+        if c.passed { "pass" } else { "**FAIL**" },
+        c.check,
+        c.value,
+        c.tolerance,
+        c.note
+    );
+}
+
+/// `structure.md`.
+pub fn to_markdown(
+    problem: &Problem,
+    report: &StructureReport,
+    analysis: &StructureAnalysis,
+    refinement: Option<&RefinementCheck>,
+    reference: Option<&ReferenceComparison>,
+) -> String {
+    let mut s = String::new();
+    let m = &report.mesh;
+    let _ = writeln!(
+        s,
+        "# Structure of {} (T = {:.9})\n\nRead from the direct solution on {} intervals{}.\n",
+        problem.name,
+        m.final_time,
+        report.intervals,
+        match (m.refined, &m.failure) {
+            (Some(_), _) => format!(
+                " (the uniform mesh of {} intervals refined around every junction)",
+                m.uniform
+            ),
+            (None, Some(why)) =>
+                format!(" (uniform; the junction refinement did not converge: {why})"),
+            (None, None) => " (uniform)".to_string(),
+        }
+    );
+    let _ = writeln!(s, "## Arcs\n");
+    let _ = writeln!(s, "| control | arcs | switching times |");
+    let _ = writeln!(s, "|---|---|---|");
+    for (name, arcs) in &report.controls {
+        let text: Vec<String> = arcs
+            .iter()
+            .map(|a| format!("{} [{:.4}, {:.4}]", arc_text(a), a.start, a.end))
+            .collect();
+        let times: Vec<String> = report.switching_times[name]
+            .iter()
+            .map(|t| format!("{t:.6}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} |",
+            text.join(" → "),
+            times.join(", ")
+        );
+    }
+    let _ = writeln!(s, "\n## Independent subsystems\n");
+    let _ = writeln!(
+        s,
+        "| states | controls | own minimum time | critical | solve |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for g in &report.subsystems {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            g.states.join(", "),
+            g.controls.join(", "),
+            number(g.final_time),
+            if g.critical {
+                "yes"
+            } else {
+                "no (controls free)"
+            },
+            g.status
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n## Checks (failed first)\n\nCostates normalised by {}; λ0 = {:.6}; max |H| = {:.3e}; ∫H dt = {:.3e}.\n",
+        report.normalization, report.lambda0, report.max_abs_hamiltonian, report.hamiltonian_integral
+    );
+    let _ = writeln!(s, "| result | check | value | tolerance | meaning |");
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for c in &analysis.checks {
+        check_line(&mut s, c);
+    }
+    if let Some(r) = refinement {
+        let _ = writeln!(
+            s,
+            "\n## Refinement: N = {} against 2N = {}\n\nVerdict: **{}**. T = {:.9} → {:.9}.\n",
+            r.intervals.0,
+            r.intervals.1,
+            r.verdict.describe(),
+            r.final_times.0,
+            r.final_times.1
+        );
+        let _ = writeln!(
+            s,
+            "| control | same arcs | switches N → 2N | switching times on 2N | shifts |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for c in &r.controls {
+            let fmt = |v: &[f64], p: usize| {
+                v.iter()
+                    .map(|x| format!("{x:.p$e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} → {} | {} | {} |",
+                c.name,
+                if c.same_arcs { "yes" } else { "no" },
+                c.switches.0,
+                c.switches.1,
+                fmt(&c.fine_switching_times, 6),
+                fmt(&c.shifts, 2)
+            );
+        }
+    }
+    if let Some(r) = reference {
+        reference_markdown(&mut s, r);
+    }
+    s
+}
+
+fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
+    let _ = writeln!(s, "\n## Against the reference\n\nSource: {}\n", r.source);
+    let _ = writeln!(
+        s,
+        "| quantity | reference | ours | difference | within tolerance |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for v in &r.values {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.6} | {:+.2e} | {} (±{}) |",
+            v.quantity,
+            v.reference,
+            v.ours,
+            v.difference,
+            if v.within { "yes" } else { "**no**" },
+            v.tolerance
+        );
+    }
+    if let Some(t) = &r.table {
+        let _ = writeln!(
+            s,
+            "\n### Published table ({})\n\nOur costates rescaled by {}. An entry printed with {} decimals may differ from ours by half a unit of its last digit, times (1 + |slope|) for its printed time, plus our own error estimate (the change from N to 2N).\n",
+            t.source,
+            t.normalization.as_deref().unwrap_or("λ0 = -1"),
+            t.decimals
+        );
+        let _ = writeln!(s, "| column | max deviation | max deviation of agreeing entries | entries that disagree |");
+        let _ = writeln!(s, "|---|---|---|---|");
+        for c in &t.columns {
+            let _ = writeln!(
+                s,
+                "| {} | {:.4} | {:.4} | {} |",
+                c.column, c.max_deviation, c.max_deviation_unflagged, c.flagged
+            );
+        }
+        if t.flagged.is_empty() {
+            let _ = writeln!(s, "\nEvery entry agrees within its printed precision.");
+        } else {
+            let _ = writeln!(
+                s,
+                "\nEntries that disagree by more than their printed precision allows:\n"
+            );
+            let _ = writeln!(s, "| t | column | printed | ours | deviation | allowed |");
+            let _ = writeln!(s, "|---|---|---|---|---|---|");
+            for e in &t.flagged {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {:.4} | {:+.4} | {:.4} |",
+                    e.t, e.column, e.printed, e.ours, e.deviation, e.allowed
+                );
+            }
+        }
+    }
+    if let Some(n) = &r.note {
+        let _ = writeln!(s, "\nNote from the problem file: {}", n.replace('\n', " "));
+    }
+}

@@ -1,0 +1,367 @@
+//! Arc classification of one control and its switching times (numerics notes §5).
+//!
+//! The classification works on the intervals of the mesh, never on single nodes: the
+//! trapezoid rule sees a control only through the interval average `ū_{k+½} = (u_k +
+//! u_{k+1})/2` (node 0 and node N converge at first order only), and the switching function
+//! `νᵏ` is evaluated at the midpoints too. An interval is at a bound when `ū` is within
+//! `bound_tolerance · (u_max - u_min)` of it; runs of such intervals are bang arcs. Runs of
+//! intervals inside the bounds that last at least `singular_min_intervals` of the mesh's
+//! largest intervals are singular arcs
+//! when the control enters H affinely, regular `interior` arcs otherwise; shorter ones are
+//! the transition of a bang-bang switch.
+//!
+//! Switching times: between two bang arcs, the zero of νᵏ by linear interpolation between
+//! midpoints. At a junction of a singular arc of order 1 with a bang arc, νᵏ and ν̇ᵏ vanish
+//! and νᵏ ≈ a (t - t_e)² on the bang side, so `sqrt|νᵏ|` is fitted by a straight line over
+//! the bang side's first midpoints and `t_e` is where it vanishes. Where a fit is not
+//! possible the junction is the node between the two runs.
+
+use crate::pmp::ControlEntry;
+use serde::Serialize;
+
+/// What a control does on an arc.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ArcKind {
+    /// At a bound.
+    Bang,
+    /// On a singular arc (νᵏ ≡ 0, control from the singular law).
+    Singular,
+    /// Inside the bounds on a regular arc (∂H/∂u = 0 with ∂²H/∂u² ≠ 0).
+    Interior,
+    /// Not unique: the control of a non-critical independent subsystem.
+    Free,
+}
+
+impl ArcKind {
+    /// The lower-case name used in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArcKind::Bang => "bang",
+            ArcKind::Singular => "singular",
+            ArcKind::Interior => "interior",
+            ArcKind::Free => "free",
+        }
+    }
+}
+
+/// One arc of one control.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Arc {
+    /// Its kind.
+    pub kind: ArcKind,
+    /// The bound on a bang arc, otherwise `None`.
+    pub bound: Option<f64>,
+    /// Start time.
+    pub start: f64,
+    /// End time.
+    pub end: f64,
+    /// First and last mesh interval of the arc (internal bookkeeping for the checks).
+    #[serde(skip)]
+    pub intervals: (usize, usize),
+}
+
+/// Thresholds of the classification.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArcSettings {
+    /// An interval is at a bound when `ū` is within this fraction of the control's range of it.
+    pub bound_tolerance: f64,
+    /// The shortest run of interior intervals that counts as a singular or interior arc, in
+    /// units of the mesh's largest interval.
+    pub singular_min_intervals: usize,
+    /// Midpoints on the bang side used to fit the quadratic approach at a singular junction.
+    pub junction_fit_points: usize,
+}
+
+impl Default for ArcSettings {
+    fn default() -> ArcSettings {
+        ArcSettings {
+            bound_tolerance: 1e-3,
+            singular_min_intervals: 3,
+            junction_fit_points: 6,
+        }
+    }
+}
+
+/// One control along the mesh, per interval.
+#[derive(Clone, Debug)]
+pub struct ControlSeries {
+    /// Node times `t_0 … t_N`.
+    pub node_times: Vec<f64>,
+    /// Midpoint times.
+    pub midpoint_times: Vec<f64>,
+    /// `ū_{k+½}`.
+    pub averages: Vec<f64>,
+    /// `νᵏ` at the midpoints.
+    pub switching: Vec<f64>,
+    /// Bounds.
+    pub lower: f64,
+    /// See `lower`.
+    pub upper: f64,
+    /// How the control enters H.
+    pub entry: ControlEntry,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Label {
+    Upper,
+    Lower,
+    Inside,
+}
+
+/// Classifies one control into arcs covering `[0, T]`.
+pub fn classify(series: &ControlSeries, settings: &ArcSettings) -> Vec<Arc> {
+    let n = series.averages.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let range = series.upper - series.lower;
+    let tol = settings.bound_tolerance * range;
+    let labels: Vec<Label> = series
+        .averages
+        .iter()
+        .map(|&u| {
+            if u >= series.upper - tol {
+                Label::Upper
+            } else if u <= series.lower + tol {
+                Label::Lower
+            } else {
+                Label::Inside
+            }
+        })
+        .collect();
+    // Runs of equal labels.
+    let mut runs: Vec<(Label, usize, usize)> = Vec::new();
+    for (k, &l) in labels.iter().enumerate() {
+        match runs.last_mut() {
+            Some(r) if r.0 == l => r.2 = k,
+            _ => runs.push((l, k, k)),
+        }
+    }
+    // Short inside runs are transitions: they belong to no arc. A short inside run at either
+    // end of the horizon is absorbed by its neighbour.
+    // The length is measured in time against the largest interval, so that a mesh refined
+    // around a junction does not turn the transition of a bang-bang switch into an arc.
+    let nodes = &series.node_times;
+    let h_max = nodes.windows(2).fold(0.0f64, |m, w| m.max(w[1] - w[0]));
+    let long = |r: &(Label, usize, usize)| {
+        nodes[r.2 + 1] - nodes[r.1] >= settings.singular_min_intervals as f64 * h_max * (1.0 - 1e-9)
+    };
+    let mut arcs: Vec<(Label, usize, usize)> = Vec::new();
+    for r in &runs {
+        if r.0 == Label::Inside && !long(r) {
+            continue;
+        }
+        match arcs.last_mut() {
+            Some(a) if a.0 == r.0 => a.2 = r.2,
+            _ => arcs.push(*r),
+        }
+    }
+    if arcs.is_empty() {
+        // Nothing but a short inside run: the whole horizon is one inside arc.
+        arcs.push((Label::Inside, 0, n - 1));
+    }
+    arcs[0].1 = 0;
+    let last = arcs.len() - 1;
+    arcs[last].2 = n - 1;
+    let inside_kind = match series.entry {
+        ControlEntry::Affine => ArcKind::Singular,
+        ControlEntry::Nonlinear => ArcKind::Interior,
+    };
+    let t_final = *series.node_times.last().expect("nodes");
+    let mut out: Vec<Arc> = arcs
+        .iter()
+        .map(|&(label, first, last)| Arc {
+            kind: if label == Label::Inside {
+                inside_kind
+            } else {
+                ArcKind::Bang
+            },
+            bound: match label {
+                Label::Upper => Some(series.upper),
+                Label::Lower => Some(series.lower),
+                Label::Inside => None,
+            },
+            start: 0.0,
+            end: t_final,
+            intervals: (first, last),
+        })
+        .collect();
+    for i in 1..out.len() {
+        let t = junction_time(series, &out[i - 1], &out[i], settings);
+        out[i - 1].end = t;
+        out[i].start = t;
+    }
+    out
+}
+
+/// The time of the junction between consecutive arcs `a` and `b`.
+fn junction_time(series: &ControlSeries, a: &Arc, b: &Arc, settings: &ArcSettings) -> f64 {
+    let (a_last, b_first) = (a.intervals.1, b.intervals.0);
+    // Without a better estimate: the middle of the transition, between the two runs.
+    let fallback = 0.5 * (series.node_times[a_last + 1] + series.node_times[b_first]);
+    let window = |t: f64| {
+        let h = series
+            .node_times
+            .windows(2)
+            .fold(0.0f64, |m, w| m.max(w[1] - w[0]));
+        t >= series.node_times[a_last] - 2.0 * h && t <= series.node_times[b_first + 1] + 2.0 * h
+    };
+    let estimate = match (a.kind, b.kind) {
+        (ArcKind::Bang, ArcKind::Bang) => sign_change(series, a_last, b_first),
+        (ArcKind::Singular, ArcKind::Bang) => {
+            let points: Vec<usize> = (b_first..series.averages.len())
+                .take(settings.junction_fit_points)
+                .collect();
+            quadratic_approach(series, &points)
+        }
+        (ArcKind::Bang, ArcKind::Singular) => {
+            let points: Vec<usize> = (0..=a_last)
+                .rev()
+                .take(settings.junction_fit_points)
+                .collect();
+            quadratic_approach(series, &points)
+        }
+        _ => None,
+    };
+    match estimate {
+        Some(t) if window(t) => t,
+        _ => fallback,
+    }
+}
+
+/// The zero of νᵏ between the last midpoint of one bang arc and the first of the next.
+fn sign_change(series: &ControlSeries, a_last: usize, b_first: usize) -> Option<f64> {
+    let (t, s) = (&series.midpoint_times, &series.switching);
+    let lo = a_last.saturating_sub(1);
+    let hi = (b_first + 1).min(s.len() - 1);
+    for k in lo..hi {
+        if s[k] == 0.0 {
+            return Some(t[k]);
+        }
+        if s[k] * s[k + 1] < 0.0 {
+            return Some(t[k] + (t[k + 1] - t[k]) * s[k] / (s[k] - s[k + 1]));
+        }
+    }
+    None
+}
+
+/// Fits `sqrt|νᵏ| = c (t - t_e)` by least squares over the midpoints `points` (a straight
+/// line `α + β t`) and returns `t_e = -α/β`.
+fn quadratic_approach(series: &ControlSeries, points: &[usize]) -> Option<f64> {
+    if points.len() < 3 {
+        return None;
+    }
+    let xs: Vec<f64> = points.iter().map(|&k| series.midpoint_times[k]).collect();
+    let ys: Vec<f64> = points
+        .iter()
+        .map(|&k| series.switching[k].abs().sqrt())
+        .collect();
+    let m = xs.len() as f64;
+    let mx = xs.iter().sum::<f64>() / m;
+    let my = ys.iter().sum::<f64>() / m;
+    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    if sxx <= 0.0 || sxy == 0.0 {
+        return None;
+    }
+    let beta = sxy / sxx;
+    let alpha = my - beta * mx;
+    let t = -alpha / beta;
+    t.is_finite().then_some(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series(averages: Vec<f64>, switching: Vec<f64>, entry: ControlEntry) -> ControlSeries {
+        let n = averages.len();
+        let node_times: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+        ControlSeries {
+            midpoint_times: node_times.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
+            node_times,
+            averages,
+            switching,
+            lower: -1.0,
+            upper: 1.0,
+            entry,
+        }
+    }
+
+    #[test]
+    fn bang_bang_switch_at_the_zero_of_the_switching_function() {
+        // ν = 0.3 - t: upper until 0.3, lower after; the jump sits inside interval 5 of 20.
+        let n = 20;
+        let t: Vec<f64> = (0..n).map(|k| (k as f64 + 0.5) / n as f64).collect();
+        let averages = t
+            .iter()
+            .enumerate()
+            .map(|(k, _)| match k {
+                0..=4 => 1.0,
+                5 => 0.2,
+                _ => -1.0,
+            })
+            .collect();
+        let s = series(
+            averages,
+            t.iter().map(|t| 0.3 - t).collect(),
+            ControlEntry::Affine,
+        );
+        let arcs = classify(&s, &ArcSettings::default());
+        assert_eq!(arcs.len(), 2);
+        assert_eq!((arcs[0].kind, arcs[0].bound), (ArcKind::Bang, Some(1.0)));
+        assert_eq!((arcs[1].kind, arcs[1].bound), (ArcKind::Bang, Some(-1.0)));
+        assert!((arcs[0].end - 0.3).abs() < 1e-12, "{}", arcs[0].end);
+        assert_eq!((arcs[0].start, arcs[1].end), (0.0, 1.0));
+    }
+
+    #[test]
+    fn singular_then_bang_junction_from_the_quadratic_approach() {
+        // Singular (u = 0.1, ν = 0) on [0, 0.42], then upper with ν = 2 (t - 0.42)².
+        let n = 50;
+        let t: Vec<f64> = (0..n).map(|k| (k as f64 + 0.5) / n as f64).collect();
+        let averages = t
+            .iter()
+            .map(|&t| if t < 0.42 { 0.1 } else { 1.0 })
+            .collect();
+        let switching = t
+            .iter()
+            .map(|&t| {
+                if t < 0.42 {
+                    0.0
+                } else {
+                    2.0 * (t - 0.42) * (t - 0.42)
+                }
+            })
+            .collect();
+        let s = series(averages, switching, ControlEntry::Affine);
+        let arcs = classify(&s, &ArcSettings::default());
+        assert_eq!(arcs.len(), 2);
+        assert_eq!(arcs[0].kind, ArcKind::Singular);
+        assert_eq!(arcs[1].bound, Some(1.0));
+        assert!((arcs[0].end - 0.42).abs() < 1e-9, "{}", arcs[0].end);
+    }
+
+    #[test]
+    fn nonlinear_control_inside_its_bounds_is_interior_not_singular() {
+        let n = 30;
+        let averages = (0..n).map(|k| -0.5 + k as f64 / n as f64).collect();
+        let s = series(averages, vec![0.0; n], ControlEntry::Nonlinear);
+        let arcs = classify(&s, &ArcSettings::default());
+        assert_eq!(arcs.len(), 1);
+        assert_eq!(arcs[0].kind, ArcKind::Interior);
+        assert_eq!((arcs[0].start, arcs[0].end), (0.0, 1.0));
+    }
+
+    #[test]
+    fn a_short_excursion_inside_the_bounds_is_a_transition() {
+        let mut averages = vec![1.0; 10];
+        averages.extend(vec![0.0; 2]);
+        averages.extend(vec![-1.0; 10]);
+        let switching: Vec<f64> = (0..22).map(|k| 11.0 - k as f64).collect();
+        let s = series(averages, switching, ControlEntry::Affine);
+        let arcs = classify(&s, &ArcSettings::default());
+        assert_eq!(arcs.len(), 2, "{arcs:?}");
+    }
+}

@@ -1,0 +1,222 @@
+//! The structure of the optimal control, inferred from a converged direct solution: costates
+//! from the multipliers, H and the switching functions on the mesh, arcs and switching times
+//! of every control, the independent subsystems and which one is critical, and the checks of
+//! the maximum principle that the direct solution allows (numerics notes §3-§5, §8).
+//!
+//! Maximum principle in the paper's form (eq. (12)): `H = λ0 + λᵀ f`, `λ0 ≤ 0`, H = 0 along a
+//! minimum-time extremal, each control maximises H: on a bang arc `uₖ = u_max` where `νᵏ > 0`
+//! and `u_min` where `νᵏ < 0`; on a singular arc `νᵏ ≡ 0` and Kelley's condition `L ≤ 0`
+//! (eq. (10)) holds.
+
+mod arcs;
+mod checks;
+mod costates;
+mod refinement;
+mod signals;
+mod subsystems;
+mod table;
+
+pub use arcs::{classify, Arc, ArcKind, ArcSettings, ControlSeries};
+pub use checks::Check;
+pub use costates::CostateEstimate;
+pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
+pub use signals::{SignalValues, Signals};
+pub use subsystems::{restrict, solve_subsystems, SubsystemTime};
+pub use table::{compare_reference, ReferenceComparison, TableEntry};
+
+use crate::model::Model;
+use crate::pmp::PontryaginSystem;
+use crate::problem::{Normalization, Problem};
+use crate::scp::DirectSolution;
+
+/// Thresholds of the structure analysis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StructureSettings {
+    /// Arc classification thresholds.
+    pub arcs: ArcSettings,
+    /// Largest `|νᵏ| / max|νᵏ|` accepted on a singular arc, and largest wrong-sign one on a
+    /// bang arc.
+    pub switching_tolerance: f64,
+    /// Largest `max|H| / |λ0|` accepted.
+    pub hamiltonian_tolerance: f64,
+    /// Largest `max|u_law - ū| / (u_max - u_min)` accepted on a singular arc.
+    pub singular_law_tolerance: f64,
+    /// Rescaling of the costates (default: λ0 = -1).
+    pub normalization: Option<Normalization>,
+    /// Junction refinement: intervals within `junction_reach` of a junction are split into
+    /// this many parts and the problem is solved again (1: off).
+    pub junction_refinement: usize,
+    /// See `junction_refinement`.
+    pub junction_reach: usize,
+}
+
+impl Default for StructureSettings {
+    fn default() -> StructureSettings {
+        StructureSettings {
+            arcs: ArcSettings::default(),
+            switching_tolerance: 1e-2,
+            hamiltonian_tolerance: 1e-2,
+            singular_law_tolerance: 1e-2,
+            normalization: None,
+            junction_refinement: 8,
+            junction_reach: 2,
+        }
+    }
+}
+
+/// The arcs of one control.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlStructure {
+    /// The control's name.
+    pub name: String,
+    /// Its arcs, covering `[0, T]`.
+    pub arcs: Vec<Arc>,
+    /// The junction times between consecutive arcs.
+    pub switching_times: Vec<f64>,
+}
+
+/// Everything the structure stage infers.
+#[derive(Clone, Debug)]
+pub struct StructureAnalysis {
+    /// Per control.
+    pub controls: Vec<ControlStructure>,
+    /// The costates.
+    pub costates: CostateEstimate,
+    /// H at the nodes (node costates).
+    pub hamiltonian: Vec<f64>,
+    /// νᵏ at the nodes, `[control][node]`.
+    pub switching: Vec<Vec<f64>>,
+    /// H at the interval midpoints, trapezoid-consistent: the mean of H at the two nodes with
+    /// the midpoint costate.
+    pub midpoint_hamiltonian: Vec<f64>,
+    /// νᵏ at the midpoints, `[control][interval]`, in the same way.
+    pub midpoint_switching: Vec<Vec<f64>>,
+    /// Kelley's L at the midpoints, `[control][interval]` (NaN without a singular arc).
+    pub midpoint_kelley: Vec<Vec<f64>>,
+    /// The singular law at the midpoints, `[control][interval]` (NaN without one).
+    pub midpoint_singular_law: Vec<Vec<f64>>,
+    /// `max |H|` over the midpoints.
+    pub max_abs_hamiltonian: f64,
+    /// `∫ H dt` by the midpoint values (the discrete stationarity in T makes it vanish).
+    pub hamiltonian_integral: f64,
+    /// Per subsystem, its own minimum time.
+    pub subsystems: Vec<SubsystemTime>,
+    /// The checks, failed ones first.
+    pub checks: Vec<Check>,
+}
+
+impl StructureAnalysis {
+    /// Analyses a converged direct solution. `subsystems` come from [`solve_subsystems`];
+    /// the controls of non-critical ones are `free`.
+    pub fn new(
+        problem: &Problem,
+        model: &Model,
+        system: &PontryaginSystem,
+        solution: &DirectSolution,
+        subsystems: Vec<SubsystemTime>,
+        settings: &StructureSettings,
+    ) -> Result<StructureAnalysis, String> {
+        let mut costates = CostateEstimate::from_direct(model, solution);
+        if let Some(n) = &settings.normalization {
+            costates.normalise(n)?;
+        }
+        let traj = &solution.trajectory;
+        let signals = Signals::new(system);
+        let m = problem.controls.len();
+        let nodes = traj.s.len();
+        let at_nodes: Vec<SignalValues> = (0..nodes)
+            .map(|k| {
+                signals.evaluate(
+                    &traj.states[k],
+                    &traj.controls[k],
+                    &costates.nodes[k],
+                    costates.lambda0,
+                )
+            })
+            .collect();
+        let mut mid_h = Vec::with_capacity(nodes - 1);
+        let mut mid_s = vec![Vec::with_capacity(nodes - 1); m];
+        let mut mid_l = vec![Vec::with_capacity(nodes - 1); m];
+        let mut mid_law = vec![Vec::with_capacity(nodes - 1); m];
+        for k in 0..nodes - 1 {
+            let lam = &costates.midpoints[k];
+            let a = signals.evaluate(&traj.states[k], &traj.controls[k], lam, costates.lambda0);
+            let b = signals.evaluate(
+                &traj.states[k + 1],
+                &traj.controls[k + 1],
+                lam,
+                costates.lambda0,
+            );
+            mid_h.push(0.5 * (a.hamiltonian + b.hamiltonian));
+            for j in 0..m {
+                mid_s[j].push(0.5 * (a.switching[j] + b.switching[j]));
+                mid_l[j].push(0.5 * (a.kelley[j] + b.kelley[j]));
+                mid_law[j].push(0.5 * (a.singular_law[j] + b.singular_law[j]));
+            }
+        }
+        let node_times = &costates.node_times;
+        let hamiltonian_integral: f64 = (0..nodes - 1)
+            .map(|k| (node_times[k + 1] - node_times[k]) * mid_h[k])
+            .sum();
+        let max_abs_hamiltonian = mid_h.iter().fold(0.0f64, |a, h| a.max(h.abs()));
+        let critical: Option<&SubsystemTime> = subsystems.iter().find(|s| s.critical);
+        let t_final = traj.final_time;
+        let controls: Vec<ControlStructure> = (0..m)
+            .map(|j| {
+                let c = &problem.controls[j];
+                let free = critical.is_some_and(|s| !s.controls.contains(&j));
+                let arcs = if free {
+                    vec![Arc {
+                        kind: ArcKind::Free,
+                        bound: None,
+                        start: 0.0,
+                        end: t_final,
+                        intervals: (0, nodes - 2),
+                    }]
+                } else {
+                    let series = ControlSeries {
+                        node_times: node_times.clone(),
+                        midpoint_times: costates.midpoint_times.clone(),
+                        averages: (0..nodes - 1)
+                            .map(|k| 0.5 * (traj.controls[k][j] + traj.controls[k + 1][j]))
+                            .collect(),
+                        switching: mid_s[j].clone(),
+                        lower: c.min,
+                        upper: c.max,
+                        entry: system.control_entry[j],
+                    };
+                    classify(&series, &settings.arcs)
+                };
+                let switching_times = arcs.iter().skip(1).map(|a| a.start).collect();
+                ControlStructure {
+                    name: c.name.clone(),
+                    arcs,
+                    switching_times,
+                }
+            })
+            .collect();
+        let mut analysis = StructureAnalysis {
+            controls,
+            hamiltonian: at_nodes.iter().map(|v| v.hamiltonian).collect(),
+            switching: (0..m)
+                .map(|j| at_nodes.iter().map(|v| v.switching[j]).collect())
+                .collect(),
+            costates,
+            midpoint_hamiltonian: mid_h,
+            midpoint_switching: mid_s,
+            midpoint_kelley: mid_l,
+            midpoint_singular_law: mid_law,
+            max_abs_hamiltonian,
+            hamiltonian_integral,
+            subsystems,
+            checks: Vec::new(),
+        };
+        analysis.checks = checks::run(problem, solution, &analysis, settings);
+        Ok(analysis)
+    }
+
+    /// Whether every check passed.
+    pub fn all_passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+}

@@ -1,0 +1,137 @@
+//! The refinement check (numerics notes §5): the structure found on N intervals against the
+//! one found on 2N, warm-started from the first. A structure of the true optimum keeps its
+//! arcs and its switching times move by O(h) or less; chattering (Fuller's phenomenon) shows
+//! as switches that multiply when the mesh is refined.
+
+use super::{ArcKind, StructureAnalysis};
+use serde::Serialize;
+
+/// The verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefinementVerdict {
+    /// Same arcs; every switching time moved by at most one coarse interval.
+    Stable,
+    /// Same arcs, but some switching time moved by more than one coarse interval.
+    Moving,
+    /// The arcs differ, with at most one switch more per control.
+    Changed,
+    /// Some control gained two or more switches.
+    ChatteringSuspected,
+}
+
+impl RefinementVerdict {
+    /// In words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            RefinementVerdict::Stable => "stable",
+            RefinementVerdict::Moving => "same arcs, switching times still moving",
+            RefinementVerdict::Changed => "structure changed under refinement",
+            RefinementVerdict::ChatteringSuspected => "chattering suspected",
+        }
+    }
+}
+
+/// The comparison of the two meshes.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RefinementCheck {
+    /// N and 2N.
+    pub intervals: (usize, usize),
+    /// The verdict.
+    pub verdict: RefinementVerdict,
+    /// T on both meshes.
+    pub final_times: (f64, f64),
+    /// Per control: its switching times on 2N and their shift from N (when the arcs match).
+    pub controls: Vec<RefinedControl>,
+}
+
+/// One control under refinement.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RefinedControl {
+    /// Name.
+    pub name: String,
+    /// Arc kinds (and bounds) agree.
+    pub same_arcs: bool,
+    /// Switches on N and on 2N.
+    pub switches: (usize, usize),
+    /// Switching times on 2N.
+    pub fine_switching_times: Vec<f64>,
+    /// `t(2N) - t(N)` per switch when the arcs agree.
+    pub shifts: Vec<f64>,
+}
+
+/// Compares the structure on N (`coarse`, T and N given) with the one on 2N.
+pub fn compare_refinement(
+    coarse: &StructureAnalysis,
+    coarse_n: usize,
+    coarse_time: f64,
+    fine: &StructureAnalysis,
+    fine_n: usize,
+    fine_time: f64,
+) -> RefinementCheck {
+    let h = coarse_time / coarse_n as f64;
+    let mut verdict = RefinementVerdict::Stable;
+    let mut controls = Vec::new();
+    for (c, f) in coarse.controls.iter().zip(&fine.controls) {
+        let key = |a: &super::Arc| (a.kind, a.bound.map(f64::to_bits));
+        let same_arcs = c.arcs.len() == f.arcs.len()
+            && c.arcs.iter().zip(&f.arcs).all(|(a, b)| key(a) == key(b));
+        let free = c.arcs.iter().all(|a| a.kind == ArcKind::Free);
+        let switches = (c.switching_times.len(), f.switching_times.len());
+        let shifts: Vec<f64> = if same_arcs {
+            c.switching_times
+                .iter()
+                .zip(&f.switching_times)
+                .map(|(a, b)| b - a)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        if !free {
+            let this = if !same_arcs {
+                if switches.1 >= switches.0 + 2 {
+                    RefinementVerdict::ChatteringSuspected
+                } else {
+                    RefinementVerdict::Changed
+                }
+            } else if shifts.iter().any(|s| s.abs() > h) {
+                RefinementVerdict::Moving
+            } else {
+                RefinementVerdict::Stable
+            };
+            verdict = verdict.max_by_severity(this);
+        }
+        controls.push(RefinedControl {
+            name: c.name.clone(),
+            same_arcs,
+            switches,
+            fine_switching_times: f.switching_times.clone(),
+            shifts,
+        });
+    }
+    RefinementCheck {
+        intervals: (coarse_n, fine_n),
+        verdict,
+        final_times: (coarse_time, fine_time),
+        controls,
+    }
+}
+
+impl RefinementVerdict {
+    fn severity(self) -> u8 {
+        match self {
+            RefinementVerdict::Stable => 0,
+            RefinementVerdict::Moving => 1,
+            RefinementVerdict::Changed => 2,
+            RefinementVerdict::ChatteringSuspected => 3,
+        }
+    }
+
+    fn max_by_severity(self, other: RefinementVerdict) -> RefinementVerdict {
+        if other.severity() > self.severity() {
+            other
+        } else {
+            self
+        }
+    }
+}

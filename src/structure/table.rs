@@ -1,0 +1,262 @@
+//! Comparison with the problem file's `[reference]`: the final time, the switching times, the
+//! subsystem times, and a published table of states and costates.
+//!
+//! A table entry printed with d decimals is exact to `½·10⁻ᵈ`, and so is its time. An entry
+//! agrees with the solution when `|printed - ours(t)| ≤ ½·10⁻ᵈ (1 + |d ours/dt|) + ε(t)`, ε
+//! the solution's own error estimate (the change from the 2N solution when there is one).
+//! Every entry that disagrees by more than that is listed: the published table is at fault
+//! there, or the solution is.
+
+use super::{CostateEstimate, StructureAnalysis};
+use crate::pmp::costate_name;
+use crate::problem::Problem;
+use crate::scp::DirectSolution;
+use serde::Serialize;
+
+/// One scalar compared with its published value.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Comparison {
+    /// What is compared.
+    pub quantity: String,
+    /// The published value.
+    pub reference: f64,
+    /// Ours (NaN when there is nothing to compare with).
+    pub ours: f64,
+    /// `ours - reference`.
+    pub difference: f64,
+    /// The tolerance of `[reference]`.
+    pub tolerance: f64,
+    /// `|difference| ≤ tolerance`.
+    pub within: bool,
+}
+
+/// A table entry that disagrees with the solution by more than its printed precision allows.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TableEntry {
+    /// Row time.
+    pub t: f64,
+    /// Column name.
+    pub column: String,
+    /// As printed.
+    pub printed: f64,
+    /// Ours at t.
+    pub ours: f64,
+    /// `printed - ours`.
+    pub deviation: f64,
+    /// The deviation the printed precision allows.
+    pub allowed: f64,
+}
+
+/// Per column of the table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ColumnSummary {
+    /// Column name.
+    pub column: String,
+    /// Largest `|printed - ours|`.
+    pub max_deviation: f64,
+    /// Largest one over the entries that are not flagged.
+    pub max_deviation_unflagged: f64,
+    /// Entries compared.
+    pub entries: usize,
+    /// Entries flagged.
+    pub flagged: usize,
+}
+
+/// The table part of the comparison.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TableComparison {
+    /// Where the table comes from.
+    pub source: String,
+    /// The normalisation applied to our costates before comparing.
+    pub normalization: Option<String>,
+    /// Printed decimals.
+    pub decimals: u32,
+    /// Per column.
+    pub columns: Vec<ColumnSummary>,
+    /// Every entry that disagrees by more than its precision allows.
+    pub flagged: Vec<TableEntry>,
+}
+
+/// The whole comparison.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReferenceComparison {
+    /// Where the numbers come from.
+    pub source: String,
+    /// Final time, switching times, subsystem times.
+    pub values: Vec<Comparison>,
+    /// The published table, when the file has one.
+    pub table: Option<TableComparison>,
+    /// The file's note.
+    pub note: Option<String>,
+}
+
+/// Node values of a table column (a state or a costate) from a solution.
+fn column_values(
+    problem: &Problem,
+    solution: &DirectSolution,
+    costates: &CostateEstimate,
+    column: &str,
+) -> Option<Vec<f64>> {
+    if let Some(i) = problem.state_index(column) {
+        return Some(solution.trajectory.states.iter().map(|x| x[i]).collect());
+    }
+    let i = problem
+        .states
+        .iter()
+        .position(|s| costate_name(&s.name, s.kind) == column)?;
+    Some(costates.nodes.iter().map(|l| l[i]).collect())
+}
+
+/// Linear interpolation of node values and the slope of the interval containing t.
+fn value_and_slope(times: &[f64], values: &[f64], t: f64) -> (f64, f64) {
+    let last = times.len() - 1;
+    let k = times
+        .iter()
+        .position(|&tk| tk > t)
+        .map_or(last - 1, |k| k.max(1) - 1);
+    let slope = (values[k + 1] - values[k]) / (times[k + 1] - times[k]);
+    (values[k] + slope * (t - times[k]), slope)
+}
+
+/// Compares with `[reference]`; `finer` is the same analysis on the 2N mesh, used as the
+/// error estimate of ours.
+pub fn compare_reference(
+    problem: &Problem,
+    solution: &DirectSolution,
+    analysis: &StructureAnalysis,
+    finer: Option<(&DirectSolution, &StructureAnalysis)>,
+) -> Option<ReferenceComparison> {
+    let r = problem.reference.as_ref()?;
+    let tolerance = r.tolerance.unwrap_or(0.0);
+    let compare = |quantity: String, reference: f64, ours: f64| Comparison {
+        quantity,
+        reference,
+        ours,
+        difference: ours - reference,
+        tolerance,
+        within: (ours - reference).abs() <= tolerance,
+    };
+    let mut values = Vec::new();
+    if let Some(t) = r.final_time {
+        values.push(compare("T".into(), t, solution.trajectory.final_time));
+    }
+    for (name, times) in &r.switching_times {
+        let ours: Vec<f64> = analysis
+            .controls
+            .iter()
+            .find(|c| &c.name == name)
+            .map(|c| c.switching_times.clone())
+            .unwrap_or_default();
+        for &t in times {
+            let nearest = ours
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - t).abs().total_cmp(&(b - t).abs()))
+                .unwrap_or(f64::NAN);
+            values.push(compare(format!("switch of {name}"), t, nearest));
+        }
+    }
+    for s in &r.subsystems {
+        let ours = analysis
+            .subsystems
+            .iter()
+            .find(|g| {
+                let mut names: Vec<&str> = g
+                    .states
+                    .iter()
+                    .map(|&i| problem.states[i].name.as_str())
+                    .collect();
+                let mut want: Vec<&str> = s.states.iter().map(String::as_str).collect();
+                names.sort_unstable();
+                want.sort_unstable();
+                names == want
+            })
+            .and_then(|g| g.final_time)
+            .unwrap_or(f64::NAN);
+        values.push(compare(
+            format!("minimum time of {{{}}}", s.states.join(", ")),
+            s.final_time,
+            ours,
+        ));
+    }
+    let table = r.table.as_ref().map(|table| {
+        let prepare = |sol: &DirectSolution, a: &StructureAnalysis| {
+            let mut c = a.costates.clone();
+            if let Some(n) = &table.normalize {
+                // The table's own normalisation; when it cannot be applied the comparison
+                // runs on the unnormalised costates and the flagged list shows it.
+                let _ = c.normalise(n);
+            }
+            (
+                sol.trajectory
+                    .s
+                    .iter()
+                    .map(|s| s * sol.trajectory.final_time)
+                    .collect::<Vec<f64>>(),
+                c,
+            )
+        };
+        let (times, costates) = prepare(solution, analysis);
+        let fine = finer.map(|(s, a)| (s, prepare(s, a)));
+        let half = 0.5 * 10f64.powi(-(table.decimals as i32));
+        let row_times = table.column("t").unwrap_or_default();
+        let mut columns = Vec::new();
+        let mut flagged = Vec::new();
+        for name in table.columns.iter().skip(1) {
+            let printed = table.column(name).unwrap_or_default();
+            let Some(ours) = column_values(problem, solution, &costates, name) else {
+                continue;
+            };
+            let ours_fine = fine
+                .as_ref()
+                .and_then(|(s, (t, c))| column_values(problem, s, c, name).map(|v| (t.clone(), v)));
+            let mut summary = ColumnSummary {
+                column: name.clone(),
+                max_deviation: 0.0,
+                max_deviation_unflagged: 0.0,
+                entries: printed.len(),
+                flagged: 0,
+            };
+            for (&t, &p) in row_times.iter().zip(&printed) {
+                let (v, slope) = value_and_slope(&times, &ours, t);
+                let error = ours_fine
+                    .as_ref()
+                    .map_or(0.0, |(tf, vf)| (value_and_slope(tf, vf, t).0 - v).abs());
+                let allowed = half * (1.0 + slope.abs()) + error;
+                let deviation = p - v;
+                summary.max_deviation = summary.max_deviation.max(deviation.abs());
+                if deviation.abs() > allowed {
+                    summary.flagged += 1;
+                    flagged.push(TableEntry {
+                        t,
+                        column: name.clone(),
+                        printed: p,
+                        ours: v,
+                        deviation,
+                        allowed,
+                    });
+                } else {
+                    summary.max_deviation_unflagged =
+                        summary.max_deviation_unflagged.max(deviation.abs());
+                }
+            }
+            columns.push(summary);
+        }
+        TableComparison {
+            source: table.source.clone().unwrap_or_else(|| r.source.clone()),
+            normalization: table
+                .normalize
+                .as_ref()
+                .map(|n| format!("{}({}) = {}", n.name, n.time, n.value)),
+            decimals: table.decimals,
+            columns,
+            flagged,
+        }
+    });
+    Some(ReferenceComparison {
+        source: r.source.clone(),
+        values,
+        table,
+        note: r.note.clone(),
+    })
+}
