@@ -20,7 +20,8 @@ pub struct TranscribeArgs {
     /// Intervals N of the final mesh (overrides `[transcription] intervals`; default 100).
     #[arg(long)]
     intervals: Option<usize>,
-    /// Write solution.json and trajectory.csv into this directory.
+    /// Write solution.json, trajectory.csv, structure.json and structure.md into this
+    /// directory (docs/results-format.md).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print one JSON object on standard output (no progress display).

@@ -137,14 +137,14 @@ impl StructureReport {
             "junction_fit_points".into(),
             settings.arcs.junction_fit_points as f64,
         );
+        thresholds.insert(
+            "junction_guard_intervals".into(),
+            settings.arcs.junction_guard_intervals as f64,
+        );
         thresholds.insert("switching_tolerance".into(), settings.switching_tolerance);
         thresholds.insert(
             "hamiltonian_tolerance".into(),
             settings.hamiltonian_tolerance,
-        );
-        thresholds.insert(
-            "singular_law_tolerance".into(),
-            settings.singular_law_tolerance,
         );
         StructureReport {
             controls: analysis

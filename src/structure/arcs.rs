@@ -10,8 +10,10 @@
 //! when the control enters H affinely, regular `interior` arcs otherwise; shorter ones are
 //! the transition of a bang-bang switch.
 //!
-//! Switching times: between two bang arcs, the zero of νᵏ by linear interpolation between
-//! midpoints. At a junction of a singular arc of order 1 with a bang arc, νᵏ and ν̇ᵏ vanish
+//! Switching times: between two bang arcs, the impulse-equivalent time (the step between the
+//! two bounds with the same control integral over the transition as the discrete control;
+//! the trapezoid dynamics see nothing else of it), else the zero of νᵏ by linear
+//! interpolation between midpoints. At a junction of a singular arc of order 1 with a bang arc, νᵏ and ν̇ᵏ vanish
 //! and νᵏ ≈ a (t - t_e)² on the bang side, so `sqrt|νᵏ|` is fitted by a straight line over
 //! the bang side's first midpoints and `t_e` is where it vanishes. Where a fit is not
 //! possible the junction is the node between the two runs.
@@ -69,8 +71,12 @@ pub struct ArcSettings {
     /// The shortest run of interior intervals that counts as a singular or interior arc, in
     /// units of the mesh's largest interval.
     pub singular_min_intervals: usize,
-    /// Midpoints on the bang side used to fit the quadratic approach at a singular junction.
+    /// Interval averages fitted at a junction: on the bang side for the quadratic approach of
+    /// νᵏ, on the singular side for the singular control's level.
     pub junction_fit_points: usize,
+    /// Intervals of each arc next to a transition that the impulse-equivalent junction time
+    /// counts in its window (and keeps out of the singular level's fit).
+    pub junction_guard_intervals: usize,
 }
 
 impl Default for ArcSettings {
@@ -79,6 +85,7 @@ impl Default for ArcSettings {
             bound_tolerance: 1e-3,
             singular_min_intervals: 3,
             junction_fit_points: 6,
+            junction_guard_intervals: 2,
         }
     }
 }
@@ -208,7 +215,11 @@ fn junction_time(series: &ControlSeries, a: &Arc, b: &Arc, settings: &ArcSetting
         t >= series.node_times[a_last] - 2.0 * h && t <= series.node_times[b_first + 1] + 2.0 * h
     };
     let estimate = match (a.kind, b.kind) {
-        (ArcKind::Bang, ArcKind::Bang) => sign_change(series, a_last, b_first),
+        (ArcKind::Bang, ArcKind::Bang) => impulse_equivalent(series, a, b, settings)
+            .or_else(|| sign_change(series, a_last, b_first)),
+        // The impulse-equivalent time needs the singular level, fitted from averages that
+        // wander by O(1e-2) on the nearly flat singular direction: on manipulator3 it scatters
+        // by ±2.5e-3 over N = 50 … 800 where the quadratic approach stays within 2.1e-3.
         (ArcKind::Singular, ArcKind::Bang) => {
             let points: Vec<usize> = (b_first..series.averages.len())
                 .take(settings.junction_fit_points)
@@ -228,6 +239,84 @@ fn junction_time(series: &ControlSeries, a: &Arc, b: &Arc, settings: &ArcSetting
         Some(t) if window(t) => t,
         _ => fallback,
     }
+}
+
+/// The level of arc `arc` near its end at `toward_end` (`true`: its last intervals, else its
+/// first): the bound on a bang arc; on a singular arc a straight line fitted to the interval
+/// averages that lie at least `guard` intervals away from the junction.
+fn arc_level(
+    series: &ControlSeries,
+    arc: &Arc,
+    toward_end: bool,
+    guard: usize,
+    points: usize,
+) -> Option<(f64, f64)> {
+    if let Some(bound) = arc.bound {
+        return Some((bound, 0.0));
+    }
+    let (first, last) = arc.intervals;
+    let indices: Vec<usize> = if toward_end {
+        (first..=last).rev().skip(guard).take(points).collect()
+    } else {
+        (first..=last).skip(guard).take(points).collect()
+    };
+    if indices.len() < 2 {
+        return None;
+    }
+    let xs: Vec<f64> = indices.iter().map(|&k| series.midpoint_times[k]).collect();
+    let ys: Vec<f64> = indices.iter().map(|&k| series.averages[k]).collect();
+    let m = xs.len() as f64;
+    let mx = xs.iter().sum::<f64>() / m;
+    let my = ys.iter().sum::<f64>() / m;
+    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    Some((my - slope * mx, slope))
+}
+
+/// The impulse-equivalent junction time: the step from arc `a`'s level to arc `b`'s that has
+/// the same control integral `∫u dt = Σ h ū` over a window around the transition as the
+/// discrete control. The trapezoid dynamics see the control only through that integral, so
+/// the estimate does not carry the half-interval bias of locating the transition by its
+/// labels or by the zero of νᵏ evaluated from smeared costates. On a singular arc the level
+/// is the straight line `α + βt` fitted to the arc's averages outside the window; then
+/// `F(t_e) = ∫_{t_i}^{t_e} (α + βt) dt + ∫_{t_e}^{t_j} u_b dt - Σ h ū = 0` is solved by
+/// Newton's method (`F' = u_a(t_e) - u_b(t_e)`).
+fn impulse_equivalent(
+    series: &ControlSeries,
+    a: &Arc,
+    b: &Arc,
+    settings: &ArcSettings,
+) -> Option<f64> {
+    let guard = settings.junction_guard_intervals;
+    let fit = settings.junction_fit_points;
+    let (a_first, a_last) = a.intervals;
+    let (b_first, b_last) = b.intervals;
+    // The window: the transition plus `guard` intervals of each arc (the whole arc if shorter).
+    let lo = a_last.saturating_sub(guard).max(a_first);
+    let hi = (b_first + guard).min(b_last);
+    let (ua, sa) = arc_level(series, a, true, guard + 1, fit)?;
+    let (ub, sb) = arc_level(series, b, false, guard + 1, fit)?;
+    let nodes = &series.node_times;
+    let (t_i, t_j) = (nodes[lo], nodes[hi + 1]);
+    let integral: f64 = (lo..=hi)
+        .map(|k| (nodes[k + 1] - nodes[k]) * series.averages[k])
+        .sum();
+    let line = |c: f64, s: f64, t0: f64, t1: f64| c * (t1 - t0) + 0.5 * s * (t1 * t1 - t0 * t0);
+    let residual = |t: f64| line(ua, sa, t_i, t) + line(ub, sb, t, t_j) - integral;
+    let mut t = 0.5 * (nodes[a_last + 1] + nodes[b_first]);
+    for _ in 0..20 {
+        let slope = (ua + sa * t) - (ub + sb * t);
+        if slope.abs() < 1e-12 * (1.0 + ua.abs() + ub.abs()) {
+            return None;
+        }
+        let step = residual(t) / slope;
+        t -= step;
+        if step.abs() <= 1e-14 * (1.0 + t.abs()) {
+            break;
+        }
+    }
+    (t.is_finite() && t >= t_i && t <= t_j).then_some(t)
 }
 
 /// The zero of νᵏ between the last midpoint of one bang arc and the first of the next.
@@ -290,8 +379,9 @@ mod tests {
     }
 
     #[test]
-    fn bang_bang_switch_at_the_zero_of_the_switching_function() {
-        // ν = 0.3 - t: upper until 0.3, lower after; the jump sits inside interval 5 of 20.
+    fn bang_bang_switch_from_the_control_integral_and_the_zero_of_the_switching_function() {
+        // ν = 0.28 - t: upper until 0.28, lower after; the jump sits inside interval 5 of 20
+        // ([0.25, 0.3]), whose average 0.2 = (0.03 - 0.02)/0.05 carries the same time.
         let n = 20;
         let t: Vec<f64> = (0..n).map(|k| (k as f64 + 0.5) / n as f64).collect();
         let averages = t
@@ -305,14 +395,18 @@ mod tests {
             .collect();
         let s = series(
             averages,
-            t.iter().map(|t| 0.3 - t).collect(),
+            t.iter().map(|t| 0.28 - t).collect(),
             ControlEntry::Affine,
         );
         let arcs = classify(&s, &ArcSettings::default());
         assert_eq!(arcs.len(), 2);
         assert_eq!((arcs[0].kind, arcs[0].bound), (ArcKind::Bang, Some(1.0)));
         assert_eq!((arcs[1].kind, arcs[1].bound), (ArcKind::Bang, Some(-1.0)));
-        assert!((arcs[0].end - 0.3).abs() < 1e-12, "{}", arcs[0].end);
+        assert!((arcs[0].end - 0.28).abs() < 1e-12, "{}", arcs[0].end);
+        assert_eq!(
+            sign_change(&s, 4, 6).map(|t| (t - 0.28).abs() < 1e-12),
+            Some(true)
+        );
         assert_eq!((arcs[0].start, arcs[1].end), (0.0, 1.0));
     }
 

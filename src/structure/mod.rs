@@ -39,8 +39,6 @@ pub struct StructureSettings {
     pub switching_tolerance: f64,
     /// Largest `max|H| / |λ0|` accepted.
     pub hamiltonian_tolerance: f64,
-    /// Largest `max|u_law - ū| / (u_max - u_min)` accepted on a singular arc.
-    pub singular_law_tolerance: f64,
     /// Rescaling of the costates (default: λ0 = -1).
     pub normalization: Option<Normalization>,
     /// Junction refinement: intervals within `junction_reach` of a junction are split into
@@ -56,7 +54,6 @@ impl Default for StructureSettings {
             arcs: ArcSettings::default(),
             switching_tolerance: 1e-2,
             hamiltonian_tolerance: 1e-2,
-            singular_law_tolerance: 1e-2,
             normalization: None,
             junction_refinement: 8,
             junction_reach: 2,

@@ -3,7 +3,7 @@
 //! arcs and its switching times move by O(h) or less; chattering (Fuller's phenomenon) shows
 //! as switches that multiply when the mesh is refined.
 
-use super::{ArcKind, StructureAnalysis};
+use super::{ArcKind, ControlStructure, StructureAnalysis};
 use serde::Serialize;
 
 /// The verdict.
@@ -70,9 +70,25 @@ pub fn compare_refinement(
     fine_time: f64,
 ) -> RefinementCheck {
     let h = coarse_time / coarse_n as f64;
+    let (verdict, controls) = compare_controls(&coarse.controls, &fine.controls, h);
+    RefinementCheck {
+        intervals: (coarse_n, fine_n),
+        verdict,
+        final_times: (coarse_time, fine_time),
+        controls,
+    }
+}
+
+/// The verdict over all controls (the most severe one) and the per-control comparison; `h` is
+/// the coarse mesh's interval. Free controls take no part in the verdict.
+pub fn compare_controls(
+    coarse: &[ControlStructure],
+    fine: &[ControlStructure],
+    h: f64,
+) -> (RefinementVerdict, Vec<RefinedControl>) {
     let mut verdict = RefinementVerdict::Stable;
     let mut controls = Vec::new();
-    for (c, f) in coarse.controls.iter().zip(&fine.controls) {
+    for (c, f) in coarse.iter().zip(fine) {
         let key = |a: &super::Arc| (a.kind, a.bound.map(f64::to_bits));
         let same_arcs = c.arcs.len() == f.arcs.len()
             && c.arcs.iter().zip(&f.arcs).all(|(a, b)| key(a) == key(b));
@@ -109,12 +125,7 @@ pub fn compare_refinement(
             shifts,
         });
     }
-    RefinementCheck {
-        intervals: (coarse_n, fine_n),
-        verdict,
-        final_times: (coarse_time, fine_time),
-        controls,
-    }
+    (verdict, controls)
 }
 
 impl RefinementVerdict {
@@ -133,5 +144,82 @@ impl RefinementVerdict {
         } else {
             self
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::structure::Arc;
+
+    /// Bang arcs alternating between ±1 with the given switching times on [0, 1].
+    fn bang_bang(name: &str, switches: &[f64]) -> ControlStructure {
+        let mut edges = vec![0.0];
+        edges.extend_from_slice(switches);
+        edges.push(1.0);
+        let arcs = edges
+            .windows(2)
+            .enumerate()
+            .map(|(k, w)| Arc {
+                kind: ArcKind::Bang,
+                bound: Some(if k % 2 == 0 { 1.0 } else { -1.0 }),
+                start: w[0],
+                end: w[1],
+                intervals: (0, 0),
+            })
+            .collect();
+        ControlStructure {
+            name: name.into(),
+            arcs,
+            switching_times: switches.to_vec(),
+        }
+    }
+
+    #[test]
+    fn switches_that_move_by_less_than_an_interval_are_stable() {
+        let coarse = [bang_bang("u", &[0.5])];
+        let fine = [bang_bang("u", &[0.5004])];
+        let (verdict, controls) = compare_controls(&coarse, &fine, 0.01);
+        assert_eq!(verdict, RefinementVerdict::Stable);
+        assert!((controls[0].shifts[0] - 4e-4).abs() < 1e-12);
+        let fine = [bang_bang("u", &[0.52])];
+        assert_eq!(
+            compare_controls(&coarse, &fine, 0.01).0,
+            RefinementVerdict::Moving
+        );
+    }
+
+    #[test]
+    fn switches_that_multiply_near_a_junction_flag_chattering() {
+        // Fuller-like: on 2N the arcs near t = 0.8 split into shorter and shorter ones.
+        let coarse = [bang_bang("u", &[0.5, 0.8])];
+        let fine = [bang_bang("u", &[0.5, 0.8, 0.9, 0.95, 0.975])];
+        let (verdict, controls) = compare_controls(&coarse, &fine, 0.01);
+        assert_eq!(verdict, RefinementVerdict::ChatteringSuspected);
+        assert_eq!(controls[0].switches, (2, 5));
+        assert!(controls[0].shifts.is_empty());
+        let one_more = [bang_bang("u", &[0.5, 0.8, 0.9])];
+        assert_eq!(
+            compare_controls(&coarse, &one_more, 0.01).0,
+            RefinementVerdict::Changed
+        );
+    }
+
+    #[test]
+    fn a_free_control_takes_no_part_in_the_verdict() {
+        let free = |switches: &[f64]| {
+            let mut c = bang_bang("w", switches);
+            for a in &mut c.arcs {
+                a.kind = ArcKind::Free;
+                a.bound = None;
+            }
+            c
+        };
+        let coarse = [bang_bang("u", &[0.5]), free(&[])];
+        let fine = [bang_bang("u", &[0.5]), free(&[0.1, 0.2, 0.3])];
+        assert_eq!(
+            compare_controls(&coarse, &fine, 0.01).0,
+            RefinementVerdict::Stable
+        );
     }
 }
