@@ -20,6 +20,7 @@ pub mod pmp;
 pub mod problem;
 pub mod report;
 pub mod scp;
+pub mod shooting;
 pub mod sparse;
 pub mod structure;
 pub mod transcription;

@@ -2,6 +2,7 @@
 //! layer that prints; the numerical layers report through return values and observers.
 
 mod analyze;
+mod polish_stage;
 mod progress;
 mod structure_stage;
 mod transcribe;

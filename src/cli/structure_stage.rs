@@ -24,6 +24,12 @@ pub(super) struct StructureOutcome {
     pub switching_functions: SeriesReport,
     pub markdown: String,
     pub summary: String,
+    /// The analysis the report was made from, for the polish.
+    pub analysis: StructureAnalysis,
+    /// The direct solution it was read from (junction-refined when that converged).
+    pub trajectory: crate::scp::Trajectory,
+    /// The Pontryagin system.
+    pub system: PontryaginSystem,
 }
 
 /// Runs the stage on a converged `solution` of `options`.
@@ -153,6 +159,9 @@ pub(super) fn run(
         report,
         markdown,
         summary,
+        trajectory: solution_used.trajectory.clone(),
+        analysis,
+        system,
     })
 }
 

@@ -1,8 +1,8 @@
 //! `rigid-tmin transcribe`: the direct solve, its progress display, summary and files.
 
 use super::progress::Progress;
-use super::structure_stage;
 use super::{emit, load, write_atomically, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::{polish_stage, structure_stage};
 use crate::model::Model;
 use crate::problem::parse_normalization;
 use crate::report::direct::SolutionReport;
@@ -49,6 +49,10 @@ pub struct TranscribeArgs {
     /// Skip the structure stage (costates, arcs, subsystems, checks).
     #[arg(long)]
     no_structure: bool,
+    /// Skip the indirect polish (multiple shooting on the detected structure) and its
+    /// certificate.
+    #[arg(long)]
+    no_polish: bool,
     /// Skip the refinement check of the structure on 2N intervals.
     #[arg(long)]
     no_refine: bool,
@@ -138,6 +142,8 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
     let mut report = SolutionReport::new(&problem, &solution);
     let mut structure_markdown = None;
     let mut structure_summary = None;
+    let mut polished = None;
+    let mut polish_failure: Option<String> = None;
     if solution.status == DirectStatus::Converged && !args.no_structure {
         match structure_stage::run(
             &problem,
@@ -148,6 +154,12 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             !args.no_refine,
         ) {
             Ok(outcome) => {
+                if !args.no_polish {
+                    match polish_stage::run(&problem, &outcome, show_progress) {
+                        Ok(p) => polished = Some(p),
+                        Err(e) => polish_failure = Some(e),
+                    }
+                }
                 report.structure = Some(outcome.report);
                 report.costates = Some(outcome.costates);
                 report.switching_functions = Some(outcome.switching_functions);
@@ -159,6 +171,10 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 return ExitCode::from(EXIT_FAILED);
             }
         }
+    }
+    if let Some(p) = &polished {
+        report.indirect = Some(p.report.clone());
+        report.certificate = Some(p.certificate.clone());
     }
     let json = match serde_json::to_string_pretty(&report) {
         Ok(j) => j,
@@ -182,6 +198,11 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 .and_then(|j| write_atomically(dir, "structure.json", &j))
                 .and_then(|_| write_atomically(dir, "structure.md", md));
         }
+        if let Some(p) = &polished {
+            written = written
+                .and_then(|_| write_atomically(dir, "indirect.csv", &p.csv))
+                .and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
+        }
         if let Err(e) = written {
             eprintln!("error: cannot write into {}: {e}", dir.display());
             return ExitCode::from(EXIT_FAILED);
@@ -194,6 +215,13 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         if let Some(s) = &structure_summary {
             emit(s);
         }
+        if let Some(p) = &polished {
+            emit(&p.summary);
+        }
+    }
+    if let Some(e) = &polish_failure {
+        eprintln!("error: {}: the indirect polish failed: {e}", args.file);
+        return ExitCode::from(EXIT_FAILED);
     }
     if solution.status != DirectStatus::Converged {
         eprintln!(

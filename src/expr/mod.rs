@@ -27,6 +27,7 @@ mod tape;
 
 pub use graph::{Context, Func, Node};
 pub use parse::{parse, Ast, AstKind, ExprError, Span};
+pub use print::format_number;
 pub use tape::{SparseJacobian, Tape, TapeInput};
 
 /// Handle of a node in a [`Context`]. Ids are dense, and a node's children have smaller ids.

@@ -75,6 +75,12 @@ pub struct SolutionReport {
     /// Switching functions per control and H at the nodes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub switching_functions: Option<SeriesReport>,
+    /// The indirect polish (absent when it did not run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indirect: Option<super::indirect::IndirectReport>,
+    /// Its verification certificate, failed checks first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Vec<crate::shooting::certificate::CertificateCheck>>,
 }
 
 impl SolutionReport {
@@ -124,6 +130,8 @@ impl SolutionReport {
             structure: None,
             costates: None,
             switching_functions: None,
+            indirect: None,
+            certificate: None,
         }
     }
 

@@ -3,4 +3,5 @@
 
 pub mod analysis;
 pub mod direct;
+pub mod indirect;
 pub mod structure;

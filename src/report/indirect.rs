@@ -1,0 +1,309 @@
+//! The indirect polish in the results: JSON (`indirect`, `certificate`), the fine-grid CSV
+//! (`indirect.csv`) and the certificate in Markdown (`certificate.md`).
+
+use crate::pmp::costate_name;
+use crate::problem::Problem;
+use crate::shooting::certificate::CertificateCheck;
+use crate::shooting::flow::ControlMode;
+use crate::shooting::newton::NewtonRecord;
+use crate::shooting::IndirectSolution;
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+
+/// One arc in the report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IndirectArc {
+    /// `bang`, `singular`, `interior` or `free`.
+    pub kind: String,
+    /// The bound of a bang arc.
+    pub bound: Option<f64>,
+    /// Start time.
+    pub start: f64,
+    /// End time.
+    pub end: f64,
+}
+
+/// Integrator statistics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IntegratorReport {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Accepted steps over all integrations.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected: usize,
+    /// Right-hand-side evaluations.
+    pub evaluations: usize,
+}
+
+/// One condition's residual.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConditionReport {
+    /// In words.
+    pub condition: String,
+    /// Scaled residual at the end.
+    pub residual: f64,
+}
+
+/// The `indirect` member of the JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IndirectReport {
+    /// Solved to the tolerance.
+    pub converged: bool,
+    /// Why Newton stopped.
+    pub reason: String,
+    /// T.
+    pub final_time: f64,
+    /// Per control.
+    pub switching_times: IndexMap<String, Vec<f64>>,
+    /// Per control.
+    pub arcs: IndexMap<String, Vec<IndirectArc>>,
+    /// Largest scaled residual.
+    pub residual: f64,
+    /// Levenberg–Marquardt iterations over all attempts.
+    pub newton_iterations: usize,
+    /// Wall time of the polish.
+    pub wall_time_s: f64,
+    /// Unknowns of the final shooting problem.
+    pub unknowns: usize,
+    /// Conditions of the final shooting problem.
+    pub conditions: usize,
+    /// The states that were shot (the critical subsystem).
+    pub shot_states: Vec<String>,
+    /// Controls not shot: free (any admissible control meeting their subsystem's data).
+    pub free_controls: Vec<String>,
+    /// Structure changes made by the repair.
+    pub repairs: Vec<String>,
+    /// Residual of every condition, largest first.
+    pub condition_residuals: Vec<ConditionReport>,
+    /// Integrator statistics.
+    pub integrator: IntegratorReport,
+    /// Iterations of the last attempt.
+    pub iterations: Vec<NewtonRecord>,
+}
+
+impl IndirectReport {
+    /// From the solution.
+    pub fn new(problem: &Problem, solution: &IndirectSolution, rtol: f64) -> IndirectReport {
+        let t_final = solution.final_time;
+        let mut switching_times = IndexMap::new();
+        let mut arcs = IndexMap::new();
+        let mut free_controls = Vec::new();
+        for (k, control) in problem.controls.iter().enumerate() {
+            match solution.shot.controls.iter().position(|&c| c == k) {
+                Some(local) => {
+                    switching_times.insert(control.name.clone(), solution.switching_times(local));
+                    let list = solution
+                        .sequence
+                        .control_arcs(local)
+                        .into_iter()
+                        .map(|(mode, start, end)| {
+                            let (kind, bound) = match mode {
+                                ControlMode::Fixed(b) => ("bang", Some(b)),
+                                ControlMode::Singular => ("singular", None),
+                                ControlMode::Interior => ("interior", None),
+                            };
+                            IndirectArc {
+                                kind: kind.into(),
+                                bound,
+                                start,
+                                end,
+                            }
+                        })
+                        .collect();
+                    arcs.insert(control.name.clone(), list);
+                }
+                None => {
+                    free_controls.push(control.name.clone());
+                    switching_times.insert(control.name.clone(), Vec::new());
+                    arcs.insert(
+                        control.name.clone(),
+                        vec![IndirectArc {
+                            kind: "free".into(),
+                            bound: None,
+                            start: 0.0,
+                            end: t_final,
+                        }],
+                    );
+                }
+            }
+        }
+        IndirectReport {
+            converged: solution.converged,
+            reason: solution.reason.clone(),
+            final_time: t_final,
+            switching_times,
+            arcs,
+            residual: solution.residual,
+            newton_iterations: solution.newton_iterations,
+            wall_time_s: solution.wall_time,
+            unknowns: solution.size.0,
+            conditions: solution.size.1,
+            shot_states: solution
+                .shot
+                .states
+                .iter()
+                .map(|&i| problem.states[i].name.clone())
+                .collect(),
+            free_controls,
+            repairs: solution.repairs.clone(),
+            condition_residuals: solution
+                .conditions
+                .iter()
+                .map(|c| ConditionReport {
+                    condition: c.condition.clone(),
+                    residual: c.residual,
+                })
+                .collect(),
+            integrator: IntegratorReport {
+                rtol,
+                steps: solution.integrator.steps,
+                rejected: solution.integrator.rejected,
+                evaluations: solution.integrator.evaluations,
+            },
+            iterations: solution.records.clone(),
+        }
+    }
+}
+
+/// `indirect.csv`: t, the shot states, their costates, the shot controls, their switching
+/// functions and H on the fine grid (phase boundaries appear twice, once from each side).
+pub fn to_csv(problem: &Problem, solution: &IndirectSolution) -> String {
+    let mut s = String::from("t");
+    for &i in &solution.shot.states {
+        let _ = write!(s, ",{}", problem.states[i].name);
+    }
+    for &i in &solution.shot.states {
+        let st = &problem.states[i];
+        let _ = write!(s, ",{}", costate_name(&st.name, st.kind));
+    }
+    for &k in &solution.shot.controls {
+        let _ = write!(s, ",{}", problem.controls[k].name);
+    }
+    for &k in &solution.shot.controls {
+        let _ = write!(s, ",nu_{}", problem.controls[k].name);
+    }
+    s.push_str(",H\n");
+    for (j, phase) in solution.samples.iter().enumerate() {
+        for (i, t) in phase.times.iter().enumerate() {
+            let _ = write!(s, "{t:.17e}");
+            for v in &phase.values[i] {
+                let _ = write!(s, ",{v:.17e}");
+            }
+            for v in &solution.sample_controls[j][i] {
+                let _ = write!(s, ",{v:.17e}");
+            }
+            for v in &solution.sample_switching[j][i] {
+                let _ = write!(s, ",{v:.17e}");
+            }
+            let _ = writeln!(s, ",{:.17e}", solution.sample_hamiltonian[j][i]);
+        }
+    }
+    s
+}
+
+/// The certificate as a Markdown table, failed checks first.
+pub fn certificate_table(certificate: &[CertificateCheck]) -> String {
+    let mut s = String::from("| check | value | tolerance | verdict |\n|---|---|---|---|\n");
+    for c in certificate {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3e} | {:.1e} | {} |",
+            c.check,
+            c.value,
+            c.tolerance,
+            if c.passed { "pass" } else { "**FAIL**" }
+        );
+    }
+    s
+}
+
+/// `certificate.md`.
+pub fn to_markdown(
+    problem: &Problem,
+    report: &IndirectReport,
+    certificate: &[CertificateCheck],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Indirect polish and certificate: {}\n", problem.name);
+    let failed = certificate.iter().filter(|c| !c.passed).count();
+    let verdict = if !report.converged {
+        format!(
+            "NOT CONVERGED ({}); largest residual {:.3e}",
+            report.reason, report.residual
+        )
+    } else if failed > 0 {
+        format!(
+            "converged, but {failed} of {} certificate checks FAIL",
+            certificate.len()
+        )
+    } else {
+        format!(
+            "converged and certified ({} checks pass)",
+            certificate.len()
+        )
+    };
+    let _ = writeln!(s, "**{verdict}**\n");
+    let _ = writeln!(s, "- final time T = {:.12}", report.final_time);
+    let _ = writeln!(
+        s,
+        "- shooting problem: {} unknowns, {} conditions, largest scaled residual {:.3e}, {} Levenberg–Marquardt iterations, {:.3} s",
+        report.unknowns, report.conditions, report.residual, report.newton_iterations, report.wall_time_s
+    );
+    let _ = writeln!(
+        s,
+        "- integrator: DOP853, rtol {:.0e}, {} steps ({} rejected), {} evaluations",
+        report.integrator.rtol,
+        report.integrator.steps,
+        report.integrator.rejected,
+        report.integrator.evaluations
+    );
+    let _ = writeln!(s, "- shot states: {}", report.shot_states.join(", "));
+    if !report.free_controls.is_empty() {
+        let _ = writeln!(
+            s,
+            "- free controls (non-critical subsystems, not shot; any admissible control that meets their boundary data in T): {}",
+            report.free_controls.join(", ")
+        );
+    }
+    s.push_str("\n## Arcs\n\n| control | arcs | switching times |\n|---|---|---|\n");
+    for (name, arcs) in &report.arcs {
+        let text: Vec<String> = arcs
+            .iter()
+            .map(|a| match a.bound {
+                Some(b) => format!(
+                    "{}({}) [{:.10}, {:.10}]",
+                    a.kind,
+                    crate::expr::format_number(b),
+                    a.start,
+                    a.end
+                ),
+                None => format!("{} [{:.10}, {:.10}]", a.kind, a.start, a.end),
+            })
+            .collect();
+        let times: Vec<String> = report.switching_times[name]
+            .iter()
+            .map(|t| format!("{t:.12}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} |",
+            text.join(" → "),
+            times.join(", ")
+        );
+    }
+    if !report.repairs.is_empty() {
+        s.push_str("\n## Structure repair\n\n");
+        for r in &report.repairs {
+            let _ = writeln!(s, "- {r}");
+        }
+    }
+    s.push_str("\n## Certificate (failed checks first)\n\n");
+    s.push_str(&certificate_table(certificate));
+    s.push_str("\n## Shooting conditions (largest residual first)\n\n| condition | residual |\n|---|---|\n");
+    for c in &report.condition_residuals {
+        let _ = writeln!(s, "| {} | {:.3e} |", c.condition, c.residual);
+    }
+    s
+}

@@ -1,0 +1,245 @@
+//! The verification certificate of a shot extremal (paper §2-§3; numerics notes §7).
+//!
+//! On a dense grid of every phase (plus its end points) it evaluates what the maximum
+//! principle requires of a time-optimal extremal with λ0 < 0: `H ≡ 0`; on every bang arc the
+//! switching function has the sign of the bound (`u = u_max` needs `νᵏ > 0`) and no zero
+//! inside; on a singular arc `νᵏ = ν̇ᵏ = 0`, the singular control within its bounds and
+//! Kelley's `L ≤ 0` (eq. (10), for the manipulator eq. (17d)); on an interior arc
+//! `∂²H/∂u² < 0` and the control inside its bounds; and the boundary and continuity residuals
+//! of the shooting solution. Each check has a value, a tolerance and a verdict.
+
+use super::flow::{ControlMode, Flow, Function};
+use super::sequence::PhaseSequence;
+use serde::{Deserialize, Serialize};
+
+/// One line of the certificate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CertificateCheck {
+    /// What is checked.
+    pub check: String,
+    /// The measured value.
+    pub value: f64,
+    /// The largest accepted value (or, for a sign check, the bound on the wrong sign).
+    pub tolerance: f64,
+    /// `value ≤ tolerance`.
+    pub passed: bool,
+}
+
+/// The grid samples of one phase: times and `z`.
+pub struct PhaseSamples {
+    /// Sample times.
+    pub times: Vec<f64>,
+    /// `z` at each.
+    pub values: Vec<Vec<f64>>,
+}
+
+/// Tolerances of the certificate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CertificateTolerances {
+    /// max |H| (λ0 = -1).
+    pub hamiltonian: f64,
+    /// Wrong-sign |νᵏ| on a bang arc, relative to max |νᵏ|, away from its junctions.
+    pub sign: f64,
+    /// |νᵏ| and |ν̇ᵏ| on a singular arc, relative to max |νᵏ| over the horizon.
+    pub singular: f64,
+    /// Boundary and continuity residuals.
+    pub boundary: f64,
+}
+
+impl Default for CertificateTolerances {
+    fn default() -> CertificateTolerances {
+        CertificateTolerances {
+            hamiltonian: 1e-8,
+            sign: 1e-8,
+            singular: 1e-7,
+            boundary: 1e-9,
+        }
+    }
+}
+
+fn check(check: String, value: f64, tolerance: f64) -> CertificateCheck {
+    CertificateCheck {
+        passed: value <= tolerance,
+        check,
+        value,
+        tolerance,
+    }
+}
+
+/// Builds the certificate. `boundary` is the largest final-condition residual and
+/// `continuity` the largest continuity residual of the converged shooting problem;
+/// `warm_starts` are the interior-arc controls at the phase starts (continuation along the
+/// grid starts there, so that Newton's method follows the branch of the maximum).
+#[allow(clippy::too_many_arguments)]
+pub fn certify(
+    flow: &mut Flow,
+    sequence: &PhaseSequence,
+    samples: &[PhaseSamples],
+    warm_starts: &[Vec<f64>],
+    boundary: f64,
+    continuity: f64,
+    tolerances: &CertificateTolerances,
+) -> Result<Vec<CertificateCheck>, String> {
+    let m = flow.variables.m();
+    let mut out = Vec::new();
+    let mut max_h = 0.0f64;
+    let mut max_nu = vec![0.0f64; m];
+    // First pass: H and the scale of every switching function.
+    let restart = |flow: &mut Flow, j: usize| {
+        if let Some(u) = warm_starts.get(j) {
+            flow.set_warm_start(u);
+        }
+    };
+    for (j, phase) in samples.iter().enumerate() {
+        let modes = &sequence.phases[j];
+        restart(flow, j);
+        for z in &phase.values {
+            let (h, _) = flow.function(Function::Hamiltonian, z, modes)?;
+            max_h = max_h.max(h[0].abs());
+            let (nu, _) = flow.function(Function::Switching, z, modes)?;
+            for k in 0..m {
+                max_nu[k] = max_nu[k].max(nu[k].abs());
+            }
+        }
+    }
+    out.push(check(
+        "max |H| on the grid (λ0 = -1)".into(),
+        max_h,
+        tolerances.hamiltonian,
+    ));
+    out.push(CertificateCheck {
+        check: "λ0 < 0 (λ0 = -1, the paper's normalisation)".into(),
+        value: flow.lambda0,
+        tolerance: 0.0,
+        passed: flow.lambda0 < 0.0,
+    });
+    for k in 0..m {
+        let name = flow.control_names[k].clone();
+        let (lo, hi) = flow.bounds[k];
+        let scale = max_nu[k].max(1e-300);
+        for (mode, start, end) in sequence.control_arcs(k) {
+            let span = format!("[{start:.6}, {end:.6}]");
+            // Samples strictly inside the arc, away from its ends by 1e-6 of the horizon,
+            // where ν must vanish at a switch.
+            let margin = 1e-6 * sequence.final_time;
+            let mut inside = Vec::new();
+            for (j, phase) in samples.iter().enumerate() {
+                if sequence.phases[j][k] != mode
+                    || sequence.end(j) <= start
+                    || sequence.starts[j] >= end
+                {
+                    continue;
+                }
+                for (t, z) in phase.times.iter().zip(&phase.values) {
+                    if *t > start + margin && *t < end - margin {
+                        inside.push((j, z.clone()));
+                    }
+                }
+            }
+            match mode {
+                ControlMode::Fixed(bound) => {
+                    let sign = if bound >= 0.5 * (lo + hi) { 1.0 } else { -1.0 };
+                    let mut wrong = 0.0f64;
+                    let mut current = usize::MAX;
+                    for (j, z) in &inside {
+                        if *j != current {
+                            restart(flow, *j);
+                            current = *j;
+                        }
+                        let (nu, _) =
+                            flow.function(Function::Switching, z, &sequence.phases[*j])?;
+                        wrong = wrong.max(-sign * nu[k] / scale);
+                    }
+                    out.push(check(
+                        format!(
+                            "sign of ν({name}) on bang({}) {span}: largest wrong-sign ν/max|ν|",
+                            crate::expr::format_number(bound)
+                        ),
+                        wrong.max(0.0),
+                        tolerances.sign,
+                    ));
+                }
+                ControlMode::Singular => {
+                    let (mut nu_max, mut dnu_max, mut kelley_max) = (0.0f64, 0.0f64, f64::MIN);
+                    let mut outside = 0.0f64;
+                    let mut current = usize::MAX;
+                    for (j, z) in &inside {
+                        if *j != current {
+                            restart(flow, *j);
+                            current = *j;
+                        }
+                        let modes = &sequence.phases[*j];
+                        let (e, _) = flow.function(Function::Entry(k), z, modes)?;
+                        nu_max = nu_max.max(e[0].abs());
+                        if e.len() > 1 {
+                            dnu_max = dnu_max.max(e[1].abs());
+                        }
+                        let (l, _) = flow.function(Function::Kelley(k), z, modes)?;
+                        kelley_max = kelley_max.max(l[0]);
+                        let u = flow.controls(z, modes)?;
+                        outside = outside.max(lo - u[k]).max(u[k] - hi);
+                    }
+                    out.push(check(
+                        format!("|ν({name})| on singular {span} (relative to max|ν|)"),
+                        nu_max / scale,
+                        tolerances.singular,
+                    ));
+                    out.push(check(
+                        format!("|dν({name})/dt| on singular {span} (relative to max|ν|)"),
+                        dnu_max / scale,
+                        tolerances.singular,
+                    ));
+                    out.push(check(
+                        format!("singular {name} within [{lo}, {hi}] on {span}: largest excess"),
+                        outside.max(0.0),
+                        0.0,
+                    ));
+                    out.push(CertificateCheck {
+                        check: format!("Kelley's L ≤ 0 for {name} on {span}: max L"),
+                        value: kelley_max,
+                        tolerance: 0.0,
+                        passed: kelley_max <= 0.0,
+                    });
+                }
+                ControlMode::Interior => {
+                    let mut outside = 0.0f64;
+                    let mut curvature = f64::MIN;
+                    let mut current = usize::MAX;
+                    for (j, z) in &inside {
+                        if *j != current {
+                            restart(flow, *j);
+                            current = *j;
+                        }
+                        let modes = &sequence.phases[*j];
+                        let u = flow.controls(z, modes)?;
+                        outside = outside.max(lo - u[k]).max(u[k] - hi);
+                        curvature = curvature.max(flow.switching_curvature(z, &u, k));
+                    }
+                    out.push(check(
+                        format!("interior {name} within [{lo}, {hi}] on {span}: largest excess"),
+                        outside.max(0.0),
+                        0.0,
+                    ));
+                    out.push(CertificateCheck {
+                        check: format!("∂²H/∂{name}² < 0 on interior {span}: max"),
+                        value: curvature,
+                        tolerance: 0.0,
+                        passed: curvature < 0.0,
+                    });
+                }
+            }
+        }
+    }
+    out.push(check(
+        "final conditions (x(T) targets, λ(T) = 0 where x(T) is free): max residual".into(),
+        boundary,
+        tolerances.boundary,
+    ));
+    out.push(check(
+        "continuity of (x, λ) at the shooting nodes: max residual".into(),
+        continuity,
+        tolerances.boundary,
+    ));
+    out.sort_by_key(|c| c.passed);
+    Ok(out)
+}

@@ -1,0 +1,442 @@
+//! The canonical system of the maximum principle on one phase of an arc structure.
+//!
+//! On a phase every control of the shot subsystem is given by its arc: a bang value, the
+//! singular feedback law `uₖ = -A/B` of the analysis stage (paper eq. (9)), or, on a regular
+//! interior arc of a control that enters H non-affinely, the root of `∂H/∂uₖ = 0` (found by
+//! Newton's method, the maximum requiring `∂²H/∂u² < 0`). With `u = u(z)` so resolved, the
+//! state–costate vector `z = (x, λ)` obeys `ż = F(z) = (f(x, u(z)), -∂H/∂x(x, λ, u(z)))`
+//! (paper eqs. (1), (5)), and its Jacobian is `∂F/∂z = G_z + G_u ∂u/∂z` with
+//! `∂u/∂z = ∇law` on a singular arc and `-H_uu⁻¹ H_uz` on an interior arc (implicit function
+//! theorem). [`PhaseField`] integrates `z` and, optionally, the variational equations
+//! `Φ̇ = (∂F/∂z) Φ`, `Φ(0) = I`, alongside.
+
+use super::dop853::VectorField;
+use super::functions::{GradientTape, ShotVariables};
+use crate::expr::ExprId;
+use crate::pmp::PontryaginSystem;
+
+/// How one control is given on a phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlMode {
+    /// A constant: the bound of a bang arc.
+    Fixed(f64),
+    /// The singular feedback law.
+    Singular,
+    /// The root of `∂H/∂uₖ = 0` inside the bounds.
+    Interior,
+}
+
+/// Which function of `(z, u)` to evaluate with its total gradient in `z`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Function {
+    /// `H`.
+    Hamiltonian,
+    /// `νᵏ` of every shot control.
+    Switching,
+    /// `d^j νᵏ/dt^j` for `j < 2q` of shot control `k` (its singular-arc entry conditions).
+    Entry(usize),
+    /// Kelley's `L` of shot control `k`.
+    Kelley(usize),
+}
+
+/// The compiled functions of the shot subsystem.
+pub struct Flow {
+    /// The shot subsystem.
+    pub variables: ShotVariables,
+    /// λ0 (the paper's convention fixes it to -1).
+    pub lambda0: f64,
+    /// Names of the shot controls, for messages.
+    pub control_names: Vec<String>,
+    /// Bounds of the shot controls.
+    pub bounds: Vec<(f64, f64)>,
+    field: GradientTape,
+    switching: GradientTape,
+    hamiltonian: GradientTape,
+    laws: Vec<Option<GradientTape>>,
+    entry: Vec<Option<GradientTape>>,
+    kelley: Vec<Option<GradientTape>>,
+    entry_counts: Vec<usize>,
+    warm: Vec<f64>,
+    u: Vec<f64>,
+    du: Vec<f64>,
+    values: Vec<f64>,
+    gradient: Vec<f64>,
+}
+
+impl Flow {
+    /// Compiles the functions of the subsystem `variables` of `system`; `control_names` and
+    /// `bounds` are those of the shot controls.
+    pub fn new(
+        system: &PontryaginSystem,
+        variables: ShotVariables,
+        control_names: Vec<String>,
+        bounds: Vec<(f64, f64)>,
+    ) -> Result<Flow, String> {
+        let mut context = system.context.clone();
+        let n = variables.n();
+        // H of the subsystem alone: λ0 + Σ_{i in S} λᵢ fᵢ (the other groups' terms involve
+        // symbols of other subsystems).
+        let mut terms = vec![context.symbol_expr(system.lambda0)];
+        for &i in &variables.states {
+            let lam = context.symbol_expr(system.costates[i]);
+            terms.push(context.mul(lam, system.dynamics[i]));
+        }
+        let h = context.sum(&terms);
+        let mut field_exprs: Vec<ExprId> = variables
+            .states
+            .iter()
+            .map(|&i| system.dynamics[i])
+            .collect();
+        field_exprs.extend(
+            variables
+                .states
+                .iter()
+                .map(|&i| system.costate_equations[i]),
+        );
+        let switching_exprs: Vec<ExprId> = variables
+            .controls
+            .iter()
+            .map(|&k| system.switching_functions[k])
+            .collect();
+        let field = GradientTape::new(&mut context, system, &variables, &field_exprs)?;
+        let switching = GradientTape::new(&mut context, system, &variables, &switching_exprs)?;
+        let hamiltonian = GradientTape::new(&mut context, system, &variables, &[h])?;
+        let mut laws = Vec::new();
+        let mut entry = Vec::new();
+        let mut kelley = Vec::new();
+        let mut entry_counts = Vec::new();
+        for &k in &variables.controls {
+            match system.singular[k].arc() {
+                Some(arc) => {
+                    let q2 = 2 * arc.order;
+                    entry_counts.push(q2);
+                    laws.push(Some(GradientTape::new(
+                        &mut context,
+                        system,
+                        &variables,
+                        &[arc.law],
+                    )?));
+                    entry.push(Some(GradientTape::new(
+                        &mut context,
+                        system,
+                        &variables,
+                        &arc.derivatives[..q2],
+                    )?));
+                    kelley.push(Some(GradientTape::new(
+                        &mut context,
+                        system,
+                        &variables,
+                        &[arc.kelley],
+                    )?));
+                }
+                None => {
+                    entry_counts.push(0);
+                    laws.push(None);
+                    entry.push(None);
+                    kelley.push(None);
+                }
+            }
+        }
+        let m = variables.m();
+        Ok(Flow {
+            warm: bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect(),
+            u: vec![0.0; m],
+            du: vec![0.0; m * 2 * n],
+            values: vec![0.0; 2 * n],
+            gradient: vec![0.0; 2 * n * (2 * n + m)],
+            control_names,
+            bounds,
+            variables,
+            lambda0: -1.0,
+            field,
+            switching,
+            hamiltonian,
+            laws,
+            entry,
+            kelley,
+            entry_counts,
+        })
+    }
+
+    /// `2q`: the number of conditions at the entry of a singular arc of shot control `k`
+    /// (0 without a singular arc of finite order).
+    pub fn entry_conditions(&self, k: usize) -> usize {
+        self.entry_counts[k]
+    }
+
+    /// `2n`, the length of `z`.
+    pub fn dimension(&self) -> usize {
+        2 * self.variables.n()
+    }
+
+    /// Whether shot control `k` has a singular arc of finite order (a law).
+    pub fn has_singular_law(&self, k: usize) -> bool {
+        self.laws[k].is_some()
+    }
+
+    /// Sets the starting values of the interior-arc Newton iteration.
+    pub fn set_warm_start(&mut self, u: &[f64]) {
+        self.warm.copy_from_slice(u);
+    }
+
+    /// Resolves the controls at `z` on a phase into `self.u` and `self.du` (row-major
+    /// `m × 2n`).
+    fn resolve(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<(), String> {
+        let m = self.variables.m();
+        let dz = self.dimension();
+        let width = self.variables.width();
+        self.du.iter_mut().for_each(|v| *v = 0.0);
+        for (k, mode) in modes.iter().enumerate() {
+            self.u[k] = match *mode {
+                ControlMode::Fixed(v) => v,
+                _ => self.warm[k],
+            };
+        }
+        let interior: Vec<usize> = (0..m)
+            .filter(|&k| modes[k] == ControlMode::Interior)
+            .collect();
+        if !interior.is_empty() {
+            let mut nu = vec![0.0; m];
+            let mut grad = vec![0.0; m * width];
+            let r = interior.len();
+            let mut converged = false;
+            for _ in 0..50 {
+                self.switching
+                    .evaluate_with_gradient(z, &self.u, self.lambda0, &mut nu, &mut grad);
+                let jac = nalgebra::DMatrix::from_fn(r, r, |a, b| {
+                    grad[interior[a] * width + dz + interior[b]]
+                });
+                let rhs = nalgebra::DVector::from_fn(r, |a, _| nu[interior[a]]);
+                let step = jac
+                    .lu()
+                    .solve(&rhs)
+                    .ok_or_else(|| "∂²H/∂u² is singular on an interior arc".to_string())?;
+                let mut largest = 0.0f64;
+                for (a, &k) in interior.iter().enumerate() {
+                    self.u[k] -= step[a];
+                    largest = largest.max(step[a].abs() / (1.0 + self.u[k].abs()));
+                }
+                if !largest.is_finite() {
+                    break;
+                }
+                if largest < 1e-15 {
+                    converged = true;
+                    break;
+                }
+            }
+            if !converged {
+                let names: Vec<&str> = interior
+                    .iter()
+                    .map(|&k| self.control_names[k].as_str())
+                    .collect();
+                return Err(format!(
+                    "∂H/∂u = 0 has no root near the previous value of {} (interior arc)",
+                    names.join(", ")
+                ));
+            }
+            // ∂u_I/∂z = -H_{u_I u_I}⁻¹ H_{u_I z} at the root.
+            self.switching
+                .evaluate_with_gradient(z, &self.u, self.lambda0, &mut nu, &mut grad);
+            let juu = nalgebra::DMatrix::from_fn(r, r, |a, b| {
+                grad[interior[a] * width + dz + interior[b]]
+            });
+            let juz = nalgebra::DMatrix::from_fn(r, dz, |a, c| grad[interior[a] * width + c]);
+            let sensitivity = juu
+                .lu()
+                .solve(&juz)
+                .ok_or_else(|| "∂²H/∂u² is singular on an interior arc".to_string())?;
+            for (a, &k) in interior.iter().enumerate() {
+                self.warm[k] = self.u[k];
+                for c in 0..dz {
+                    self.du[k * dz + c] = -sensitivity[(a, c)];
+                }
+            }
+        }
+        for k in 0..m {
+            if modes[k] != ControlMode::Singular {
+                continue;
+            }
+            let tape = self.laws[k].as_mut().ok_or_else(|| {
+                format!(
+                    "{} has no singular law of finite order",
+                    self.control_names[k]
+                )
+            })?;
+            let mut value = [0.0];
+            let mut grad = vec![0.0; width];
+            tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut value, &mut grad);
+            if !value[0].is_finite() {
+                return Err(format!(
+                    "the singular law of {} is not finite (its coefficient B vanishes)",
+                    self.control_names[k]
+                ));
+            }
+            self.u[k] = value[0];
+            for c in 0..dz {
+                let mut d = grad[c];
+                for j in 0..m {
+                    if j != k {
+                        d += grad[dz + j] * self.du[j * dz + c];
+                    }
+                }
+                self.du[k * dz + c] = d;
+            }
+        }
+        Ok(())
+    }
+
+    /// The controls at `z` on a phase.
+    pub fn controls(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<Vec<f64>, String> {
+        self.resolve(z, modes)?;
+        Ok(self.u.clone())
+    }
+
+    /// `∂²H/∂uₖ²` at `(z, u)` (the curvature of H in an interior control).
+    pub fn switching_curvature(&mut self, z: &[f64], u: &[f64], k: usize) -> f64 {
+        let (m, width) = (self.variables.m(), self.variables.width());
+        let mut nu = vec![0.0; m];
+        let mut grad = vec![0.0; m * width];
+        self.switching
+            .evaluate_with_gradient(z, u, self.lambda0, &mut nu, &mut grad);
+        grad[k * width + self.dimension() + k]
+    }
+
+    /// `F(z)` into `dz` and, when `jacobian` is given, `∂F/∂z` (row-major `2n × 2n`).
+    pub fn field(
+        &mut self,
+        z: &[f64],
+        modes: &[ControlMode],
+        dz_out: &mut [f64],
+        jacobian: Option<&mut [f64]>,
+    ) -> Result<(), String> {
+        self.resolve(z, modes)?;
+        match jacobian {
+            None => self.field.evaluate(z, &self.u, self.lambda0, dz_out),
+            Some(jac) => {
+                self.field.evaluate_with_gradient(
+                    z,
+                    &self.u,
+                    self.lambda0,
+                    &mut self.values,
+                    &mut self.gradient,
+                );
+                dz_out.copy_from_slice(&self.values);
+                total_gradient(
+                    &self.gradient,
+                    &self.du,
+                    self.dimension(),
+                    self.variables.m(),
+                    jac,
+                );
+            }
+        }
+        if dz_out.iter().any(|v| !v.is_finite()) {
+            return Err("the canonical system is not finite".into());
+        }
+        Ok(())
+    }
+
+    /// A function of `(z, u(z))` and its total gradient in `z` (row-major, `outputs × 2n`).
+    pub fn function(
+        &mut self,
+        which: Function,
+        z: &[f64],
+        modes: &[ControlMode],
+    ) -> Result<(Vec<f64>, Vec<f64>), String> {
+        self.resolve(z, modes)?;
+        let (dz, m, width) = (self.dimension(), self.variables.m(), self.variables.width());
+        let name = |k: usize| self.control_names[k].clone();
+        let tape = match which {
+            Function::Hamiltonian => &mut self.hamiltonian,
+            Function::Switching => &mut self.switching,
+            Function::Entry(k) => self.entry[k]
+                .as_mut()
+                .ok_or_else(|| format!("{} has no singular arc", name(k)))?,
+            Function::Kelley(k) => self.kelley[k]
+                .as_mut()
+                .ok_or_else(|| format!("{} has no singular arc", name(k)))?,
+        };
+        let r = tape.outputs();
+        let mut values = vec![0.0; r];
+        let mut grad = vec![0.0; r * width];
+        tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut values, &mut grad);
+        let mut total = vec![0.0; r * dz];
+        total_gradient(&grad, &self.du, dz, m, &mut total);
+        Ok((values, total))
+    }
+}
+
+/// `G_z + G_u ∂u/∂z` for a row-major gradient `rows × (2n + m)`.
+fn total_gradient(gradient: &[f64], du: &[f64], dz: usize, m: usize, out: &mut [f64]) {
+    let width = dz + m;
+    let rows = gradient.len() / width;
+    for r in 0..rows {
+        let row = &gradient[r * width..(r + 1) * width];
+        for c in 0..dz {
+            let mut v = row[c];
+            for k in 0..m {
+                v += row[dz + k] * du[k * dz + c];
+            }
+            out[r * dz + c] = v;
+        }
+    }
+}
+
+/// The canonical system of one phase as a vector field for the integrator; with
+/// `variational`, `y = (z, Φ)` with `Φ` column-major `2n × 2n`.
+pub struct PhaseField<'a> {
+    /// The compiled functions.
+    pub flow: &'a mut Flow,
+    /// The controls' modes on the phase.
+    pub modes: &'a [ControlMode],
+    /// Integrate `Φ` alongside.
+    pub variational: bool,
+    jacobian: Vec<f64>,
+}
+
+impl<'a> PhaseField<'a> {
+    /// The field of `modes`.
+    pub fn new(flow: &'a mut Flow, modes: &'a [ControlMode], variational: bool) -> Self {
+        let d = flow.dimension();
+        PhaseField {
+            flow,
+            modes,
+            variational,
+            jacobian: vec![0.0; d * d],
+        }
+    }
+}
+
+impl VectorField for PhaseField<'_> {
+    fn dimension(&self) -> usize {
+        let d = self.flow.dimension();
+        if self.variational {
+            d + d * d
+        } else {
+            d
+        }
+    }
+
+    fn controlled(&self) -> usize {
+        self.flow.dimension()
+    }
+
+    fn evaluate(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), String> {
+        let d = self.flow.dimension();
+        let (z, phi) = y.split_at(d);
+        let (dz, dphi) = dy.split_at_mut(d);
+        if !self.variational {
+            return self.flow.field(z, self.modes, dz, None);
+        }
+        self.flow
+            .field(z, self.modes, dz, Some(&mut self.jacobian))?;
+        for c in 0..d {
+            let column = &phi[c * d..(c + 1) * d];
+            for r in 0..d {
+                let row = &self.jacobian[r * d..(r + 1) * d];
+                dphi[c * d + r] = row.iter().zip(column).map(|(a, b)| a * b).sum();
+            }
+        }
+        Ok(())
+    }
+}

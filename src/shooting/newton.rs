@@ -1,0 +1,323 @@
+//! Levenberg–Marquardt for the shooting equations `r(w) = 0` (square or overdetermined).
+//!
+//! Each step minimises `‖J δ + r‖² + μ ‖D δ‖²` with `D` the column norms of `J` (Moré's
+//! scaling, which makes the method invariant to the units of the unknowns), solved by a QR
+//! factorisation of the stacked matrix `[J; √μ D]` rather than the normal equations, whose
+//! squared condition number would cost the last digits. `μ` follows Nielsen's rule: it
+//! shrinks after a good step, so near the solution the steps are Gauss–Newton steps and
+//! converge quadratically. Steps are shortened so that no arc duration becomes negative.
+//! The iteration stops at `max|r| ≤ tolerance` (converged), or when the steps no longer
+//! reduce `‖r‖` (a least-squares point: the structure cannot meet every condition).
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Settings of the iteration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NewtonSettings {
+    /// Converged when the largest scaled residual is at most this.
+    pub tolerance: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> NewtonSettings {
+        NewtonSettings {
+            tolerance: 1e-11,
+            max_iterations: 60,
+        }
+    }
+}
+
+/// One iteration, for the observer and the report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NewtonRecord {
+    /// 1-based.
+    pub iteration: usize,
+    /// Largest scaled residual after the step.
+    pub residual: f64,
+    /// Largest component of the accepted step (0 when rejected).
+    pub step: f64,
+    /// The damping μ used.
+    pub damping: f64,
+    /// Whether the step was accepted.
+    pub accepted: bool,
+    /// `T = Σ τⱼ` after the step.
+    pub final_time: f64,
+    /// Wall time of the iteration.
+    pub wall_time: f64,
+}
+
+/// The result.
+#[derive(Clone, Debug)]
+pub struct NewtonOutcome {
+    /// The last accepted unknowns.
+    pub unknowns: Vec<f64>,
+    /// The scaled residual there.
+    pub residual: Vec<f64>,
+    /// `max|r| ≤ tolerance`.
+    pub converged: bool,
+    /// Iterations (accepted and rejected).
+    pub iterations: usize,
+    /// Why it stopped.
+    pub reason: String,
+    /// Every iteration.
+    pub records: Vec<NewtonRecord>,
+}
+
+/// What the iteration needs from the equations.
+pub trait Equations {
+    /// The residual and, with `jacobian`, its Jacobian.
+    fn evaluate(
+        &mut self,
+        w: &[f64],
+        jacobian: bool,
+    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String>;
+    /// Indices of unknowns that must stay positive (durations).
+    fn positive(&self) -> std::ops::Range<usize>;
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+fn norm2(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum()
+}
+
+/// Solves `r(w) = 0` from `w0`.
+pub fn solve(
+    equations: &mut dyn Equations,
+    w0: &[f64],
+    settings: &NewtonSettings,
+    observer: &mut dyn FnMut(&NewtonRecord),
+) -> Result<NewtonOutcome, String> {
+    let mut w = w0.to_vec();
+    let (mut r, jac) = equations.evaluate(&w, true)?;
+    let mut jac = jac.expect("requested");
+    let mut mu: f64 = 1e-8;
+    let mut growth = 2.0;
+    let mut records = Vec::new();
+    let positive = equations.positive();
+    let final_time = |w: &[f64]| w[positive.clone()].iter().sum::<f64>();
+    let mut reason = String::from("iteration limit");
+    let mut converged = max_abs(&r) <= settings.tolerance;
+    let mut stalled = 0;
+    let mut iteration = 0;
+    while !converged && iteration < settings.max_iterations {
+        iteration += 1;
+        let started = Instant::now();
+        let (rows, cols) = jac.shape();
+        let scale: Vec<f64> = (0..cols)
+            .map(|c| jac.column(c).norm().max(1e-300))
+            .collect();
+        let mut stacked = DMatrix::<f64>::zeros(rows + cols, cols);
+        stacked.view_mut((0, 0), (rows, cols)).copy_from(&jac);
+        for c in 0..cols {
+            stacked[(rows + c, c)] = mu.sqrt() * scale[c];
+        }
+        let mut rhs = DVector::<f64>::zeros(rows + cols);
+        for i in 0..rows {
+            rhs[i] = -r[i];
+        }
+        let qr = stacked.qr();
+        let qtb = qr.q().transpose() * &rhs;
+        let upper = qr.r();
+        let delta = upper
+            .solve_upper_triangular(&qtb.rows(0, cols).into_owned())
+            .ok_or_else(|| "the shooting Jacobian is rank deficient".to_string())?;
+        // Keep durations positive: shorten the step to 90 % of the way to zero.
+        let mut alpha = 1.0f64;
+        for i in positive.clone() {
+            if delta[i] < 0.0 {
+                alpha = alpha.min(0.9 * w[i] / -delta[i]);
+            }
+        }
+        let trial: Vec<f64> = w
+            .iter()
+            .zip(delta.iter())
+            .map(|(a, b)| a + alpha * b)
+            .collect();
+        let predicted = {
+            let jd = &jac * (&delta * alpha);
+            norm2(&r) - (0..rows).map(|i| (r[i] + jd[i]).powi(2)).sum::<f64>()
+        };
+        let outcome = equations.evaluate(&trial, true);
+        let (accepted, step_size) = match outcome {
+            Ok((r_trial, j_trial)) => {
+                let actual = norm2(&r) - norm2(&r_trial);
+                let rho = if predicted > 0.0 {
+                    actual / predicted
+                } else {
+                    -1.0
+                };
+                if rho > 1e-4 && r_trial.iter().all(|v| v.is_finite()) {
+                    let step = alpha * max_abs(delta.as_slice());
+                    let relative = actual / norm2(&r).max(1e-300);
+                    w = trial;
+                    r = r_trial;
+                    jac = j_trial.expect("requested");
+                    mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                    mu = mu.max(1e-15);
+                    growth = 2.0;
+                    stalled = if relative < 1e-6 { stalled + 1 } else { 0 };
+                    (true, step)
+                } else {
+                    mu *= growth;
+                    growth *= 2.0;
+                    (false, 0.0)
+                }
+            }
+            Err(_) => {
+                // The trial left the domain (an integration failed): damp harder.
+                mu *= growth;
+                growth *= 2.0;
+                (false, 0.0)
+            }
+        };
+        let record = NewtonRecord {
+            iteration,
+            residual: max_abs(&r),
+            step: step_size,
+            damping: mu,
+            accepted,
+            final_time: final_time(&w),
+            wall_time: started.elapsed().as_secs_f64(),
+        };
+        observer(&record);
+        records.push(record);
+        converged = max_abs(&r) <= settings.tolerance;
+        if converged {
+            reason = "converged".into();
+            break;
+        }
+        if stalled >= 3 {
+            reason = "the residual stopped decreasing (least-squares point)".into();
+            break;
+        }
+        if mu > 1e12 {
+            reason = "no step reduces the residual (damping exhausted)".into();
+            break;
+        }
+    }
+    if converged {
+        reason = "converged".into();
+    }
+    Ok(NewtonOutcome {
+        unknowns: w,
+        residual: r,
+        converged,
+        iterations: iteration,
+        reason,
+        records,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rosenbrock's residuals (10(y - x²), 1 - x); an inconsistent overdetermined line fit;
+    /// and a duration whose root is negative.
+    struct Rosenbrock;
+
+    impl Equations for Rosenbrock {
+        fn evaluate(
+            &mut self,
+            w: &[f64],
+            jacobian: bool,
+        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+            let r = vec![10.0 * (w[1] - w[0] * w[0]), 1.0 - w[0]];
+            let j = DMatrix::from_row_slice(2, 2, &[-20.0 * w[0], 10.0, -1.0, 0.0]);
+            Ok((r, jacobian.then_some(j)))
+        }
+        fn positive(&self) -> std::ops::Range<usize> {
+            0..0
+        }
+    }
+
+    struct Inconsistent;
+
+    impl Equations for Inconsistent {
+        fn evaluate(
+            &mut self,
+            w: &[f64],
+            jacobian: bool,
+        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+            // w0 = 1 and w0 = 3 cannot both hold; the least-squares point is w0 = 2.
+            let r = vec![w[0] - 1.0, w[0] - 3.0, w[1] - 0.5];
+            let j = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+            Ok((r, jacobian.then_some(j)))
+        }
+        fn positive(&self) -> std::ops::Range<usize> {
+            1..2
+        }
+    }
+
+    #[test]
+    fn converges_on_rosenbrock_from_the_classical_start() {
+        let mut seen = 0;
+        let out = solve(
+            &mut Rosenbrock,
+            &[-1.2, 1.0],
+            &NewtonSettings::default(),
+            &mut |_| seen += 1,
+        )
+        .expect("solves");
+        assert!(out.converged, "{}", out.reason);
+        assert!((out.unknowns[0] - 1.0).abs() < 1e-10 && (out.unknowns[1] - 1.0).abs() < 1e-10);
+        assert_eq!(seen, out.iterations);
+    }
+
+    struct NegativeRoot;
+
+    impl Equations for NegativeRoot {
+        fn evaluate(
+            &mut self,
+            w: &[f64],
+            jacobian: bool,
+        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+            Ok((
+                vec![w[0] + 1.0],
+                jacobian.then(|| DMatrix::from_element(1, 1, 1.0)),
+            ))
+        }
+        fn positive(&self) -> std::ops::Range<usize> {
+            0..1
+        }
+    }
+
+    #[test]
+    fn a_duration_never_becomes_negative() {
+        let out = solve(
+            &mut NegativeRoot,
+            &[0.5],
+            &NewtonSettings::default(),
+            &mut |_| {},
+        )
+        .expect("runs");
+        assert!(!out.converged);
+        assert!(
+            out.unknowns[0] > 0.0 && out.unknowns[0] < 1e-6,
+            "{:?}",
+            out.unknowns
+        );
+        assert!(out.records.iter().all(|r| r.final_time > 0.0));
+    }
+
+    #[test]
+    fn an_inconsistent_system_stops_at_its_least_squares_point() {
+        let out = solve(
+            &mut Inconsistent,
+            &[0.0, 2.0],
+            &NewtonSettings::default(),
+            &mut |_| {},
+        )
+        .expect("solves");
+        assert!(!out.converged);
+        assert!((out.unknowns[0] - 2.0).abs() < 1e-8, "{:?}", out.unknowns);
+        assert!((max_abs(&out.residual) - 1.0).abs() < 1e-8);
+    }
+}

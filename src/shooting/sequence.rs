@@ -1,0 +1,205 @@
+//! Phase sequences: the arcs of every shot control merged on one time axis, and the edits
+//! of the structure repair (numerics notes §7).
+//!
+//! A phase is a maximal interval on which no shot control changes its arc; its modes say how
+//! each control is given there. The direct structure gives the first sequence; the repair
+//! inserts a short bang arc before a singular arc that cannot start where the state is, and
+//! removes arcs whose duration collapses.
+
+use super::flow::ControlMode;
+use crate::structure::{ArcKind, ControlStructure};
+
+/// Phases with their start times.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhaseSequence {
+    /// Modes per phase, one per shot control.
+    pub phases: Vec<Vec<ControlMode>>,
+    /// Start time of each phase.
+    pub starts: Vec<f64>,
+    /// T.
+    pub final_time: f64,
+}
+
+impl PhaseSequence {
+    /// Durations of the phases.
+    pub fn durations(&self) -> Vec<f64> {
+        (0..self.phases.len())
+            .map(|j| self.end(j) - self.starts[j])
+            .collect()
+    }
+
+    /// End time of phase `j`.
+    pub fn end(&self, j: usize) -> f64 {
+        self.starts.get(j + 1).copied().unwrap_or(self.final_time)
+    }
+
+    /// Merges the arcs of `controls` (the shot controls, in order) into phases. Junctions
+    /// closer than `merge` are taken as one.
+    pub fn from_structure(
+        controls: &[&ControlStructure],
+        final_time: f64,
+        merge: f64,
+    ) -> Result<PhaseSequence, String> {
+        let mut times: Vec<f64> = controls
+            .iter()
+            .flat_map(|c| c.switching_times.iter().copied())
+            .filter(|&t| t > merge && t < final_time - merge)
+            .collect();
+        times.sort_by(f64::total_cmp);
+        times.dedup_by(|a, b| (*a - *b).abs() <= merge);
+        let mut starts = vec![0.0];
+        starts.extend(&times);
+        let mut phases = Vec::new();
+        for j in 0..starts.len() {
+            let end = starts.get(j + 1).copied().unwrap_or(final_time);
+            let mid = 0.5 * (starts[j] + end);
+            let mut modes = Vec::new();
+            for c in controls {
+                let arc = c
+                    .arcs
+                    .iter()
+                    .find(|a| a.start <= mid && mid <= a.end)
+                    .or(c.arcs.last())
+                    .ok_or_else(|| format!("{} has no arcs", c.name))?;
+                modes.push(match arc.kind {
+                    ArcKind::Bang => ControlMode::Fixed(arc.bound.unwrap_or(0.0)),
+                    ArcKind::Singular => ControlMode::Singular,
+                    ArcKind::Interior => ControlMode::Interior,
+                    ArcKind::Free => {
+                        return Err(format!(
+                            "{} is free: it belongs to no critical subsystem and is not shot",
+                            c.name
+                        ))
+                    }
+                });
+            }
+            phases.push(modes);
+        }
+        Ok(PhaseSequence {
+            phases,
+            starts,
+            final_time,
+        })
+    }
+
+    /// The sequence with control `k` at `bound` on `[0, duration]` before whatever it did
+    /// there (the other controls keep their first modes).
+    pub fn with_initial_bang(&self, k: usize, bound: f64, duration: f64) -> PhaseSequence {
+        let mut first = self.phases[0].clone();
+        first[k] = ControlMode::Fixed(bound);
+        let mut phases = vec![first];
+        phases.extend(self.phases.iter().cloned());
+        let mut starts = vec![0.0];
+        starts.extend(self.starts.iter().map(|&t| t.max(duration)));
+        starts[1] = duration;
+        PhaseSequence {
+            phases,
+            starts,
+            final_time: self.final_time,
+        }
+    }
+
+    /// The sequence without phase `j` (its time goes to its neighbours; neighbours that then
+    /// have equal modes are merged).
+    pub fn without_phase(&self, j: usize) -> PhaseSequence {
+        let mut phases = self.phases.clone();
+        let mut starts = self.starts.clone();
+        if phases.len() <= 1 {
+            return self.clone();
+        }
+        let mid = 0.5 * (self.starts[j] + self.end(j));
+        phases.remove(j);
+        starts.remove(j);
+        if j == 0 {
+            starts[0] = 0.0;
+        } else if j < starts.len() {
+            starts[j] = mid;
+        }
+        let mut merged_phases: Vec<Vec<ControlMode>> = Vec::new();
+        let mut merged_starts = Vec::new();
+        for (p, s) in phases.into_iter().zip(starts) {
+            if merged_phases.last() == Some(&p) {
+                continue;
+            }
+            merged_phases.push(p);
+            merged_starts.push(s);
+        }
+        PhaseSequence {
+            phases: merged_phases,
+            starts: merged_starts,
+            final_time: self.final_time,
+        }
+    }
+
+    /// Per shot control, its arcs `(mode, start, end)` with consecutive equal modes merged.
+    pub fn control_arcs(&self, k: usize) -> Vec<(ControlMode, f64, f64)> {
+        let mut arcs: Vec<(ControlMode, f64, f64)> = Vec::new();
+        for (j, modes) in self.phases.iter().enumerate() {
+            let (a, b) = (self.starts[j], self.end(j));
+            match arcs.last_mut() {
+                Some(last) if last.0 == modes[k] => last.2 = b,
+                _ => arcs.push((modes[k], a, b)),
+            }
+        }
+        arcs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::structure::Arc;
+
+    fn arc(kind: ArcKind, bound: Option<f64>, start: f64, end: f64) -> Arc {
+        Arc {
+            kind,
+            bound,
+            start,
+            end,
+            intervals: (0, 0),
+        }
+    }
+
+    #[test]
+    fn merges_two_controls_and_edits_the_sequence() {
+        let u1 = ControlStructure {
+            name: "u1".into(),
+            arcs: vec![
+                arc(ArcKind::Bang, Some(-1.0), 0.0, 3.1),
+                arc(ArcKind::Bang, Some(1.0), 3.1, 3.9),
+            ],
+            switching_times: vec![3.1],
+        };
+        let u2 = ControlStructure {
+            name: "u2".into(),
+            arcs: vec![
+                arc(ArcKind::Singular, None, 0.0, 2.7),
+                arc(ArcKind::Bang, Some(6.0), 2.7, 3.3),
+                arc(ArcKind::Bang, Some(-6.0), 3.3, 3.9),
+            ],
+            switching_times: vec![2.7, 3.3],
+        };
+        let s = PhaseSequence::from_structure(&[&u1, &u2], 3.9, 1e-9).expect("phases");
+        assert_eq!(s.starts, vec![0.0, 2.7, 3.1, 3.3]);
+        assert_eq!(
+            s.phases[0],
+            vec![ControlMode::Fixed(-1.0), ControlMode::Singular]
+        );
+        assert_eq!(
+            s.phases[3],
+            vec![ControlMode::Fixed(1.0), ControlMode::Fixed(-6.0)]
+        );
+        let d = s.durations();
+        assert!((d.iter().sum::<f64>() - 3.9).abs() < 1e-12);
+        let with = s.with_initial_bang(1, -6.0, 1e-3);
+        assert_eq!(with.phases.len(), 5);
+        assert_eq!(with.starts[..2], [0.0, 1e-3]);
+        assert_eq!(with.phases[0][1], ControlMode::Fixed(-6.0));
+        assert_eq!(with.control_arcs(1).len(), 4);
+        let back = with.without_phase(0);
+        assert_eq!(back.phases, s.phases);
+        // Removing the middle bang(+6) arc of u2 merges nothing here (u1 still switches).
+        let fewer = s.without_phase(1);
+        assert_eq!(fewer.phases.len(), 3);
+    }
+}
