@@ -5,7 +5,9 @@ use super::structure_stage::StructureOutcome;
 use crate::problem::Problem;
 use crate::report::indirect::{self, IndirectReport};
 use crate::shooting::certificate::CertificateCheck;
+use crate::shooting::reference::IndirectSource;
 use crate::shooting::{polish, DirectGuess, ShootingSettings};
+use crate::structure::compare_reference;
 use std::fmt::Write;
 
 /// What the stage produces for the outputs.
@@ -50,11 +52,19 @@ pub(super) fn run(
         &settings,
         &mut print,
     )?;
-    let report = IndirectReport::new(problem, &solution, settings.integrator.rtol);
+    let mut report = IndirectReport::new(problem, &solution, settings.integrator.rtol);
+    if solution.converged {
+        let source = IndirectSource::new(problem, &solution, &structure.analysis.subsystems);
+        report.reference = compare_reference(problem, &source);
+    }
     let certificate = solution.certificate.clone();
     let markdown = indirect::to_markdown(problem, &report, &certificate);
     let csv = indirect::to_csv(problem, &solution);
-    let summary = summary(&report, &certificate);
+    let mut summary = summary(&report, &certificate);
+    summary.push_str(&crate::report::reference_check::summary(
+        report.reference_structure.as_ref(),
+        report.reference.as_ref(),
+    ));
     Ok(PolishOutcome {
         report,
         certificate,

@@ -11,8 +11,8 @@ use crate::scp::{
     solve_direct, solve_direct_on_mesh, DirectOptions, DirectSolution, DirectStatus, Silent,
 };
 use crate::structure::{
-    compare_reference, compare_refinement, solve_subsystems, ReferenceComparison, RefinementCheck,
-    StructureAnalysis, StructureSettings,
+    compare_reference, compare_refinement, solve_subsystems, DirectSource, ReferenceComparison,
+    RefinementCheck, StructureAnalysis, StructureSettings,
 };
 use crate::transcription::Mesh;
 use std::fmt::Write;
@@ -122,9 +122,12 @@ pub(super) fn run(
     }
     let reference = compare_reference(
         problem,
-        solution_used,
-        &analysis,
-        fine.as_ref().map(|(s, a)| (s, a)),
+        &DirectSource::new(
+            problem,
+            solution_used,
+            &analysis,
+            fine.as_ref().map(|(s, a)| (s, a)),
+        ),
     );
     let report = StructureReport::new(
         problem,
@@ -269,7 +272,16 @@ fn summary(
     if let Some(why) = refinement_failure {
         let _ = writeln!(s, "  refinement on 2N did not converge: {why}");
     }
-    if let Some(r) = reference {
+    if let Some(r) = reference.filter(|r| r.values.iter().all(|v| v.tolerance == 0.0)) {
+        let list: Vec<String> = r
+            .values
+            .iter()
+            .map(|v| format!("{} {:+.2e}", v.quantity, v.difference))
+            .collect();
+        if !list.is_empty() {
+            let _ = writeln!(s, "  reference (no tolerance given): {}", list.join(", "));
+        }
+    } else if let Some(r) = reference {
         let outside: Vec<String> = r
             .values
             .iter()

@@ -20,8 +20,8 @@ pub struct TranscribeArgs {
     /// Intervals N of the final mesh (overrides `[transcription] intervals`; default 100).
     #[arg(long)]
     intervals: Option<usize>,
-    /// Write solution.json, trajectory.csv, structure.json and structure.md into this
-    /// directory (docs/results-format.md).
+    /// Write solution.json, trajectory.csv, structure.json, structure.md, indirect.csv and
+    /// certificate.md into this directory (docs/results-format.md).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print one JSON object on standard output (no progress display).
@@ -202,6 +202,24 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             written = written
                 .and_then(|_| write_atomically(dir, "indirect.csv", &p.csv))
                 .and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
+        }
+        // Files of stages that did not run this time must not survive from an earlier run
+        // as if they belonged to this one.
+        let produced = [
+            ("structure.json", structure_markdown.is_some()),
+            ("structure.md", structure_markdown.is_some()),
+            ("indirect.csv", polished.is_some()),
+            ("certificate.md", polished.is_some()),
+        ];
+        for (name, made) in produced {
+            if !made {
+                match std::fs::remove_file(dir.join(name)) {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        written = written.and(Err(e));
+                    }
+                    _ => {}
+                }
+            }
         }
         if let Err(e) = written {
             eprintln!("error: cannot write into {}: {e}", dir.display());

@@ -139,11 +139,13 @@ pub(super) fn check_boundary_within_bounds(
     Ok(())
 }
 
-/// `[reference]`, with its optional `[reference.table]` checked against `states`.
+/// `[reference]`, with its optional `[reference.table]` checked against `states` and its
+/// `structure` against `controls` and `switching_times`.
 pub(super) fn reference(
     v: &mut Validator,
     r: &RawReference,
     states: &[State],
+    controls: &[Control],
 ) -> Result<Reference, ProblemError> {
     let final_time = match &r.final_time {
         Some(t) => {
@@ -210,11 +212,13 @@ pub(super) fn reference(
         Some(t) => Some(super::reference::table(v, t, states)?),
         None => None,
     };
+    let structure = super::reference::structure(v, &r.structure, controls, &switching_times)?;
     Ok(Reference {
         source: r.source.clone(),
         final_time,
         tolerance,
         switching_times,
+        structure,
         subsystems,
         note: r.note.clone(),
         table,

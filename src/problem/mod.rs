@@ -120,12 +120,28 @@ pub struct Reference {
     pub tolerance: Option<f64>,
     /// Switching times per control.
     pub switching_times: IndexMap<String, Vec<f64>>,
+    /// The published arc structure per control (`[reference.structure]`), in time order;
+    /// its junctions are the control's `switching_times`.
+    pub structure: IndexMap<String, Vec<ReferenceArc>>,
     /// Minimum times of independent subsystems.
     pub subsystems: Vec<ReferenceSubsystem>,
     /// Free text.
     pub note: Option<String>,
     /// A published table of the trajectory (`[reference.table]`), if given.
     pub table: Option<ReferenceTable>,
+}
+
+/// One arc of a published structure.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ReferenceArc {
+    /// At this bound.
+    Bang(f64),
+    /// Singular.
+    Singular,
+    /// Regular interior.
+    Interior,
+    /// Not determined (a control of a non-critical subsystem).
+    Free,
 }
 
 /// How the costates of a published table are scaled: the costates of a minimum-time problem are

@@ -5,7 +5,7 @@
 //! read the same syntax from an option; it works on a validated [`Problem`] and knows nothing of
 //! TOML.
 
-use super::schema::RawReferenceTable;
+use super::schema::{NamedTable, RawReferenceTable};
 use super::validate::Validator;
 use super::*;
 use crate::pmp::costate_name;
@@ -235,4 +235,94 @@ pub(super) fn table(
         columns: names,
         rows,
     })
+}
+
+/// `[reference] structure = { u1 = ["bang(-1)", "bang(1)"], u2 = ["singular", ...] }`: per
+/// control its arcs in time order, each `bang(<bound>)` (an expression of parameters equal to
+/// the control's min or max), `singular`, `interior` or `free`. When the control also has
+/// `switching_times`, there must be exactly one more arc than switching times.
+pub(super) fn structure(
+    v: &mut Validator,
+    raw: &NamedTable<Vec<Spanned<String>>>,
+    controls: &[Control],
+    switching_times: &IndexMap<String, Vec<f64>>,
+) -> Result<IndexMap<String, Vec<ReferenceArc>>, ProblemError> {
+    let mut out = IndexMap::new();
+    for (name, arcs) in raw {
+        let Some(control) = controls.iter().find(|c| c.name == *name.get_ref()) else {
+            let list: Vec<&str> = controls.iter().map(|c| c.name.as_str()).collect();
+            return Err(v.src.error(
+                name.span(),
+                format!(
+                    "reference.structure.{}: `{}` is not a control; controls: {}",
+                    name.get_ref(),
+                    name.get_ref(),
+                    list.join(" ")
+                ),
+            ));
+        };
+        let mut list = Vec::new();
+        for arc in arcs.get_ref() {
+            let text = arc.get_ref().trim();
+            let parsed = match text {
+                "singular" => ReferenceArc::Singular,
+                "interior" => ReferenceArc::Interior,
+                "free" => ReferenceArc::Free,
+                _ => {
+                    let inner = text
+                        .strip_prefix("bang(")
+                        .and_then(|t| t.strip_suffix(')'))
+                        .ok_or_else(|| {
+                            v.src.error(
+                                arc.span(),
+                                format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior` or `free`", control.name),
+                            )
+                        })?;
+                    let bound = v.constant(
+                        &Spanned::new(arc.span(), Scalar::Expression(inner.to_string())),
+                        &format!(
+                            "the bound of `{text}` in reference.structure.{}",
+                            control.name
+                        ),
+                    )?;
+                    let tolerance = 1e-12 * (1.0 + control.max.abs() + control.min.abs());
+                    if (bound - control.min).abs() > tolerance
+                        && (bound - control.max).abs() > tolerance
+                    {
+                        return Err(v.src.error(
+                            arc.span(),
+                            format!(
+                                "reference.structure.{}: `{text}` is not at a bound of {} (min {}, max {})",
+                                control.name, control.name, control.min, control.max
+                            ),
+                        ));
+                    }
+                    ReferenceArc::Bang(bound)
+                }
+            };
+            list.push(parsed);
+        }
+        if list.is_empty() {
+            return Err(v.src.error(
+                arcs.span(),
+                format!("reference.structure.{} is empty", control.name),
+            ));
+        }
+        if let Some(times) = switching_times.get(&control.name) {
+            if times.len() + 1 != list.len() {
+                return Err(v.src.error(
+                    arcs.span(),
+                    format!(
+                        "reference.structure.{} has {} arcs but reference.switching_times.{} has {} times: a structure of n arcs has n - 1 switches",
+                        control.name,
+                        list.len(),
+                        control.name,
+                        times.len()
+                    ),
+                ));
+            }
+        }
+        out.insert(control.name.clone(), list);
+    }
+    Ok(out)
 }

@@ -171,7 +171,7 @@ pub struct RawTranscription {
 #[derive(Debug, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a table [reference] with source and optionally final_time, tolerance, switching_times, subsystems, note, table"
+    expecting = "a table [reference] with source and optionally final_time, tolerance, switching_times, structure, subsystems, note, table"
 )]
 pub struct RawReference {
     pub source: String,
@@ -181,6 +181,8 @@ pub struct RawReference {
     pub tolerance: Option<Spanned<Number>>,
     #[serde(default)]
     pub switching_times: NamedTable<Vec<Spanned<Scalar>>>,
+    #[serde(default)]
+    pub structure: NamedTable<Vec<Spanned<String>>>,
     #[serde(default)]
     pub subsystems: Vec<Spanned<RawReferenceSubsystem>>,
     #[serde(default)]

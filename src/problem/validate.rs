@@ -323,7 +323,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     };
     let reference = match &raw.reference {
         None => None,
-        Some(r) => Some(reference(&mut v, r, &states)?),
+        Some(r) => Some(reference(&mut v, r, &states, &controls)?),
     };
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;

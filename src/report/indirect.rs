@@ -6,7 +6,9 @@ use crate::problem::Problem;
 use crate::shooting::certificate::CertificateCheck;
 use crate::shooting::flow::ControlMode;
 use crate::shooting::newton::NewtonRecord;
+use crate::shooting::reference::ReferenceStructureCheck;
 use crate::shooting::IndirectSolution;
+use crate::structure::ReferenceComparison;
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -81,6 +83,16 @@ pub struct IndirectReport {
     pub integrator: IntegratorReport,
     /// Iterations of the last attempt.
     pub iterations: Vec<NewtonRecord>,
+    /// The polished extremal against `[reference]` (values with the file's tolerance, table
+    /// entries with their printed precision).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceComparison>,
+    /// The published structure, shot as it stands.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_structure: Option<ReferenceStructureCheck>,
+    /// Why the published structure could not be checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_structure_failure: Option<String>,
 }
 
 impl IndirectReport {
@@ -163,6 +175,15 @@ impl IndirectReport {
                 evaluations: solution.integrator.evaluations,
             },
             iterations: solution.records.clone(),
+            reference: None,
+            reference_structure: solution
+                .reference_structure
+                .as_ref()
+                .and_then(|r| r.as_ref().ok().cloned()),
+            reference_structure_failure: solution
+                .reference_structure
+                .as_ref()
+                .and_then(|r| r.as_ref().err().cloned()),
         }
     }
 }
@@ -210,7 +231,7 @@ pub fn certificate_table(certificate: &[CertificateCheck]) -> String {
         let _ = writeln!(
             s,
             "| {} | {:.3e} | {:.1e} | {} |",
-            c.check,
+            super::markdown_cell(&c.check),
             c.value,
             c.tolerance,
             if c.passed { "pass" } else { "**FAIL**" }
@@ -303,7 +324,18 @@ pub fn to_markdown(
     s.push_str(&certificate_table(certificate));
     s.push_str("\n## Shooting conditions (largest residual first)\n\n| condition | residual |\n|---|---|\n");
     for c in &report.condition_residuals {
-        let _ = writeln!(s, "| {} | {:.3e} |", c.condition, c.residual);
+        let _ = writeln!(
+            s,
+            "| {} | {:.3e} |",
+            super::markdown_cell(&c.condition),
+            c.residual
+        );
     }
+    s.push_str(&super::reference_check::to_markdown(
+        problem,
+        report.reference.as_ref(),
+        report.reference_structure.as_ref(),
+        report.reference_structure_failure.as_deref(),
+    ));
     s
 }

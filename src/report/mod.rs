@@ -4,4 +4,10 @@
 pub mod analysis;
 pub mod direct;
 pub mod indirect;
+pub mod reference_check;
 pub mod structure;
+
+/// Text for a Markdown table cell: `|` would end the cell, so it is escaped.
+pub fn markdown_cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}

@@ -254,10 +254,10 @@ fn check_line(out: &mut String, c: &Check) {
         out,
         "| {} | {} | {:.3e} | {:.1e} | {} |",
         if c.passed { "pass" } else { "**FAIL**" },
-        c.check,
+        super::markdown_cell(&c.check),
         c.value,
         c.tolerance,
-        c.note
+        super::markdown_cell(&c.note)
     );
 }
 

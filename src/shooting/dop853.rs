@@ -364,7 +364,8 @@ impl<'f, F: VectorField> Stepper<'f, F> {
 
     /// Hairer's initial step guess: an explicit Euler step of size h0 ~ 0.01‖y‖/‖y'‖ probes the
     /// second derivative, and h is chosen so that h⁸·max(‖y'‖, ‖y''‖) ≈ 0.01 (one evaluation).
-    fn initial_step(&mut self, t: f64, y: &[f64], s: &Settings) -> Outcome<f64> {
+    /// The probe stays within h_max, so the field is never evaluated beyond t0 + h_max ≤ t1.
+    fn initial_step(&mut self, t: f64, y: &[f64], s: &Settings, h_max: f64) -> Outcome<f64> {
         let (n, nc) = (self.n, self.field.controlled());
         let rms = |v: &dyn Fn(usize) -> f64| {
             let sum: f64 = (0..nc)
@@ -377,7 +378,8 @@ impl<'f, F: VectorField> Stepper<'f, F> {
             1e-6
         } else {
             0.01 * d0 / d1
-        };
+        }
+        .min(h_max);
         for (i, (z, y)) in self.y_stage.iter_mut().zip(y).enumerate() {
             *z = y + h0 * self.k[i];
         }
@@ -423,7 +425,7 @@ pub fn integrate<F: VectorField>(
     let h_max = s.max_step.unwrap_or(f64::INFINITY).min(t1 - t0);
     let mut h = match s.initial_step {
         Some(h) => h,
-        None if t1 > t0 => stepper.initial_step(t0, y0, s)?,
+        None if t1 > t0 => stepper.initial_step(t0, y0, s, h_max)?,
         None => 0.0,
     }
     .min(h_max);
@@ -734,6 +736,8 @@ mod tests {
         let mut y = [0.0];
         none.dense.unwrap().evaluate(2.0, &mut y);
         assert_eq!(y[0], 3.0);
+        // Nothing is evaluated beyond t1 (the failing field only fails for t > 0.5).
+        assert!(try_run(&mut scalar(Rhs::Failing), &[0.0], 0.5, &s).is_ok());
         let short = integrate(&mut f, 1e6, &[1.0], 1e6 + 1e-9, &s, false).unwrap();
         assert!((short.y_end[0] - 1.0).abs() < 1e-9);
         let carried = run(&mut osc(1, 0), &[1.0, 0.0], 1.0, &s, false);

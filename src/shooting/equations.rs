@@ -392,8 +392,19 @@ impl<'a> ShootingProblem<'a> {
         jm[(row, tau0 + j)] += sign * sweep.end_fields[j][component];
     }
 
-    /// A readable name of condition `i`.
-    pub fn describe(&self, i: usize, state_names: &[String], costate_names: &[String]) -> String {
+    /// A readable name of condition `i`; `starts` are the phase start times.
+    pub fn describe(
+        &self,
+        i: usize,
+        state_names: &[String],
+        costate_names: &[String],
+        starts: &[f64],
+    ) -> String {
+        let at = |phase: usize| {
+            starts
+                .get(phase)
+                .map_or(String::new(), |t| format!(" t = {t:.6}"))
+        };
         let n = self.initial_state.len();
         let z_name = |c: usize| {
             if c < n {
@@ -406,8 +417,9 @@ impl<'a> ShootingProblem<'a> {
         match self.conditions[i] {
             Condition::Continuity { phase, component } => {
                 format!(
-                    "continuity of {} at the start of phase {}",
+                    "continuity of {} at{} (start of phase {})",
                     z_name(component),
+                    at(phase),
                     phase + 1
                 )
             }
@@ -418,8 +430,9 @@ impl<'a> ShootingProblem<'a> {
             Condition::Hamiltonian => "H(T) = 0".into(),
             Condition::Switch { control: k, phase } => {
                 format!(
-                    "ν({}) = 0 at the switch that starts phase {}",
+                    "ν({}) = 0 at its switch at{} (start of phase {})",
                     control(k),
+                    at(phase),
                     phase + 1
                 )
             }
@@ -437,7 +450,8 @@ impl<'a> ShootingProblem<'a> {
                     format!("{what} = 0 at t = 0 (singular arc from the start)")
                 } else {
                     format!(
-                        "{what} = 0 at the entry of the singular arc (phase {})",
+                        "{what} = 0 at the entry of the singular arc at{} (start of phase {})",
+                        at(phase),
                         phase + 1
                     )
                 }

@@ -21,6 +21,7 @@ pub mod equations;
 pub mod flow;
 pub mod functions;
 pub mod newton;
+pub mod reference;
 pub mod sequence;
 
 use crate::pmp::PontryaginSystem;
@@ -114,12 +115,17 @@ pub struct IndirectSolution {
     pub certificate: Vec<CertificateCheck>,
     /// The dense grid: per phase, times and `z`.
     pub samples: Vec<PhaseSamples>,
+    /// The continuous solution: DOP853's dense output of `z` per phase.
+    pub dense: Vec<dop853::DenseOutput>,
     /// Controls on the grid, per phase and sample.
     pub sample_controls: Vec<Vec<Vec<f64>>>,
     /// Switching functions on the grid, per phase and sample.
     pub sample_switching: Vec<Vec<Vec<f64>>>,
     /// H on the grid.
     pub sample_hamiltonian: Vec<Vec<f64>>,
+    /// The published structure of `[reference.structure]`, shot as it stands (None without
+    /// one; Err when it could not be set up).
+    pub reference_structure: Option<Result<reference::ReferenceStructureCheck, String>>,
     /// Wall time in seconds.
     pub wall_time: f64,
 }
@@ -129,6 +135,23 @@ impl IndirectSolution {
     pub fn switching_times(&self, k: usize) -> Vec<f64> {
         let arcs = self.sequence.control_arcs(k);
         arcs.iter().skip(1).map(|a| a.1).collect()
+    }
+
+    /// `z = (x, λ)` of the shot subsystem at time `t` (clamped to [0, T]); at a phase
+    /// boundary the later phase's value.
+    pub fn state_costate_at(&self, t: f64) -> Vec<f64> {
+        let t = t.clamp(0.0, self.final_time);
+        let j = self
+            .sequence
+            .starts
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1)
+            .min(self.dense.len().saturating_sub(1));
+        let mut z = vec![0.0; 2 * self.shot.n()];
+        if let Some(d) = self.dense.get(j) {
+            d.evaluate(t, &mut z);
+        }
+        z
     }
 
     /// Whether every certificate check passed (false when there is none).
@@ -287,9 +310,14 @@ pub fn polish(
         attempt = next;
     }
     let _ = sequence;
-    finish(
+    let reference_structure =
+        reference::check_reference_structure(problem, &mut flow, guess, settings);
+    let mut solution = finish(
         problem, &mut flow, attempt, repairs, iterations, statistics, settings, started,
-    )
+    )?;
+    solution.reference_structure = reference_structure;
+    solution.wall_time = started.elapsed().as_secs_f64();
+    Ok(solution)
 }
 
 fn add(total: &mut Statistics, more: &Statistics) {
@@ -314,6 +342,20 @@ struct Attempt {
     warm_starts: Vec<Vec<f64>>,
 }
 
+/// Names of the shot states and of their costates.
+fn names(problem: &Problem, shot: &ShotVariables) -> (Vec<String>, Vec<String>) {
+    (
+        shot.states
+            .iter()
+            .map(|&i| problem.states[i].name.clone())
+            .collect(),
+        shot.states
+            .iter()
+            .map(|&i| crate::pmp::costate_name(&problem.states[i].name, problem.states[i].kind))
+            .collect(),
+    )
+}
+
 fn shot_boundary(problem: &Problem, shot: &ShotVariables) -> (Vec<f64>, Vec<Option<f64>>) {
     (
         shot.states.iter().map(|&i| problem.initial[i]).collect(),
@@ -324,6 +366,14 @@ fn shot_boundary(problem: &Problem, shot: &ShotVariables) -> (Vec<f64>, Vec<Opti
     )
 }
 
+/// Options of one solve: start from these unknowns instead of the direct guess, and leave
+/// out condition `skip` (both for the reference check's leave-one-out).
+#[derive(Clone, Copy, Default)]
+struct ShootOptions<'s> {
+    start: Option<&'s [f64]>,
+    skip: Option<usize>,
+}
+
 fn shoot(
     problem: &Problem,
     flow: &mut Flow,
@@ -331,6 +381,26 @@ fn shoot(
     guess: &DirectGuess,
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
+) -> Result<Attempt, String> {
+    shoot_with(
+        problem,
+        flow,
+        sequence,
+        guess,
+        settings,
+        observer,
+        ShootOptions::default(),
+    )
+}
+
+fn shoot_with(
+    problem: &Problem,
+    flow: &mut Flow,
+    sequence: &PhaseSequence,
+    guess: &DirectGuess,
+    settings: &ShootingSettings,
+    observer: &mut dyn FnMut(&NewtonRecord),
+    options: ShootOptions,
 ) -> Result<Attempt, String> {
     let shot = flow.variables.clone();
     let n = shot.n();
@@ -376,7 +446,14 @@ fn shoot(
             _ => 1.0,
         })
         .collect();
-    let w0 = shooting.pack(&starts, &sequence.durations());
+    if let Some(i) = options.skip {
+        shooting.conditions.remove(i);
+        shooting.row_scale.remove(i);
+    }
+    let w0 = match options.start {
+        Some(w) => w.to_vec(),
+        None => shooting.pack(&starts, &sequence.durations()),
+    };
     let outcome = newton::solve(&mut shooting, &w0, &settings.newton, observer)?;
     let (_, durations) = shooting.unpack(&outcome.unknowns);
     let mut starts_out = vec![0.0];
@@ -427,22 +504,13 @@ fn finish(
     shooting.warm_starts = attempt.warm_starts.clone();
     let sweep = shooting.sweep(&attempt.unknowns, false, true)?;
     add(&mut statistics, &shooting.statistics);
-    let state_names: Vec<String> = shot
-        .states
-        .iter()
-        .map(|&i| problem.states[i].name.clone())
-        .collect();
-    let costate_names: Vec<String> = shot
-        .states
-        .iter()
-        .map(|&i| crate::pmp::costate_name(&problem.states[i].name, problem.states[i].kind))
-        .collect();
+    let (state_names, costate_names) = names(problem, &shot);
     let mut conditions: Vec<ConditionResidual> = attempt
         .residuals
         .iter()
         .enumerate()
         .map(|(i, &r)| ConditionResidual {
-            condition: shooting.describe(i, &state_names, &costate_names),
+            condition: shooting.describe(i, &state_names, &costate_names, &attempt.sequence.starts),
             residual: r,
         })
         .collect();
@@ -528,9 +596,11 @@ fn finish(
         repairs,
         certificate,
         samples,
+        dense: sweep.dense,
         sample_controls,
         sample_switching,
         sample_hamiltonian,
+        reference_structure: None,
         wall_time: started.elapsed().as_secs_f64(),
     })
 }

@@ -22,7 +22,10 @@ pub use costates::CostateEstimate;
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};
 pub use subsystems::{restrict, solve_subsystems, SubsystemTime};
-pub use table::{compare_reference, ReferenceComparison, TableEntry};
+pub use table::{
+    compare_reference, subsystem_time, DirectSource, ReferenceComparison, ReferenceSource,
+    TableEntry,
+};
 
 use crate::model::Model;
 use crate::pmp::PontryaginSystem;

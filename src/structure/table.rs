@@ -11,10 +11,10 @@ use super::{CostateEstimate, StructureAnalysis};
 use crate::pmp::costate_name;
 use crate::problem::Problem;
 use crate::scp::DirectSolution;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One scalar compared with its published value.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
     /// What is compared.
     pub quantity: String,
@@ -31,7 +31,7 @@ pub struct Comparison {
 }
 
 /// A table entry that disagrees with the solution by more than its printed precision allows.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableEntry {
     /// Row time.
     pub t: f64,
@@ -48,7 +48,7 @@ pub struct TableEntry {
 }
 
 /// Per column of the table.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ColumnSummary {
     /// Column name.
     pub column: String,
@@ -63,7 +63,7 @@ pub struct ColumnSummary {
 }
 
 /// The table part of the comparison.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableComparison {
     /// Where the table comes from.
     pub source: String,
@@ -78,7 +78,7 @@ pub struct TableComparison {
 }
 
 /// The whole comparison.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceComparison {
     /// Where the numbers come from.
     pub source: String,
@@ -118,71 +118,42 @@ fn value_and_slope(times: &[f64], values: &[f64], t: f64) -> (f64, f64) {
     (values[k] + slope * (t - times[k]), slope)
 }
 
-/// Compares with `[reference]`; `finer` is the same analysis on the 2N mesh, used as the
-/// error estimate of ours.
-pub fn compare_reference(
-    problem: &Problem,
-    solution: &DirectSolution,
-    analysis: &StructureAnalysis,
-    finer: Option<(&DirectSolution, &StructureAnalysis)>,
-) -> Option<ReferenceComparison> {
-    let r = problem.reference.as_ref()?;
-    let tolerance = r.tolerance.unwrap_or(0.0);
-    let compare = |quantity: String, reference: f64, ours: f64| Comparison {
-        quantity,
-        reference,
-        ours,
-        difference: ours - reference,
-        tolerance,
-        within: (ours - reference).abs() <= tolerance,
-    };
-    let mut values = Vec::new();
-    if let Some(t) = r.final_time {
-        values.push(compare("T".into(), t, solution.trajectory.final_time));
-    }
-    for (name, times) in &r.switching_times {
-        let ours: Vec<f64> = analysis
-            .controls
-            .iter()
-            .find(|c| &c.name == name)
-            .map(|c| c.switching_times.clone())
-            .unwrap_or_default();
-        for &t in times {
-            let nearest = ours
-                .iter()
-                .copied()
-                .min_by(|a, b| (a - t).abs().total_cmp(&(b - t).abs()))
-                .unwrap_or(f64::NAN);
-            values.push(compare(format!("switch of {name}"), t, nearest));
-        }
-    }
-    for s in &r.subsystems {
-        let ours = analysis
-            .subsystems
-            .iter()
-            .find(|g| {
-                let mut names: Vec<&str> = g
-                    .states
-                    .iter()
-                    .map(|&i| problem.states[i].name.as_str())
-                    .collect();
-                let mut want: Vec<&str> = s.states.iter().map(String::as_str).collect();
-                names.sort_unstable();
-                want.sort_unstable();
-                names == want
-            })
-            .and_then(|g| g.final_time)
-            .unwrap_or(f64::NAN);
-        values.push(compare(
-            format!("minimum time of {{{}}}", s.states.join(", ")),
-            s.final_time,
-            ours,
-        ));
-    }
-    let table = r.table.as_ref().map(|table| {
+/// What a comparison with `[reference]` reads from a solution.
+pub trait ReferenceSource {
+    /// T.
+    fn final_time(&self) -> f64;
+    /// The junction times of `control` (empty when unknown).
+    fn switching_times(&self, control: &str) -> Vec<f64>;
+    /// The own minimum time of the subsystem of these states, when known.
+    fn subsystem_time(&self, states: &[String]) -> Option<f64>;
+    /// A table column (a state, or a costate in the table's normalisation) at `t`: its value,
+    /// its slope, and the solution's own error estimate there. `None` when the solution does
+    /// not have that column.
+    fn column(&self, name: &str, t: f64) -> Option<(f64, f64, f64)>;
+}
+
+/// The direct solution as a [`ReferenceSource`]; `finer` is the same analysis on the 2N
+/// mesh, used as the error estimate.
+pub struct DirectSource<'a> {
+    problem: &'a Problem,
+    solution: &'a DirectSolution,
+    analysis: &'a StructureAnalysis,
+    prepared: Option<(Vec<f64>, CostateEstimate)>,
+    fine: Option<(&'a DirectSolution, Vec<f64>, CostateEstimate)>,
+}
+
+impl<'a> DirectSource<'a> {
+    /// Prepares the costates in the table's normalisation (when the file has a table).
+    pub fn new(
+        problem: &'a Problem,
+        solution: &'a DirectSolution,
+        analysis: &'a StructureAnalysis,
+        finer: Option<(&'a DirectSolution, &'a StructureAnalysis)>,
+    ) -> DirectSource<'a> {
+        let table = problem.reference.as_ref().and_then(|r| r.table.as_ref());
         let prepare = |sol: &DirectSolution, a: &StructureAnalysis| {
             let mut c = a.costates.clone();
-            if let Some(n) = &table.normalize {
+            if let Some(n) = table.and_then(|t| t.normalize.as_ref()) {
                 // The table's own normalisation; when it cannot be applied the comparison
                 // runs on the unnormalised costates and the flagged list shows it.
                 let _ = c.normalise(n);
@@ -196,20 +167,122 @@ pub fn compare_reference(
                 c,
             )
         };
-        let (times, costates) = prepare(solution, analysis);
-        let fine = finer.map(|(s, a)| (s, prepare(s, a)));
+        DirectSource {
+            problem,
+            solution,
+            analysis,
+            prepared: table.map(|_| prepare(solution, analysis)),
+            fine: table.and(finer).map(|(s, a)| {
+                let (t, c) = prepare(s, a);
+                (s, t, c)
+            }),
+        }
+    }
+}
+
+impl ReferenceSource for DirectSource<'_> {
+    fn final_time(&self) -> f64 {
+        self.solution.trajectory.final_time
+    }
+
+    fn switching_times(&self, control: &str) -> Vec<f64> {
+        self.analysis
+            .controls
+            .iter()
+            .find(|c| c.name == control)
+            .map(|c| c.switching_times.clone())
+            .unwrap_or_default()
+    }
+
+    fn subsystem_time(&self, states: &[String]) -> Option<f64> {
+        subsystem_time(self.problem, &self.analysis.subsystems, states)
+    }
+
+    fn column(&self, name: &str, t: f64) -> Option<(f64, f64, f64)> {
+        let (times, costates) = self.prepared.as_ref()?;
+        let ours = column_values(self.problem, self.solution, costates, name)?;
+        let (v, slope) = value_and_slope(times, &ours, t);
+        let error = self
+            .fine
+            .as_ref()
+            .and_then(|(s, tf, c)| column_values(self.problem, s, c, name).map(|vf| (tf, vf)))
+            .map_or(0.0, |(tf, vf)| (value_and_slope(tf, &vf, t).0 - v).abs());
+        Some((v, slope, error))
+    }
+}
+
+/// The own time of the subsystem with exactly these states.
+pub fn subsystem_time(
+    problem: &Problem,
+    subsystems: &[super::SubsystemTime],
+    states: &[String],
+) -> Option<f64> {
+    subsystems
+        .iter()
+        .find(|g| {
+            let mut names: Vec<&str> = g
+                .states
+                .iter()
+                .map(|&i| problem.states[i].name.as_str())
+                .collect();
+            let mut want: Vec<&str> = states.iter().map(String::as_str).collect();
+            names.sort_unstable();
+            want.sort_unstable();
+            names == want
+        })
+        .and_then(|g| g.final_time)
+}
+
+/// Compares `source` with the problem's `[reference]`.
+pub fn compare_reference(
+    problem: &Problem,
+    source: &dyn ReferenceSource,
+) -> Option<ReferenceComparison> {
+    let r = problem.reference.as_ref()?;
+    let tolerance = r.tolerance.unwrap_or(0.0);
+    let compare = |quantity: String, reference: f64, ours: f64| Comparison {
+        quantity,
+        reference,
+        ours,
+        difference: ours - reference,
+        tolerance,
+        within: (ours - reference).abs() <= tolerance,
+    };
+    let mut values = Vec::new();
+    if let Some(t) = r.final_time {
+        values.push(compare("T".into(), t, source.final_time()));
+    }
+    for (name, times) in &r.switching_times {
+        let ours = source.switching_times(name);
+        for &t in times {
+            let nearest = ours
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - t).abs().total_cmp(&(b - t).abs()))
+                .unwrap_or(f64::NAN);
+            values.push(compare(format!("switch of {name}"), t, nearest));
+        }
+    }
+    for s in &r.subsystems {
+        values.push(compare(
+            format!("minimum time of {{{}}}", s.states.join(", ")),
+            s.final_time,
+            source.subsystem_time(&s.states).unwrap_or(f64::NAN),
+        ));
+    }
+    let table = r.table.as_ref().map(|table| {
         let half = 0.5 * 10f64.powi(-(table.decimals as i32));
         let row_times = table.column("t").unwrap_or_default();
         let mut columns = Vec::new();
         let mut flagged = Vec::new();
         for name in table.columns.iter().skip(1) {
             let printed = table.column(name).unwrap_or_default();
-            let Some(ours) = column_values(problem, solution, &costates, name) else {
+            if source
+                .column(name, row_times.first().copied().unwrap_or(0.0))
+                .is_none()
+            {
                 continue;
-            };
-            let ours_fine = fine
-                .as_ref()
-                .and_then(|(s, (t, c))| column_values(problem, s, c, name).map(|v| (t.clone(), v)));
+            }
             let mut summary = ColumnSummary {
                 column: name.clone(),
                 max_deviation: 0.0,
@@ -218,10 +291,9 @@ pub fn compare_reference(
                 flagged: 0,
             };
             for (&t, &p) in row_times.iter().zip(&printed) {
-                let (v, slope) = value_and_slope(&times, &ours, t);
-                let error = ours_fine
-                    .as_ref()
-                    .map_or(0.0, |(tf, vf)| (value_and_slope(tf, vf, t).0 - v).abs());
+                let Some((v, slope, error)) = source.column(name, t) else {
+                    continue;
+                };
                 let allowed = half * (1.0 + slope.abs()) + error;
                 let deviation = p - v;
                 summary.max_deviation = summary.max_deviation.max(deviation.abs());

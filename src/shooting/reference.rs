@@ -1,0 +1,359 @@
+//! The problem file's `[reference]` checked by the indirect method, not copied.
+//!
+//! Two things are checked. First, the published numbers (T, switching times, a table of
+//! states and costates) against the polished extremal, through [`IndirectSource`]: every
+//! value is compared with the file's tolerance, every table entry with its printed precision.
+//! Second, the published structure (`[reference.structure]`, e.g. the paper's (18)): it is
+//! shot as it stands, from the published switching times. If its conditions cannot all be
+//! met (the system is overdetermined, or Newton ends at a least-squares point), each
+//! condition in turn is left out and the rest solved exactly: the value the left-out
+//! condition then takes says by how much the structure misses it, and the solution is what the
+//! published structure really implies (its exact T and switching times).
+
+use super::equations::{Condition, ShootingProblem};
+use super::flow::Flow;
+use super::sequence::PhaseSequence;
+use super::{shoot_with, DirectGuess, IndirectSolution, ShootOptions, ShootingSettings};
+use crate::pmp::costate_name;
+use crate::problem::{Problem, ReferenceArc};
+use crate::structure::{
+    subsystem_time, Arc, ArcKind, ControlStructure, ReferenceSource, SubsystemTime,
+};
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+
+/// The polished extremal as a [`ReferenceSource`]. Columns of states outside the shot
+/// subsystem are absent; costates are rescaled by the table's normalisation.
+pub struct IndirectSource<'a> {
+    problem: &'a Problem,
+    solution: &'a IndirectSolution,
+    subsystems: &'a [SubsystemTime],
+    factor: f64,
+}
+
+impl<'a> IndirectSource<'a> {
+    /// With the table's normalisation applied when the file has one (a factor that is not
+    /// positive, or a costate outside the shot subsystem, leaves λ0 = -1).
+    pub fn new(
+        problem: &'a Problem,
+        solution: &'a IndirectSolution,
+        subsystems: &'a [SubsystemTime],
+    ) -> IndirectSource<'a> {
+        let mut source = IndirectSource {
+            problem,
+            solution,
+            subsystems,
+            factor: 1.0,
+        };
+        let normalize = problem
+            .reference
+            .as_ref()
+            .and_then(|r| r.table.as_ref())
+            .and_then(|t| t.normalize.as_ref());
+        if let Some(n) = normalize {
+            let name = &n.name;
+            if let Some((v, _)) = source.raw(name, n.time) {
+                let factor = n.value / v;
+                if factor.is_finite() && factor > 0.0 {
+                    source.factor = factor;
+                }
+            }
+        }
+        source
+    }
+
+    /// The factor applied to (λ0, λ).
+    pub fn factor(&self) -> f64 {
+        self.factor
+    }
+
+    /// Column value (costates unscaled) and its index in z.
+    fn raw(&self, name: &str, t: f64) -> Option<(f64, usize)> {
+        let shot = &self.solution.shot;
+        let n = shot.n();
+        let c = shot
+            .states
+            .iter()
+            .position(|&i| self.problem.states[i].name == name)
+            .or_else(|| {
+                shot.states
+                    .iter()
+                    .position(|&i| {
+                        let s = &self.problem.states[i];
+                        costate_name(&s.name, s.kind) == name
+                    })
+                    .map(|c| c + n)
+            })?;
+        Some((self.solution.state_costate_at(t)[c], c))
+    }
+}
+
+impl ReferenceSource for IndirectSource<'_> {
+    fn final_time(&self) -> f64 {
+        self.solution.final_time
+    }
+
+    fn switching_times(&self, control: &str) -> Vec<f64> {
+        self.solution
+            .shot
+            .controls
+            .iter()
+            .position(|&k| self.problem.controls[k].name == control)
+            .map(|local| self.solution.switching_times(local))
+            .unwrap_or_default()
+    }
+
+    fn subsystem_time(&self, states: &[String]) -> Option<f64> {
+        let shot: Vec<&str> = self
+            .solution
+            .shot
+            .states
+            .iter()
+            .map(|&i| self.problem.states[i].name.as_str())
+            .collect();
+        let mut a: Vec<&str> = states.iter().map(String::as_str).collect();
+        let mut b = shot.clone();
+        a.sort_unstable();
+        b.sort_unstable();
+        if a == b {
+            return Some(self.solution.final_time);
+        }
+        subsystem_time(self.problem, self.subsystems, states)
+    }
+
+    fn column(&self, name: &str, t: f64) -> Option<(f64, f64, f64)> {
+        let (v, c) = self.raw(name, t)?;
+        let scale = if c >= self.solution.shot.n() {
+            self.factor
+        } else {
+            1.0
+        };
+        // The slope only widens the tolerance for the rounding of t: a central difference of
+        // the dense output is plenty.
+        let h = 1e-6 * self.solution.final_time;
+        let (a, _) = self.raw(name, (t - h).max(0.0))?;
+        let (b, _) = self.raw(name, (t + h).min(self.solution.final_time))?;
+        let slope = (b - a) / (2.0 * h);
+        Some((scale * v, scale * slope, 1e-9 * (1.0 + (scale * v).abs())))
+    }
+}
+
+/// One condition left out of an unmeetable reference structure.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DroppedCondition {
+    /// The condition, in words.
+    pub condition: String,
+    /// Its kind: `final_state`, `transversality`, `hamiltonian`, `switch` or `singular_entry`.
+    pub kind: String,
+    /// Whether the others could be met exactly.
+    pub converged: bool,
+    /// The left-out condition's value there (λ0 = -1): how much the structure misses it.
+    pub missed_by: f64,
+    /// T of that solution.
+    pub final_time: f64,
+    /// Its switching times per shot control.
+    pub switching_times: IndexMap<String, Vec<f64>>,
+}
+
+/// The published structure, shot as it stands.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceStructureCheck {
+    /// Per shot control, its published arcs in words.
+    pub structure: IndexMap<String, Vec<String>>,
+    /// Unknowns and conditions of its shooting problem.
+    pub unknowns: usize,
+    /// See `unknowns`.
+    pub conditions: usize,
+    /// Whether every condition was met (the structure is an extremal).
+    pub extremal: bool,
+    /// Largest residual of the least-squares solution (0 when met).
+    pub least_squares_residual: f64,
+    /// When not met: each non-continuity condition left out in turn.
+    pub dropped: Vec<DroppedCondition>,
+}
+
+fn describe_arc(a: &ReferenceArc) -> String {
+    match a {
+        ReferenceArc::Bang(b) => format!("bang({})", crate::expr::format_number(*b)),
+        ReferenceArc::Singular => "singular".into(),
+        ReferenceArc::Interior => "interior".into(),
+        ReferenceArc::Free => "free".into(),
+    }
+}
+
+/// The published structure as a phase sequence of the shot controls, or why there is none.
+fn reference_sequence(problem: &Problem, flow: &Flow) -> Result<PhaseSequence, String> {
+    let r = problem.reference.as_ref().ok_or("no [reference]")?;
+    let final_time = r.final_time.ok_or("[reference] has no final_time")?;
+    let mut structures = Vec::new();
+    for &k in &flow.variables.controls {
+        let name = &problem.controls[k].name;
+        let arcs = r
+            .structure
+            .get(name)
+            .ok_or_else(|| format!("[reference.structure] does not give {name}"))?;
+        let times = r.switching_times.get(name).cloned().unwrap_or_default();
+        if times.len() + 1 != arcs.len() {
+            return Err(format!(
+                "{name}: {} arcs need {} switching times",
+                arcs.len(),
+                arcs.len() - 1
+            ));
+        }
+        let mut edges = vec![0.0];
+        edges.extend(&times);
+        edges.push(final_time);
+        let list = arcs
+            .iter()
+            .enumerate()
+            .map(|(j, a)| {
+                let (kind, bound) = match a {
+                    ReferenceArc::Bang(b) => (ArcKind::Bang, Some(*b)),
+                    ReferenceArc::Singular => (ArcKind::Singular, None),
+                    ReferenceArc::Interior => (ArcKind::Interior, None),
+                    ReferenceArc::Free => (ArcKind::Free, None),
+                };
+                Arc {
+                    kind,
+                    bound,
+                    start: edges[j],
+                    end: edges[j + 1],
+                    intervals: (0, 0),
+                }
+            })
+            .collect();
+        structures.push(ControlStructure {
+            name: name.clone(),
+            arcs: list,
+            switching_times: times,
+        });
+    }
+    let refs: Vec<&ControlStructure> = structures.iter().collect();
+    PhaseSequence::from_structure(&refs, final_time, 1e-9 * final_time)
+}
+
+/// Shoots the published structure of the shot controls; `None` when the file has none.
+pub fn check_reference_structure(
+    problem: &Problem,
+    flow: &mut Flow,
+    guess: &DirectGuess,
+    settings: &ShootingSettings,
+) -> Option<Result<ReferenceStructureCheck, String>> {
+    let r = problem.reference.as_ref()?;
+    if r.structure.is_empty() {
+        return None;
+    }
+    Some(run(problem, flow, guess, settings))
+}
+
+fn run(
+    problem: &Problem,
+    flow: &mut Flow,
+    guess: &DirectGuess,
+    settings: &ShootingSettings,
+) -> Result<ReferenceStructureCheck, String> {
+    let sequence = reference_sequence(problem, flow)?;
+    let r = problem.reference.as_ref().ok_or("no [reference]")?;
+    let structure: IndexMap<String, Vec<String>> = flow
+        .variables
+        .controls
+        .iter()
+        .map(|&k| {
+            let name = problem.controls[k].name.clone();
+            let arcs = r.structure[&name].iter().map(describe_arc).collect();
+            (name, arcs)
+        })
+        .collect();
+    let mut quiet = |_: &super::newton::NewtonRecord| {};
+    let attempt = shoot_with(
+        problem,
+        flow,
+        &sequence,
+        guess,
+        settings,
+        &mut quiet,
+        ShootOptions::default(),
+    )?;
+    let (x0, xf) = super::shot_boundary(problem, &flow.variables);
+    let shooting = ShootingProblem::new(
+        flow,
+        sequence.phases.clone(),
+        x0.clone(),
+        xf.clone(),
+        settings.integrator.clone(),
+    );
+    let conditions = shooting.conditions.clone();
+    let unknowns = shooting.unknowns();
+    drop(shooting);
+    let mut check = ReferenceStructureCheck {
+        structure,
+        unknowns,
+        conditions: conditions.len(),
+        extremal: attempt.converged,
+        least_squares_residual: if attempt.converged {
+            0.0
+        } else {
+            attempt.residual
+        },
+        dropped: Vec::new(),
+    };
+    if attempt.converged {
+        return Ok(check);
+    }
+    let names = super::names(problem, &flow.variables);
+    for (i, condition) in conditions.iter().enumerate() {
+        if matches!(condition, Condition::Continuity { .. }) {
+            continue;
+        }
+        let options = ShootOptions {
+            start: Some(&attempt.unknowns),
+            skip: Some(i),
+        };
+        let reduced = shoot_with(
+            problem, flow, &sequence, guess, settings, &mut quiet, options,
+        )?;
+        let mut full = ShootingProblem::new(
+            flow,
+            sequence.phases.clone(),
+            x0.clone(),
+            xf.clone(),
+            settings.integrator.clone(),
+        );
+        let description = full.describe(i, &names.0, &names.1, &reduced.sequence.starts);
+        full.warm_starts = reduced.warm_starts.clone();
+        let missed_by = full
+            .evaluate(&reduced.unknowns, false)
+            .map(|(res, _)| res[i])
+            .unwrap_or(f64::NAN);
+        let switching_times = flow
+            .variables
+            .controls
+            .iter()
+            .enumerate()
+            .map(|(local, &k)| {
+                let arcs = reduced.sequence.control_arcs(local);
+                (
+                    problem.controls[k].name.clone(),
+                    arcs.iter().skip(1).map(|a| a.1).collect(),
+                )
+            })
+            .collect();
+        let kind = match condition {
+            Condition::FinalState(_) => "final_state",
+            Condition::Transversality(_) => "transversality",
+            Condition::Hamiltonian => "hamiltonian",
+            Condition::Switch { .. } => "switch",
+            Condition::SingularEntry { .. } => "singular_entry",
+            Condition::Continuity { .. } => "continuity",
+        };
+        check.dropped.push(DroppedCondition {
+            condition: description,
+            kind: kind.into(),
+            converged: reduced.converged,
+            missed_by,
+            final_time: reduced.sequence.final_time,
+            switching_times,
+        });
+    }
+    Ok(check)
+}
