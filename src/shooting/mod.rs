@@ -22,6 +22,7 @@ pub mod flow;
 pub mod functions;
 pub mod newton;
 pub mod reference;
+mod repair;
 pub mod sequence;
 
 use crate::pmp::PontryaginSystem;
@@ -31,7 +32,7 @@ use crate::structure::{CostateEstimate, StructureAnalysis};
 use certificate::{certify, CertificateCheck, CertificateTolerances, PhaseSamples};
 use dop853::{Settings, Statistics};
 use equations::{Condition, ShootingProblem};
-use flow::{ControlMode, Flow};
+use flow::Flow;
 use functions::ShotVariables;
 use newton::{NewtonRecord, NewtonSettings};
 use sequence::PhaseSequence;
@@ -233,82 +234,22 @@ pub fn polish(
         .map(|&k| &analysis.controls[k])
         .collect();
     let final_time = guess.trajectory.final_time;
-    let mut sequence = PhaseSequence::from_structure(&structures, final_time, 1e-9 * final_time)?;
-    let mut repairs = Vec::new();
-    let mut statistics = Statistics::default();
-    let mut iterations = 0;
-    let mut attempt = shoot(problem, &mut flow, &sequence, guess, settings, observer)?;
-    iterations += attempt.iterations;
-    add(&mut statistics, &attempt.statistics);
-    for _ in 0..settings.repair_rounds {
-        if attempt.converged {
-            let t = attempt.sequence.final_time;
-            let durations = attempt.sequence.durations();
-            let Some(j) = durations
-                .iter()
-                .position(|&d| d < settings.collapse * t)
-                .filter(|_| durations.len() > 1)
-            else {
-                break;
-            };
-            let shorter = attempt.sequence.without_phase(j);
-            let next = shoot(problem, &mut flow, &shorter, guess, settings, observer)?;
-            iterations += next.iterations;
-            add(&mut statistics, &next.statistics);
-            if !next.converged {
-                break;
-            }
-            repairs.push(format!(
-                "removed phase {} of duration {:.3e}, which collapsed",
-                j + 1,
-                durations[j]
-            ));
-            sequence = shorter;
-            attempt = next;
-            continue;
-        }
-        let singular_at_start: Vec<usize> = (0..shot.controls.len())
-            .filter(|&k| attempt.sequence.phases[0][k] == ControlMode::Singular)
-            .collect();
-        if singular_at_start.is_empty() {
-            break;
-        }
-        let missed = attempt.residual;
-        let mut best: Option<(Attempt, usize, f64)> = None;
-        for &k in &singular_at_start {
-            let (lo, hi) = flow.bounds[k];
-            for bound in [lo, hi] {
-                let tau = settings.inserted_arc * attempt.sequence.final_time;
-                let candidate = attempt.sequence.with_initial_bang(k, bound, tau);
-                let next = shoot(problem, &mut flow, &candidate, guess, settings, observer)?;
-                iterations += next.iterations;
-                add(&mut statistics, &next.statistics);
-                let first = next.sequence.durations()[0];
-                let keeps = first > settings.collapse * next.sequence.final_time;
-                if next.converged
-                    && keeps
-                    && best
-                        .as_ref()
-                        .is_none_or(|b| next.sequence.final_time < b.0.sequence.final_time)
-                {
-                    best = Some((next, k, bound));
-                }
-            }
-        }
-        let Some((next, k, bound)) = best else {
-            break;
-        };
-        repairs.push(format!(
-            "inserted bang({}) of {} on [0, {:.6e}] before its singular arc: the initial state is \
-             not on the singular surface (the structure without it misses its conditions by {:.3e})",
-            crate::expr::format_number(bound),
-            flow.control_names[k],
-            next.sequence.durations()[0],
-            missed
-        ));
-        sequence = next.sequence.clone();
-        attempt = next;
-    }
+    let sequence = PhaseSequence::from_structure(&structures, final_time, 1e-9 * final_time)?;
+    let first = shoot(problem, &mut flow, &sequence, guess, settings, observer)?;
+    let mut totals = repair::Totals {
+        iterations: first.iterations,
+        statistics: first.statistics,
+    };
+    let (attempt, repairs) = repair::repair(
+        problem,
+        &mut flow,
+        first,
+        guess,
+        settings,
+        observer,
+        &mut totals,
+    )?;
+    let (iterations, statistics) = (totals.iterations, totals.statistics);
     let _ = sequence;
     let reference_structure =
         reference::check_reference_structure(problem, &mut flow, guess, settings);
@@ -340,6 +281,9 @@ struct Attempt {
     row_scale: Vec<f64>,
     /// Interior-arc starting values per phase (from the direct solution).
     warm_starts: Vec<Vec<f64>>,
+    /// The sequence as given and the unknowns Newton started from (the direct guess).
+    given: PhaseSequence,
+    initial_unknowns: Vec<f64>,
 }
 
 /// Names of the shot states and of their costates.
@@ -455,6 +399,7 @@ fn shoot_with(
         None => shooting.pack(&starts, &sequence.durations()),
     };
     let outcome = newton::solve(&mut shooting, &w0, &settings.newton, observer)?;
+    let initial_unknowns = w0;
     let (_, durations) = shooting.unpack(&outcome.unknowns);
     let mut starts_out = vec![0.0];
     for d in &durations[..durations.len() - 1] {
@@ -477,6 +422,8 @@ fn shoot_with(
         statistics: shooting.statistics,
         row_scale: shooting.row_scale.clone(),
         warm_starts: warm,
+        given: sequence.clone(),
+        initial_unknowns,
     })
 }
 

@@ -131,6 +131,40 @@ impl PhaseSequence {
         }
     }
 
+    /// The sequence with control `k` in `mode` on `[a, b]` (the phases there are split at
+    /// `a` and `b`; neighbours that end up with equal modes are merged).
+    pub fn with_arc(&self, k: usize, mode: ControlMode, a: f64, b: f64) -> PhaseSequence {
+        let mut edges: Vec<f64> = self.starts.clone();
+        for t in [a, b] {
+            if t > 0.0 && t < self.final_time {
+                edges.push(t);
+            }
+        }
+        edges.sort_by(f64::total_cmp);
+        edges.dedup();
+        let mut phases: Vec<Vec<ControlMode>> = Vec::new();
+        let mut starts = Vec::new();
+        for (i, &s) in edges.iter().enumerate() {
+            let e = edges.get(i + 1).copied().unwrap_or(self.final_time);
+            let mid = 0.5 * (s + e);
+            let j = self.starts.partition_point(|&t| t <= mid).saturating_sub(1);
+            let mut modes = self.phases[j].clone();
+            if mid >= a && mid <= b {
+                modes[k] = mode;
+            }
+            if phases.last() == Some(&modes) {
+                continue;
+            }
+            phases.push(modes);
+            starts.push(s);
+        }
+        PhaseSequence {
+            phases,
+            starts,
+            final_time: self.final_time,
+        }
+    }
+
     /// Per shot control, its arcs `(mode, start, end)` with consecutive equal modes merged.
     pub fn control_arcs(&self, k: usize) -> Vec<(ControlMode, f64, f64)> {
         let mut arcs: Vec<(ControlMode, f64, f64)> = Vec::new();
@@ -201,5 +235,14 @@ mod tests {
         // Removing the middle bang(+6) arc of u2 merges nothing here (u1 still switches).
         let fewer = s.without_phase(1);
         assert_eq!(fewer.phases.len(), 3);
+        // An arc of u1 = +1 inside its first arc splits phase 0 in three.
+        let split = s.with_arc(0, ControlMode::Fixed(1.0), 1.0, 1.5);
+        assert_eq!(split.starts, vec![0.0, 1.0, 1.5, 2.7, 3.1, 3.3]);
+        assert_eq!(split.phases[1][0], ControlMode::Fixed(1.0));
+        assert_eq!(split.control_arcs(0).len(), 4);
+        // Over the end of the horizon: the last arc of u1 becomes -1 from 3.5 on.
+        let tail = s.with_arc(0, ControlMode::Fixed(-1.0), 3.5, 3.9);
+        assert_eq!(tail.starts.last(), Some(&3.5));
+        assert_eq!(tail.control_arcs(0).len(), 3);
     }
 }

@@ -1,0 +1,317 @@
+//! Structure repair (numerics notes §7): the arcs the direct solution shows are a guess, and
+//! the shooting solution says where the guess is wrong.
+//!
+//! After each solve, in this order:
+//! - a phase whose duration collapsed to zero is removed;
+//! - the solution (or, when the equations could not be solved, their least-squares point) is
+//!   sampled densely: where νᵏ has the wrong sign inside a bang arc (`u = u_max` needs
+//!   `νᵏ > 0`) the other bound is inserted over that interval, and where a singular control
+//!   leaves its bounds the bound is inserted there;
+//! - when the equations could not be solved and a singular arc starts at t = 0, the initial
+//!   state is not on the singular surface: a short bang arc goes first (both bounds are
+//!   tried; the one that converges with a positive duration is kept).
+//!
+//! Every change is kept only if the new structure solves (or, unsolved, halves the residual),
+//! and each is reported in words.
+
+use super::equations::ShootingProblem;
+use super::flow::{ControlMode, Flow, Function};
+use super::newton::NewtonRecord;
+use super::sequence::PhaseSequence;
+use super::{add, shoot, shot_boundary, Attempt, DirectGuess, ShootingSettings};
+use crate::problem::Problem;
+use crate::shooting::dop853::Statistics;
+
+/// Iterations and integrator statistics over every solve of the repair.
+#[derive(Default)]
+pub(super) struct Totals {
+    pub iterations: usize,
+    pub statistics: Statistics,
+}
+
+/// A place where the structure is wrong and the arc that should be there.
+struct Violation {
+    control: usize,
+    mode: ControlMode,
+    start: f64,
+    end: f64,
+    size: f64,
+    what: &'static str,
+}
+
+/// Runs the repair rounds from `attempt`.
+pub(super) fn repair(
+    problem: &Problem,
+    flow: &mut Flow,
+    mut attempt: Attempt,
+    guess: &DirectGuess,
+    settings: &ShootingSettings,
+    observer: &mut dyn FnMut(&NewtonRecord),
+    totals: &mut Totals,
+) -> Result<(Attempt, Vec<String>), String> {
+    let mut repairs = Vec::new();
+    let mut solve = |flow: &mut Flow,
+                     sequence: &PhaseSequence,
+                     totals: &mut Totals|
+     -> Result<Attempt, String> {
+        let next = shoot(problem, flow, sequence, guess, settings, observer)?;
+        totals.iterations += next.iterations;
+        add(&mut totals.statistics, &next.statistics);
+        Ok(next)
+    };
+    // Inserts the arc of the largest violation; the change is kept when the new structure
+    // solves, or, from an unsolved one, halves the residual.
+    let try_violation = |flow: &mut Flow,
+                         attempt: &Attempt,
+                         solve: &mut dyn FnMut(
+        &mut Flow,
+        &PhaseSequence,
+        &mut Totals,
+    ) -> Result<Attempt, String>,
+                         totals: &mut Totals|
+     -> Result<Option<(Attempt, String)>, String> {
+        // A least-squares point can be far from anything (T drifts); an unsolved structure
+        // is judged on its starting point instead, the direct solution integrated phase by
+        // phase, whose switching functions carry the direct costates.
+        let (sequence, unknowns) = if attempt.converged {
+            (&attempt.sequence, &attempt.unknowns)
+        } else {
+            (&attempt.given, &attempt.initial_unknowns)
+        };
+        let Some(v) = violation(
+            problem,
+            flow,
+            sequence,
+            unknowns,
+            &attempt.warm_starts,
+            settings,
+        )?
+        else {
+            return Ok(None);
+        };
+        let candidate = sequence.with_arc(v.control, v.mode, v.start, v.end);
+        let next = solve(flow, &candidate, totals)?;
+        if !(next.converged || (!attempt.converged && next.residual < 0.5 * attempt.residual)) {
+            return Ok(None);
+        }
+        let bound = match v.mode {
+            ControlMode::Fixed(b) => crate::expr::format_number(b),
+            _ => "?".into(),
+        };
+        let text = format!(
+            "inserted bang({bound}) of {} on [{:.6}, {:.6}] where {} (by {:.3e}); the new structure {}",
+            flow.control_names[v.control],
+            v.start,
+            v.end,
+            v.what,
+            v.size,
+            if next.converged {
+                format!("solves, T = {:.12}", next.sequence.final_time)
+            } else {
+                format!("still misses by {:.3e}", next.residual)
+            }
+        );
+        Ok(Some((next, text)))
+    };
+    for _ in 0..settings.repair_rounds {
+        let t_final = attempt.sequence.final_time;
+        if attempt.converged {
+            let durations = attempt.sequence.durations();
+            if let Some(j) = durations
+                .iter()
+                .position(|&d| d < settings.collapse * t_final)
+                .filter(|_| durations.len() > 1)
+            {
+                let shorter = attempt.sequence.without_phase(j);
+                let next = solve(flow, &shorter, totals)?;
+                if !next.converged {
+                    break;
+                }
+                repairs.push(format!(
+                    "removed phase {} of duration {:.3e}, which collapsed",
+                    j + 1,
+                    durations[j]
+                ));
+                attempt = next;
+                continue;
+            }
+        }
+        if attempt.converged {
+            match try_violation(flow, &attempt, &mut solve, totals)? {
+                Some((next, text)) => {
+                    repairs.push(text);
+                    attempt = next;
+                    continue;
+                }
+                None => break,
+            }
+        }
+        let singular_at_start: Vec<usize> = (0..flow.variables.m())
+            .filter(|&k| attempt.sequence.phases[0][k] == ControlMode::Singular)
+            .collect();
+        let mut best: Option<(Attempt, usize, f64)> = None;
+        for &k in &singular_at_start {
+            let (lo, hi) = flow.bounds[k];
+            for bound in [lo, hi] {
+                let tau = settings.inserted_arc * t_final;
+                let candidate = attempt.sequence.with_initial_bang(k, bound, tau);
+                let next = solve(flow, &candidate, totals)?;
+                let first = next.sequence.durations()[0];
+                let keeps = first > settings.collapse * next.sequence.final_time;
+                if next.converged
+                    && keeps
+                    && best
+                        .as_ref()
+                        .is_none_or(|b| next.sequence.final_time < b.0.sequence.final_time)
+                {
+                    best = Some((next, k, bound));
+                }
+            }
+        }
+        let Some((next, k, bound)) = best else {
+            match try_violation(flow, &attempt, &mut solve, totals)? {
+                Some((next, text)) => {
+                    repairs.push(text);
+                    attempt = next;
+                    continue;
+                }
+                None => break,
+            }
+        };
+        repairs.push(format!(
+            "inserted bang({}) of {} on [0, {:.6e}] before its singular arc: the initial state is \
+             not on the singular surface (the structure without it misses its conditions by {:.3e})",
+            crate::expr::format_number(bound),
+            flow.control_names[k],
+            next.sequence.durations()[0],
+            attempt.residual
+        ));
+        attempt = next;
+    }
+    Ok((attempt, repairs))
+}
+
+/// The largest wrong-sign run of a switching function inside a bang arc, or excursion of a
+/// singular control beyond its bounds, on a dense sampling of `attempt`.
+fn violation(
+    problem: &Problem,
+    flow: &mut Flow,
+    sequence: &PhaseSequence,
+    unknowns: &[f64],
+    warm_starts: &[Vec<f64>],
+    settings: &ShootingSettings,
+) -> Result<Option<Violation>, String> {
+    let (x0, xf) = shot_boundary(problem, &flow.variables);
+    let phases = sequence.phases.clone();
+    let mut shooting =
+        ShootingProblem::new(flow, phases.clone(), x0, xf, settings.integrator.clone());
+    shooting.warm_starts = warm_starts.to_vec();
+    let Ok(sweep) = shooting.sweep(unknowns, false, true) else {
+        return Ok(None);
+    };
+    let t_final = sequence.final_time.max(1e-300);
+    let m = flow.variables.m();
+    // (time, phase, ν, u) in time order.
+    let mut samples: Vec<(f64, usize, Vec<f64>, Vec<f64>)> = Vec::new();
+    for (j, dense) in sweep.dense.iter().enumerate() {
+        if let Some(u) = warm_starts.get(j) {
+            flow.set_warm_start(u);
+        }
+        let (a, b) = dense.span();
+        let count = ((400.0 * (b - a) / t_final).ceil() as usize).max(4);
+        for i in 0..=count {
+            let t = a + (b - a) * i as f64 / count as f64;
+            let mut z = vec![0.0; dense.components()];
+            dense.evaluate(t, &mut z);
+            let (nu, _) = flow.function(Function::Switching, &z, &phases[j])?;
+            let u = flow.controls(&z, &phases[j])?;
+            samples.push((t, j, nu, u));
+        }
+    }
+    let mut worst: Option<Violation> = None;
+    for k in 0..m {
+        let (lo, hi) = flow.bounds[k];
+        let scale = samples
+            .iter()
+            .fold(0.0f64, |s, x| s.max(x.2[k].abs()))
+            .max(1e-300);
+        // Per sample: the violation's size and the arc that should be there.
+        let judge =
+            |x: &(f64, usize, Vec<f64>, Vec<f64>)| -> Option<(f64, ControlMode, &'static str)> {
+                match phases[x.1][k] {
+                    ControlMode::Fixed(b) => {
+                        let upper = b >= 0.5 * (lo + hi);
+                        let wrong = if upper { -x.2[k] } else { x.2[k] } / scale;
+                        (wrong > 1e-6).then(|| {
+                            let other = if upper { lo } else { hi };
+                            (
+                                wrong,
+                                ControlMode::Fixed(other),
+                                "its switching function has the wrong sign",
+                            )
+                        })
+                    }
+                    ControlMode::Singular => {
+                        let u = x.3[k];
+                        if u > hi + 1e-9 * (hi - lo) {
+                            Some((
+                                u - hi,
+                                ControlMode::Fixed(hi),
+                                "the singular control exceeds its upper bound",
+                            ))
+                        } else if u < lo - 1e-9 * (hi - lo) {
+                            Some((
+                                lo - u,
+                                ControlMode::Fixed(lo),
+                                "the singular control is below its lower bound",
+                            ))
+                        } else {
+                            None
+                        }
+                    }
+                    ControlMode::Interior => None,
+                }
+            };
+        let mut i = 0;
+        while i < samples.len() {
+            let Some((size, mode, what)) = judge(&samples[i]) else {
+                i += 1;
+                continue;
+            };
+            let first = i;
+            let mut largest = size;
+            while i + 1 < samples.len() {
+                match judge(&samples[i + 1]) {
+                    Some((s, m2, _)) if m2 == mode && samples[i + 1].1 == samples[first].1 => {
+                        largest = largest.max(s);
+                        i += 1;
+                    }
+                    _ => break,
+                }
+            }
+            // The run reaches halfway to the neighbouring good samples.
+            let start = if first == 0 {
+                0.0
+            } else {
+                0.5 * (samples[first - 1].0 + samples[first].0)
+            };
+            let end = if i + 1 >= samples.len() {
+                t_final
+            } else {
+                0.5 * (samples[i].0 + samples[i + 1].0)
+            };
+            if worst.as_ref().is_none_or(|w| largest > w.size) {
+                worst = Some(Violation {
+                    control: k,
+                    mode,
+                    start,
+                    end,
+                    size: largest,
+                    what,
+                });
+            }
+            i += 1;
+        }
+    }
+    Ok(worst)
+}

@@ -1,0 +1,107 @@
+//! The shooting Jacobian is exact: the variational equations (with ∂u_sing/∂z on the singular
+//! arc and the interior-arc sensitivity -H_uu⁻¹H_uz) agree with central differences of the
+//! residual, on manipulator3's five-phase structure (bang, singular, three bang phases) and on
+//! the brachistochrone's interior arc.
+
+use rigid_tmin::model::Model;
+use rigid_tmin::pmp::PontryaginSystem;
+use rigid_tmin::problem::Problem;
+use rigid_tmin::shooting::dop853::Settings;
+use rigid_tmin::shooting::equations::ShootingProblem;
+use rigid_tmin::shooting::flow::{ControlMode, Flow};
+use rigid_tmin::shooting::functions::ShotVariables;
+
+fn system(name: &str) -> (Problem, PontryaginSystem) {
+    let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let problem = Problem::load(&path).expect("problem loads");
+    let model = Model::new(&problem);
+    let system = PontryaginSystem::derive(&problem, &model);
+    (problem, system)
+}
+
+/// Compares the Jacobian at `w` with central differences, column by column.
+fn check(shooting: &mut ShootingProblem, w: &[f64]) {
+    let (_, jacobian) = shooting.evaluate(w, true).expect("evaluates");
+    let jacobian = jacobian.expect("requested");
+    let mut worst = 0.0f64;
+    for c in 0..w.len() {
+        let h = 1e-6 * (1.0 + w[c].abs());
+        let (mut a, mut b) = (w.to_vec(), w.to_vec());
+        a[c] += h;
+        b[c] -= h;
+        let (ra, _) = shooting.evaluate(&a, false).expect("evaluates");
+        let (rb, _) = shooting.evaluate(&b, false).expect("evaluates");
+        for r in 0..ra.len() {
+            let fd = (ra[r] - rb[r]) / (2.0 * h);
+            let error = (jacobian[(r, c)] - fd).abs() / (1.0 + fd.abs());
+            worst = worst.max(error);
+            assert!(
+                error < 1e-6,
+                "row {r} ({:?}) column {c}: variational {} against differences {fd}",
+                shooting.conditions[r],
+                jacobian[(r, c)]
+            );
+        }
+    }
+    assert!(worst > 0.0, "the comparison compared something");
+}
+
+#[test]
+fn manipulator3_jacobian_with_a_singular_arc_matches_differences() {
+    let (_problem, system) = system("manipulator3");
+    let shot = ShotVariables {
+        states: vec![0, 1, 3, 4],
+        controls: vec![0, 1],
+    };
+    let bounds = vec![(-1.0, 1.0), (-6.0, 6.0)];
+    let mut flow = Flow::new(&system, shot, vec!["u1".into(), "u2".into()], bounds)
+        .expect("the {q1, q2, p1, p2} subsystem compiles");
+    use ControlMode::{Fixed, Singular};
+    let phases = vec![
+        vec![Fixed(-1.0), Fixed(-6.0)],
+        vec![Fixed(-1.0), Singular],
+        vec![Fixed(-1.0), Fixed(6.0)],
+        vec![Fixed(1.0), Fixed(6.0)],
+        vec![Fixed(1.0), Fixed(-6.0)],
+    ];
+    let x0 = vec![1.0, 0.0, 2.0, 0.0];
+    let xf = vec![Some(2.0), Some(0.363), Some(0.0), Some(0.0)];
+    let mut shooting = ShootingProblem::new(&mut flow, phases, x0.clone(), xf, Settings::default());
+    // A point near the extremal, not on it: the costates of the extremal at t = 0, durations
+    // close to its own, interior starts from one sweep of the integrator, then perturbed.
+    let durations = [7.2e-5, 2.6953, 0.4202, 0.1830, 0.6024];
+    let mut starts = vec![[x0.clone(), vec![-0.8959, -1.209e-3, -2.7918, 2.2e-8]].concat()];
+    for j in 1..durations.len() {
+        starts.push(starts[j - 1].clone());
+    }
+    let w = shooting.pack(&starts, &durations);
+    let sweep = shooting.sweep(&w, false, false).expect("integrates");
+    let mut chained = vec![starts[0].clone()];
+    chained.extend(sweep.ends[..durations.len() - 1].iter().cloned());
+    let mut w = shooting.pack(&chained, &durations);
+    for (i, v) in w.iter_mut().enumerate() {
+        *v *= 1.0 + 1e-3 * ((i % 5) as f64 - 2.0) / 2.0;
+    }
+    assert_eq!(w.len(), shooting.unknowns());
+    assert_eq!(shooting.conditions.len(), shooting.unknowns());
+    check(&mut shooting, &w);
+}
+
+#[test]
+fn brachistochrone_jacobian_on_an_interior_arc_matches_differences() {
+    let (_problem, system) = system("brachistochrone");
+    let shot = ShotVariables {
+        states: vec![0, 1, 2],
+        controls: vec![0],
+    };
+    let bounds = vec![(-std::f64::consts::FRAC_PI_2, std::f64::consts::PI)];
+    let mut flow = Flow::new(&system, shot, vec!["theta".into()], bounds).expect("compiles");
+    let phases = vec![vec![ControlMode::Interior]];
+    let x0 = vec![0.0, 10.0, 0.0];
+    let xf = vec![Some(10.0), Some(5.0), None];
+    let mut shooting = ShootingProblem::new(&mut flow, phases, x0, xf, Settings::default());
+    shooting.warm_starts = vec![vec![0.1]];
+    // λ(0) near the cycloid's (λ_v(0) > 0 so that H is at a maximum in θ), T near 1.8.
+    let w = vec![-0.055, 0.05, 0.1, 1.79];
+    check(&mut shooting, &w);
+}
