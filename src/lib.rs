@@ -12,6 +12,7 @@
 // Index loops over nodes k and states i mirror the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod benchmark;
 pub mod cli;
 pub mod conic;
 pub mod expr;

@@ -2,6 +2,7 @@
 //! layer that prints; the numerical layers report through return values and observers.
 
 mod analyze;
+mod bench;
 mod polish_stage;
 mod progress;
 mod structure_stage;
@@ -48,6 +49,9 @@ enum Command {
     /// Solve the problem by trapezoidal collocation with free final time (sequential convex
     /// programming on Clarabel, then a Newton polish to the discrete optimum).
     Transcribe(transcribe::TranscribeArgs),
+    /// Benchmark the direct method on a list of meshes against the indirect polish
+    /// (convergence orders, cost, accuracy per second); with --all, one row per problem file.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -55,6 +59,7 @@ pub fn run(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Analyze { file, json } => analyze::run(&file, json),
         Command::Transcribe(args) => transcribe::run(&args),
+        Command::Bench(args) => bench::run(&args),
     }
 }
 

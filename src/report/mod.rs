@@ -2,10 +2,12 @@
 //! Nothing here computes; it only presents what the numerical layers returned.
 
 pub mod analysis;
+pub mod bench;
 pub mod direct;
 pub mod indirect;
 pub mod reference_check;
 pub mod structure;
+pub mod svg;
 
 /// Text for a Markdown table cell: `|` would end the cell, so it is escaped.
 pub fn markdown_cell(text: &str) -> String {

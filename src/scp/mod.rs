@@ -172,3 +172,20 @@ pub struct DirectSolution {
     /// Wall time in seconds.
     pub wall_time: f64,
 }
+
+/// The convex subproblem of one SCP iteration at the scaled unknowns `y` of `tr` (trust-region
+/// weight 1, the settings' virtual-control weight, Hessian from zero multipliers): exactly what
+/// one Clarabel call solves in the loop. For benchmarks and for inspecting the QP.
+pub fn subproblem_at(
+    tr: &crate::transcription::Transcription,
+    settings: &ScpSettings,
+    y: &[f64],
+) -> Result<crate::conic::QuadraticProgram, String> {
+    let mut ws = tr.model.workspace();
+    let eval = tr.evaluate(y, &mut ws).map_err(|e| format!("{e:?}"))?;
+    let multipliers = vec![0.0; tr.layout.defects()];
+    let hessian = tr.lagrangian_hessian(y, &multipliers, &eval.nodes, &mut ws);
+    let mut sub = subproblem::Subproblem::new(tr);
+    sub.update(tr, y, &eval, &hessian, 1.0, settings.virtual_weight);
+    Ok(sub.qp)
+}

@@ -1,0 +1,99 @@
+//! The indirect side and one Clarabel subproblem: the shooting polish of manipulator3 and of
+//! the double integrator from their N = 100 direct solutions (direct solve and structure
+//! analysis outside the timed region), and one convex subproblem of the SCP loop.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rigid_tmin::benchmark::analyse_and_polish;
+use rigid_tmin::conic::{ConicSettings, ConicSolver};
+use rigid_tmin::model::Model;
+use rigid_tmin::pmp::PontryaginSystem;
+use rigid_tmin::problem::Problem;
+use rigid_tmin::scp::{
+    solve_direct, straight_line, subproblem_at, ControlGuess, DirectOptions, ScpSettings, Silent,
+};
+use rigid_tmin::shooting::{polish, DirectGuess, ShootingSettings};
+use rigid_tmin::structure::{solve_subsystems, StructureAnalysis, StructureSettings};
+use rigid_tmin::transcription::{Mesh, Scaling, Transcription};
+use std::hint::black_box;
+
+fn load(name: &str) -> (Problem, Model) {
+    let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let problem = Problem::load(&path).expect("problem loads");
+    let model = Model::new(&problem);
+    (problem, model)
+}
+
+fn bench_polish(c: &mut Criterion) {
+    let mut group = c.benchmark_group("indirect polish from the N = 100 direct solution");
+    group.sample_size(20);
+    for name in ["manipulator3", "double_integrator"] {
+        let (problem, model) = load(name);
+        let system = PontryaginSystem::derive(&problem, &model);
+        let options = DirectOptions {
+            intervals: 100,
+            settings: ScpSettings::default(),
+            guess: None,
+            final_time: None,
+            controls: ControlGuess::Zero,
+        };
+        let direct = solve_direct(&problem, &model, &options, &mut Silent);
+        let t = direct.trajectory.final_time;
+        let subsystems = solve_subsystems(&problem, &model, &system.subsystems, &options, t);
+        // Check once that the polish converges, outside the timing.
+        let check = analyse_and_polish(&problem, &model, &system, &direct, subsystems.clone())
+            .expect("polish");
+        assert!(check.indirect.converged);
+        let analysis = StructureAnalysis::new(
+            &problem,
+            &model,
+            &system,
+            &direct,
+            subsystems,
+            &StructureSettings::default(),
+        )
+        .expect("analysis");
+        let guess = DirectGuess {
+            trajectory: &direct.trajectory,
+            costates: &analysis.costates,
+        };
+        let settings = ShootingSettings::default();
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let p = polish(&problem, &system, &analysis, &guess, &settings, &mut |_| {})
+                    .expect("polish");
+                black_box(p.final_time)
+            })
+        });
+    }
+    group.finish();
+}
+
+fn bench_subproblem(c: &mut Criterion) {
+    let (problem, model) = load("manipulator3");
+    let mut group =
+        c.benchmark_group("one Clarabel subproblem, manipulator3 from the straight line");
+    group.sample_size(20);
+    for n in [100, 400] {
+        let mesh = Mesh::uniform(n);
+        let scaling = Scaling::from_problem(&problem, 4.0);
+        let tr = Transcription::new(&problem, &model, mesh.clone(), scaling, 1e-3);
+        let traj = straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Zero);
+        let y = tr.pack(&traj.states, &traj.controls, traj.final_time);
+        let settings = ScpSettings::default();
+        let qp = subproblem_at(&tr, &settings, &y).expect("finite");
+        group.bench_function(format!("N = {n}"), |b| {
+            b.iter(|| {
+                let mut solver = ConicSolver::new(ConicSettings {
+                    tolerance: settings.conic_tolerance,
+                    ..ConicSettings::default()
+                });
+                let s = solver.solve(black_box(&qp)).expect("solves");
+                black_box(s.iterations)
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_polish, bench_subproblem);
+criterion_main!(benches);

@@ -1,0 +1,350 @@
+//! The benchmark's results: JSON (`bench.json`), Markdown (`bench.md`, standard output) and
+//! the log-log figure (`bench.svg`), and the one-row-per-problem dashboard of `bench --all`.
+
+use super::svg::{palette, Figure, Panel, Scale, Series, Style};
+use crate::benchmark::MeshRun;
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+
+/// The polish of the benchmark (the full pipeline from a coarse mesh).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolishSummary {
+    /// N of the direct solve the pipeline starts from.
+    pub intervals: usize,
+    /// Shooting converged.
+    pub converged: bool,
+    /// Every certificate check passed.
+    pub certified: bool,
+    /// T*.
+    pub final_time: f64,
+    /// Per control.
+    pub switching_times: IndexMap<String, Vec<f64>>,
+    /// Largest scaled residual.
+    pub residual: f64,
+    /// Levenberg–Marquardt iterations.
+    pub newton_iterations: usize,
+    /// Median wall time of the polish alone.
+    pub polish_time_s: f64,
+    /// Median wall time of the pipeline: direct at `intervals`, structure, polish.
+    pub pipeline_time_s: f64,
+    /// The arcs in words.
+    pub structure: String,
+    /// Structure repairs.
+    pub repairs: Vec<String>,
+}
+
+/// The same polish started from the finest direct mesh: its T, and how far it is from T*.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CrossCheck {
+    /// The finest N.
+    pub intervals: usize,
+    /// Its polished T.
+    pub final_time: f64,
+    /// `|T - T*|`.
+    pub difference: f64,
+    /// Largest difference of the switching times.
+    pub switching_difference: f64,
+}
+
+/// Observed orders.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Orders {
+    /// Of `T(N) - T*`.
+    pub final_time: Option<f64>,
+    /// Of the switching-time error.
+    pub switching_times: Option<f64>,
+    /// Exponent of the direct wall time in N.
+    pub wall_time: Option<f64>,
+}
+
+/// Accuracy per second.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Headline {
+    /// The accuracy asked of the direct method.
+    pub tolerance: f64,
+    /// The smallest N whose `|T(N) - T*|` is within it.
+    pub smallest_intervals: Option<usize>,
+    /// Its median direct wall time.
+    pub direct_time_s: Option<f64>,
+    /// The pipeline's median wall time.
+    pub pipeline_time_s: f64,
+    /// How well the pipeline's T is determined: `|T*` from the coarse mesh `- T` from the
+    /// finest mesh`|`, at least the shooting residual.
+    pub pipeline_accuracy: f64,
+}
+
+/// `bench FILE`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BenchReport {
+    /// Problem name.
+    pub problem: String,
+    /// Repeats per measurement (medians reported).
+    pub repeat: usize,
+    /// The direct meshes.
+    pub meshes: Vec<MeshRun>,
+    /// The pipeline.
+    pub polish: Option<PolishSummary>,
+    /// The polish from the finest mesh.
+    pub cross_check: Option<CrossCheck>,
+    /// Observed orders.
+    pub orders: Orders,
+    /// Accuracy per second.
+    pub headline: Option<Headline>,
+    /// Why there is no polish, when there is none.
+    pub polish_failure: Option<String>,
+    /// Logical CPUs of the machine.
+    pub cpus: usize,
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("—".to_string(), |x| format!("{x:.digits$e}"))
+}
+
+impl BenchReport {
+    /// Markdown for `bench.md` and standard output.
+    pub fn to_markdown(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# Benchmark: {}\n\nDirect (trapezoidal collocation, SCP on Clarabel, Newton polish) against the indirect polish; medians of {} run(s); {} logical CPUs.\n",
+            self.problem, self.repeat, self.cpus
+        );
+        s.push_str("| N | T(N) | T(N) − T* | switching error | SCP | Newton | interior-point | wall (s) | memory peak (MiB) |\n|---|---|---|---|---|---|---|---|---|\n");
+        for m in &self.meshes {
+            let _ = writeln!(
+                s,
+                "| {} | {:.10}{} | {} | {} | {} | {} | {} | {:.4} | {} |",
+                m.intervals,
+                m.final_time,
+                if m.converged { "" } else { " (not converged)" },
+                opt(m.error, 2),
+                opt(m.switching_error, 2),
+                m.scp_iterations,
+                m.newton_iterations,
+                m.conic_iterations,
+                m.wall_time_s,
+                m.memory_peak_mib
+                    .map_or("—".to_string(), |v| format!("{v:.1}"))
+            );
+        }
+        if self.meshes.iter().any(|m| m.structure.is_some()) {
+            s.push_str("\nStructure read from each uniform mesh (no junction refinement):\n\n");
+            for m in &self.meshes {
+                if let Some(text) = &m.structure {
+                    let _ = writeln!(s, "- N = {}: {}", m.intervals, text);
+                }
+            }
+        }
+        let o = &self.orders;
+        let _ = writeln!(
+            s,
+            "\nObserved order of T(N) − T*: {}; of the switching times: {}; wall time ∝ N^{}.",
+            o.final_time.map_or("—".into(), |p| format!("{p:.2}")),
+            o.switching_times.map_or("—".into(), |p| format!("{p:.2}")),
+            o.wall_time.map_or("—".into(), |p| format!("{p:.2}"))
+        );
+        if let Some(p) = &self.polish {
+            let _ = writeln!(
+                s,
+                "\nIndirect polish from N = {}: {}{}, T* = {:.12}, residual {:.1e}, {} Levenberg–Marquardt iterations, polish {:.4} s, pipeline (direct + structure + polish) {:.4} s.\nStructure: {}.",
+                p.intervals,
+                if p.converged { "converged" } else { "NOT converged" },
+                if p.certified { " and certified" } else { ", certificate not passed" },
+                p.final_time,
+                p.residual,
+                p.newton_iterations,
+                p.polish_time_s,
+                p.pipeline_time_s,
+                p.structure
+            );
+            for r in &p.repairs {
+                let _ = writeln!(s, "Repair: {r}");
+            }
+        }
+        if let Some(c) = &self.cross_check {
+            let _ = writeln!(
+                s,
+                "\nThe polish from N = {} gives T = {:.12}: |ΔT| = {:.1e}, switching times within {:.1e}.",
+                c.intervals, c.final_time, c.difference, c.switching_difference
+            );
+        }
+        if let Some(why) = &self.polish_failure {
+            let _ = writeln!(s, "\nNo indirect polish: {why}.");
+        }
+        if let Some(h) = &self.headline {
+            let _ = writeln!(s, "\n## Accuracy per second\n");
+            match (h.smallest_intervals, h.direct_time_s) {
+                (Some(n), Some(t)) => {
+                    let _ = writeln!(
+                        s,
+                        "- direct: the smallest N with |T(N) − T*| ≤ {:.0e} is N = {n}, {t:.4} s;",
+                        h.tolerance
+                    );
+                }
+                _ => {
+                    let _ = writeln!(
+                        s,
+                        "- direct: no N in the list reaches |T(N) − T*| ≤ {:.0e};",
+                        h.tolerance
+                    );
+                }
+            }
+            let _ = writeln!(
+                s,
+                "- pipeline (coarse direct + indirect polish): {:.4} s to T determined within {:.1e}.",
+                h.pipeline_time_s, h.pipeline_accuracy
+            );
+        }
+        s
+    }
+
+    /// The log-log figure: errors against N, wall time against N, direct and indirect.
+    pub fn to_svg(&self) -> String {
+        let ns: Vec<f64> = self.meshes.iter().map(|m| m.intervals as f64).collect();
+        let points = |f: &dyn Fn(&MeshRun) -> Option<f64>| -> Vec<(f64, f64)> {
+            self.meshes
+                .iter()
+                .zip(&ns)
+                .filter_map(|(m, &n)| f(m).map(|v| (n, v.abs())))
+                .collect()
+        };
+        let mut errors = vec![
+            Series {
+                name: "direct |T(N) − T*|".into(),
+                points: points(&|m| m.error),
+                style: Style::LineAndMarkers,
+                color: palette(0),
+            },
+            Series {
+                name: "direct switching-time error".into(),
+                points: points(&|m| m.switching_error),
+                style: Style::LineAndMarkers,
+                color: palette(1),
+            },
+        ];
+        let mut times = vec![Series {
+            name: "direct wall time (s)".into(),
+            points: points(&|m| Some(m.wall_time_s)),
+            style: Style::LineAndMarkers,
+            color: palette(0),
+        }];
+        if let (Some(p), Some(h)) = (&self.polish, &self.headline) {
+            let n = p.intervals as f64;
+            errors.push(Series {
+                name: format!("indirect from N = {}: |ΔT| (floored at 1e-16)", p.intervals),
+                points: vec![(n, h.pipeline_accuracy.max(1e-16))],
+                style: Style::Markers,
+                color: palette(2),
+            });
+            times.push(Series {
+                name: format!("pipeline: direct N = {} + polish (s)", p.intervals),
+                points: vec![(n, p.pipeline_time_s)],
+                style: Style::Markers,
+                color: palette(2),
+            });
+            times.push(Series {
+                name: "polish alone (s)".into(),
+                points: vec![(n, p.polish_time_s)],
+                style: Style::Markers,
+                color: palette(3),
+            });
+        }
+        let panel = |title: &str, y: &str, series: Vec<Series>| Panel {
+            title: Some(title.into()),
+            x_label: "N (intervals)".into(),
+            y_label: y.into(),
+            x_scale: Scale::Log10,
+            y_scale: Scale::Log10,
+            series,
+            bands: Vec::new(),
+            horizontal_lines: Vec::new(),
+            vertical_lines: Vec::new(),
+        };
+        Figure {
+            title: format!(
+                "{}: direct against indirect{}",
+                self.problem,
+                self.polish
+                    .as_ref()
+                    .map_or(String::new(), |p| format!(", T* = {:.10}", p.final_time))
+            ),
+            width: 800.0,
+            height: 800.0,
+            panels: vec![
+                panel("error against the polished extremal", "error", errors),
+                panel("cost", "wall time (s)", times),
+            ],
+        }
+        .to_svg()
+    }
+}
+
+/// One row of `bench --all`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DashboardRow {
+    /// File.
+    pub file: String,
+    /// Problem name.
+    pub problem: String,
+    /// Counts.
+    pub states: usize,
+    /// See `states`.
+    pub controls: usize,
+    /// N of the direct solve.
+    pub intervals: usize,
+    /// Direct T(N).
+    pub direct_final_time: Option<f64>,
+    /// Polished T.
+    pub polished_final_time: Option<f64>,
+    /// `|T(N) - T*|`.
+    pub difference: Option<f64>,
+    /// Arcs in words.
+    pub structure: String,
+    /// Certificate passed.
+    pub certified: bool,
+    /// `[reference]` values within their tolerance (1e-8 relative where none is given): (met, total).
+    pub reference: (usize, usize),
+    /// Reference values that are not met, in words.
+    pub reference_failures: Vec<String>,
+    /// Direct wall time.
+    pub direct_time_s: f64,
+    /// Pipeline wall time.
+    pub pipeline_time_s: f64,
+    /// What went wrong, if anything.
+    pub failure: Option<String>,
+}
+
+/// Markdown of the dashboard.
+pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
+    let mut s = String::from("| problem | states | controls | N | T direct | T polished | difference | structure | certificate | reference | direct (s) | pipeline (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.10}"));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {:.3} | {:.3} |",
+            r.problem,
+            r.states,
+            r.controls,
+            r.intervals,
+            f(r.direct_final_time),
+            f(r.polished_final_time),
+            r.difference.map_or("—".to_string(), |d| format!("{d:.1e}")),
+            super::markdown_cell(&r.structure),
+            if r.certified { "pass" } else { "**FAIL**" },
+            r.reference.0,
+            r.reference.1,
+            r.direct_time_s,
+            r.pipeline_time_s
+        );
+    }
+    for r in rows {
+        if let Some(why) = &r.failure {
+            let _ = writeln!(s, "\n{}: {why}", r.file);
+        }
+        for f in &r.reference_failures {
+            let _ = writeln!(s, "\n{}: reference not met: {f}", r.file);
+        }
+    }
+    s
+}
