@@ -3,6 +3,7 @@
 
 mod analyze;
 mod bench;
+mod plot;
 mod polish_stage;
 mod progress;
 mod structure_stage;
@@ -52,6 +53,9 @@ enum Command {
     /// Benchmark the direct method on a list of meshes against the indirect polish
     /// (convergence orders, cost, accuracy per second); with --all, one row per problem file.
     Bench(bench::BenchArgs),
+    /// Redraw the figures (states, costates, controls, switching functions, H) of a saved
+    /// solution.json without solving again.
+    Plot(plot::PlotArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -60,6 +64,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Analyze { file, json } => analyze::run(&file, json),
         Command::Transcribe(args) => transcribe::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Plot(args) => plot::run(&args),
     }
 }
 

@@ -17,6 +17,7 @@ pub(super) struct PolishOutcome {
     pub markdown: String,
     pub csv: String,
     pub summary: String,
+    pub trajectory: crate::report::figures::IndirectTrajectory,
 }
 
 /// Runs the stage after a structure stage.
@@ -65,7 +66,9 @@ pub(super) fn run(
         report.reference_structure.as_ref(),
         report.reference.as_ref(),
     ));
+    let trajectory = indirect::trajectory(problem, &solution);
     Ok(PolishOutcome {
+        trajectory,
         report,
         certificate,
         markdown,

@@ -20,8 +20,9 @@ pub struct TranscribeArgs {
     /// Intervals N of the final mesh (overrides `[transcription] intervals`; default 100).
     #[arg(long)]
     intervals: Option<usize>,
-    /// Write solution.json, trajectory.csv, structure.json, structure.md, indirect.csv and
-    /// certificate.md into this directory (docs/results-format.md).
+    /// Write solution.json, trajectory.csv, structure.json, structure.md, indirect.csv,
+    /// certificate.md and the figures states.svg, costates.svg, controls.svg, switching.svg,
+    /// hamiltonian.svg into this directory (docs/results-format.md).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print one JSON object on standard output (no progress display).
@@ -53,6 +54,9 @@ pub struct TranscribeArgs {
     /// certificate.
     #[arg(long)]
     no_polish: bool,
+    /// With --out: do not draw the SVG figures.
+    #[arg(long)]
+    no_figures: bool,
     /// Skip the refinement check of the structure on 2N intervals.
     #[arg(long)]
     no_refine: bool,
@@ -175,6 +179,7 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
     if let Some(p) = &polished {
         report.indirect = Some(p.report.clone());
         report.certificate = Some(p.certificate.clone());
+        report.indirect_trajectory = Some(p.trajectory.clone());
     }
     let json = match serde_json::to_string_pretty(&report) {
         Ok(j) => j,
@@ -203,6 +208,14 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 .and_then(|_| write_atomically(dir, "indirect.csv", &p.csv))
                 .and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
         }
+        let mut drawn = Vec::new();
+        if !args.no_figures {
+            for (name, svg) in crate::report::figures::figures(&report) {
+                written = written.and_then(|_| write_atomically(dir, &name, &svg));
+                drawn.push(name);
+            }
+        }
+        let figure = |name: &str| drawn.iter().any(|d| d == name);
         // Files of stages that did not run this time must not survive from an earlier run
         // as if they belonged to this one.
         let produced = [
@@ -210,6 +223,11 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             ("structure.md", structure_markdown.is_some()),
             ("indirect.csv", polished.is_some()),
             ("certificate.md", polished.is_some()),
+            ("states.svg", figure("states.svg")),
+            ("costates.svg", figure("costates.svg")),
+            ("controls.svg", figure("controls.svg")),
+            ("switching.svg", figure("switching.svg")),
+            ("hamiltonian.svg", figure("hamiltonian.svg")),
         ];
         for (name, made) in produced {
             if !made {

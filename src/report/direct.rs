@@ -81,6 +81,12 @@ pub struct SolutionReport {
     /// Its verification certificate, failed checks first.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub certificate: Option<Vec<crate::shooting::certificate::CertificateCheck>>,
+    /// The polished extremal on its fine grid (for the figures).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub indirect_trajectory: Option<super::figures::IndirectTrajectory>,
+    /// Bounds of every control, `[min, max]` (for the figures).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control_bounds: Option<IndexMap<String, (f64, f64)>>,
 }
 
 impl SolutionReport {
@@ -132,6 +138,14 @@ impl SolutionReport {
             switching_functions: None,
             indirect: None,
             certificate: None,
+            indirect_trajectory: None,
+            control_bounds: Some(
+                problem
+                    .controls
+                    .iter()
+                    .map(|c| (c.name.clone(), (c.min, c.max)))
+                    .collect(),
+            ),
         }
     }
 

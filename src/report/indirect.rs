@@ -339,3 +339,48 @@ pub fn to_markdown(
     ));
     s
 }
+
+/// The fine grid of the extremal for `solution.json` (what `indirect.csv` holds, by name).
+pub fn trajectory(
+    problem: &Problem,
+    solution: &IndirectSolution,
+) -> super::figures::IndirectTrajectory {
+    let mut out = super::figures::IndirectTrajectory::default();
+    let n = solution.shot.n();
+    let mut states: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let mut costates: Vec<Vec<f64>> = vec![Vec::new(); n];
+    let m = solution.shot.m();
+    let mut controls: Vec<Vec<f64>> = vec![Vec::new(); m];
+    let mut switching: Vec<Vec<f64>> = vec![Vec::new(); m];
+    for (j, phase) in solution.samples.iter().enumerate() {
+        for (i, t) in phase.times.iter().enumerate() {
+            out.t.push(*t);
+            for c in 0..n {
+                states[c].push(phase.values[i][c]);
+                costates[c].push(phase.values[i][n + c]);
+            }
+            for k in 0..m {
+                controls[k].push(solution.sample_controls[j][i][k]);
+                switching[k].push(solution.sample_switching[j][i][k]);
+            }
+            out.hamiltonian.push(solution.sample_hamiltonian[j][i]);
+        }
+    }
+    for (c, &i) in solution.shot.states.iter().enumerate() {
+        let st = &problem.states[i];
+        out.states
+            .insert(st.name.clone(), std::mem::take(&mut states[c]));
+        out.costates.insert(
+            costate_name(&st.name, st.kind),
+            std::mem::take(&mut costates[c]),
+        );
+    }
+    for (k, &j) in solution.shot.controls.iter().enumerate() {
+        let name = problem.controls[j].name.clone();
+        out.controls
+            .insert(name.clone(), std::mem::take(&mut controls[k]));
+        out.switching_functions
+            .insert(name, std::mem::take(&mut switching[k]));
+    }
+    out
+}

@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod direct;
+pub mod figures;
 pub mod indirect;
 pub mod reference_check;
 pub mod structure;

@@ -1,0 +1,358 @@
+//! The solution figures (the paper's Fig. 2 and Fig. 3, and more): `states.svg`,
+//! `costates.svg`, `controls.svg`, `switching.svg`, `hamiltonian.svg`, drawn from a
+//! [`SolutionReport`] alone, so that `rigid-tmin plot solution.json` redraws them without
+//! solving again.
+//!
+//! The direct solution is drawn as markers at its nodes, the polished extremal as a line, so
+//! that their agreement is visible. States and costates are grouped one panel per
+//! coordinate/momentum pair `(qᵢ, pᵢ)` for a mechanical system (recognised by the momentum
+//! costates `nu_*`), else one panel per independent subsystem. Controls carry their bounds as
+//! dashed lines and their arcs as shaded bands; switching functions carry the zero line and
+//! the switching times. The indirect costates (λ0 = -1) are rescaled to the report's
+//! normalisation.
+
+use super::direct::SolutionReport;
+use super::svg::{palette, Band, Figure, Panel, Scale, Series, Style};
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+
+/// The polished extremal on its fine grid, as stored in `solution.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IndirectTrajectory {
+    /// Grid times (a phase boundary appears twice).
+    pub t: Vec<f64>,
+    /// Shot states.
+    pub states: IndexMap<String, Vec<f64>>,
+    /// Their costates (λ0 = -1).
+    pub costates: IndexMap<String, Vec<f64>>,
+    /// Shot controls.
+    pub controls: IndexMap<String, Vec<f64>>,
+    /// Their switching functions.
+    pub switching_functions: IndexMap<String, Vec<f64>>,
+    /// H.
+    pub hamiltonian: Vec<f64>,
+}
+
+/// Label and colour of an arc's band: bang arcs at the upper and lower bound differ.
+fn arc_band(kind: &str, bound: Option<f64>, bounds: Option<(f64, f64)>) -> (String, &'static str) {
+    match kind {
+        "bang" => {
+            let upper = match (bound, bounds) {
+                (Some(b), Some((lo, hi))) => b >= 0.5 * (lo + hi),
+                (Some(b), None) => b >= 0.0,
+                _ => true,
+            };
+            if upper {
+                ("bang at max".into(), "#1f77b4")
+            } else {
+                ("bang at min".into(), "#9467bd")
+            }
+        }
+        "singular" => ("singular".into(), "#d62728"),
+        "interior" => ("interior".into(), "#2ca02c"),
+        other => (other.to_string(), "#7f7f7f"),
+    }
+}
+
+fn pairs(t: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
+    t.iter().copied().zip(v.iter().copied()).collect()
+}
+
+fn panel(title: String, y_label: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        title: Some(title),
+        x_label: "t".into(),
+        y_label: y_label.into(),
+        x_scale: Scale::Linear,
+        y_scale: Scale::Linear,
+        series,
+        bands: Vec::new(),
+        horizontal_lines: Vec::new(),
+        vertical_lines: Vec::new(),
+    }
+}
+
+/// The extremal's side of an overlay: its times, its series by name, and the factor that
+/// brings them to the report's normalisation.
+type Extremal<'a> = Option<(&'a [f64], &'a IndexMap<String, Vec<f64>>, f64)>;
+
+/// Direct markers and, where the extremal has the same quantity, its line, for each name.
+fn overlay(
+    names: &[String],
+    direct_t: &[f64],
+    direct: &IndexMap<String, Vec<f64>>,
+    indirect: Extremal,
+) -> Vec<Series> {
+    let mut out = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        let color = palette(i);
+        if let Some(v) = direct.get(name) {
+            out.push(Series {
+                name: format!("{name} (direct)"),
+                points: pairs(direct_t, v),
+                style: Style::Markers,
+                color: color.clone(),
+            });
+        }
+        if let Some((t, values, scale)) = indirect {
+            if let Some(v) = values.get(name) {
+                let scaled: Vec<f64> = v.iter().map(|x| x * scale).collect();
+                out.push(Series {
+                    name: format!("{name} (indirect)"),
+                    points: pairs(t, &scaled),
+                    style: Style::Line,
+                    color,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Groups of states to draw together, with the costate name of each state.
+fn groups(report: &SolutionReport) -> Vec<Vec<String>> {
+    let states: Vec<String> = report.trajectory.states.keys().cloned().collect();
+    let costate_names: Vec<String> = report
+        .costates
+        .as_ref()
+        .map(|c| c.series.keys().cloned().collect())
+        .unwrap_or_default();
+    let momenta: Vec<&String> = states
+        .iter()
+        .filter(|s| costate_names.contains(&format!("nu_{s}")))
+        .collect();
+    let coordinates: Vec<&String> = states.iter().filter(|s| !momenta.contains(s)).collect();
+    if !momenta.is_empty() && momenta.len() == coordinates.len() {
+        return coordinates
+            .iter()
+            .zip(&momenta)
+            .map(|(q, p)| vec![(*q).clone(), (*p).clone()])
+            .collect();
+    }
+    match report.structure.as_ref().map(|s| &s.subsystems) {
+        Some(subsystems) if !subsystems.is_empty() => {
+            subsystems.iter().map(|g| g.states.clone()).collect()
+        }
+        _ => vec![states],
+    }
+}
+
+fn costate_of(report: &SolutionReport, state: &str) -> String {
+    let nu = format!("nu_{state}");
+    let has_nu = report
+        .costates
+        .as_ref()
+        .is_some_and(|c| c.series.contains_key(&nu));
+    if has_nu {
+        nu
+    } else {
+        format!("lambda_{state}")
+    }
+}
+
+/// Every figure as `(file name, SVG)`; figures without data (no costates without the
+/// structure stage) are left out.
+pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
+    let indirect = report.indirect_trajectory.as_ref();
+    let t_final = report
+        .indirect
+        .as_ref()
+        .map_or(report.direct.final_time, |i| i.final_time);
+    let title = |what: &str| {
+        format!(
+            "{}: {what}, T = {t_final:.10}{}",
+            report.problem,
+            if indirect.is_some() {
+                " (markers: direct, lines: indirect)"
+            } else {
+                " (direct)"
+            }
+        )
+    };
+    let figure = |name: &str, panels: Vec<Panel>| {
+        let height = (250.0 * panels.len() as f64).max(500.0);
+        (
+            format!("{name}.svg"),
+            Figure {
+                title: title(name),
+                width: 800.0,
+                height,
+                panels,
+            }
+            .to_svg(),
+        )
+    };
+    let mut out = Vec::new();
+    let groups = groups(report);
+    let tr = &report.trajectory;
+    let states: Vec<Panel> = groups
+        .iter()
+        .map(|g| {
+            panel(
+                g.join(", "),
+                "state",
+                overlay(
+                    g,
+                    &tr.t,
+                    &tr.states,
+                    indirect.map(|i| (i.t.as_slice(), &i.states, 1.0)),
+                ),
+            )
+        })
+        .collect();
+    out.push(figure("states", states));
+    if let Some(costates) = &report.costates {
+        // The report's costates are in its normalisation; the extremal's have λ0 = -1.
+        let scale = report.structure.as_ref().map_or(1.0, |s| -s.lambda0);
+        let panels: Vec<Panel> = groups
+            .iter()
+            .map(|g| {
+                let names: Vec<String> = g.iter().map(|s| costate_of(report, s)).collect();
+                panel(
+                    names.join(", "),
+                    "costate",
+                    overlay(
+                        &names,
+                        &costates.t,
+                        &costates.series,
+                        indirect.map(|i| (i.t.as_slice(), &i.costates, scale)),
+                    ),
+                )
+            })
+            .collect();
+        out.push(figure("costates", panels));
+    }
+    let arcs = report
+        .indirect
+        .as_ref()
+        .map(|i| {
+            i.arcs
+                .iter()
+                .map(|(k, v)| {
+                    let list: Vec<(String, Option<f64>, f64, f64)> = v
+                        .iter()
+                        .map(|a| (a.kind.clone(), a.bound, a.start, a.end))
+                        .collect();
+                    (k.clone(), list)
+                })
+                .collect::<IndexMap<_, _>>()
+        })
+        .or_else(|| {
+            report.structure.as_ref().map(|s| {
+                s.controls
+                    .iter()
+                    .map(|(k, v)| {
+                        let list: Vec<(String, Option<f64>, f64, f64)> = v
+                            .iter()
+                            .map(|a| (a.kind.clone(), a.bound, a.start, a.end))
+                            .collect();
+                        (k.clone(), list)
+                    })
+                    .collect()
+            })
+        })
+        .unwrap_or_default();
+    let switching_times: IndexMap<String, Vec<f64>> = report
+        .indirect
+        .as_ref()
+        .map(|i| i.switching_times.clone())
+        .or_else(|| report.structure.as_ref().map(|s| s.switching_times.clone()))
+        .unwrap_or_default();
+    let controls: Vec<Panel> = tr
+        .controls
+        .keys()
+        .map(|name| {
+            let names = vec![name.clone()];
+            let mut p = panel(
+                name.clone(),
+                name,
+                overlay(
+                    &names,
+                    &tr.t,
+                    &tr.controls,
+                    indirect.map(|i| (i.t.as_slice(), &i.controls, 1.0)),
+                ),
+            );
+            if let Some(b) = &report.control_bounds {
+                if let Some(&(lo, hi)) = b.get(name) {
+                    p.horizontal_lines =
+                        vec![(lo, format!("{name} min")), (hi, format!("{name} max"))];
+                }
+            }
+            let bounds = report
+                .control_bounds
+                .as_ref()
+                .and_then(|b| b.get(name).copied());
+            p.bands = arcs
+                .get(name)
+                .map(|list| {
+                    list.iter()
+                        .map(|(kind, bound, a, b)| {
+                            let (label, color) = arc_band(kind, *bound, bounds);
+                            Band {
+                                x0: *a,
+                                x1: *b,
+                                label,
+                                color: color.into(),
+                            }
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            p
+        })
+        .collect();
+    out.push(figure("controls", controls));
+    if let Some(sf) = &report.switching_functions {
+        let panels: Vec<Panel> = tr
+            .controls
+            .keys()
+            .filter(|name| sf.series.contains_key(*name))
+            .map(|name| {
+                let names = vec![name.clone()];
+                let mut p = panel(
+                    format!("ν({name}) = ∂H/∂{name}"),
+                    "switching function",
+                    overlay(
+                        &names,
+                        &sf.t,
+                        &sf.series,
+                        indirect.map(|i| {
+                            let scale = report.structure.as_ref().map_or(1.0, |s| -s.lambda0);
+                            (i.t.as_slice(), &i.switching_functions, scale)
+                        }),
+                    ),
+                );
+                p.horizontal_lines = vec![(0.0, String::new())];
+                p.vertical_lines = switching_times
+                    .get(name)
+                    .map(|ts| ts.iter().map(|&t| (t, format!("{t:.4}"))).collect())
+                    .unwrap_or_default();
+                p
+            })
+            .collect();
+        out.push(figure("switching", panels));
+        let mut hamiltonian = IndexMap::new();
+        if let Some(h) = sf.series.get("H") {
+            hamiltonian.insert("H".to_string(), h.clone());
+        }
+        let mut extremal = IndexMap::new();
+        if let Some(i) = indirect {
+            extremal.insert("H".to_string(), i.hamiltonian.clone());
+        }
+        let scale = report.structure.as_ref().map_or(1.0, |s| -s.lambda0);
+        let mut p = panel(
+            "H(t), zero along a minimum-time extremal".into(),
+            "H",
+            overlay(
+                &["H".to_string()],
+                &sf.t,
+                &hamiltonian,
+                indirect.map(|i| (i.t.as_slice(), &extremal, scale)),
+            ),
+        );
+        p.horizontal_lines = vec![(0.0, String::new())];
+        out.push(figure("hamiltonian", vec![p]));
+    }
+    out
+}
