@@ -56,7 +56,11 @@ fn bench_polish(c: &mut Criterion) {
             trajectory: &direct.trajectory,
             costates: &analysis.costates,
         };
-        let settings = ShootingSettings::default();
+        // The polish itself: the check of the file's published structure is left out.
+        let settings = ShootingSettings {
+            check_reference: false,
+            ..ShootingSettings::default()
+        };
         group.bench_function(name, |b| {
             b.iter(|| {
                 let p = polish(&problem, &system, &analysis, &guess, &settings, &mut |_| {})

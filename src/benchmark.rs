@@ -163,7 +163,8 @@ pub struct Polished {
 }
 
 /// Structure analysis of `solution` (on its own mesh, with the given subsystem times) and the
-/// indirect polish from it.
+/// indirect polish from it (without the check of a published structure, which is not part of
+/// finding the extremal).
 pub fn analyse_and_polish(
     problem: &Problem,
     model: &Model,
@@ -188,7 +189,10 @@ pub fn analyse_and_polish(
         system,
         &analysis,
         &guess,
-        &ShootingSettings::default(),
+        &ShootingSettings {
+            check_reference: false,
+            ..ShootingSettings::default()
+        },
         &mut |_| {},
     )?;
     Ok(Polished { analysis, indirect })

@@ -134,6 +134,10 @@ impl StructureReport {
             settings.arcs.singular_min_intervals as f64,
         );
         thresholds.insert(
+            "transition_fraction".into(),
+            settings.arcs.transition_fraction,
+        );
+        thresholds.insert(
             "junction_fit_points".into(),
             settings.arcs.junction_fit_points as f64,
         );

@@ -55,6 +55,8 @@ pub struct ShootingSettings {
     pub grid_points: usize,
     /// The certificate's tolerances.
     pub tolerances: CertificateTolerances,
+    /// Shoot the problem file's `[reference] structure` as well (off for timing the polish).
+    pub check_reference: bool,
 }
 
 impl Default for ShootingSettings {
@@ -71,6 +73,7 @@ impl Default for ShootingSettings {
             collapse: 1e-9,
             grid_points: 2000,
             tolerances: CertificateTolerances::default(),
+            check_reference: true,
         }
     }
 }
@@ -251,8 +254,11 @@ pub fn polish(
     )?;
     let (iterations, statistics) = (totals.iterations, totals.statistics);
     let _ = sequence;
-    let reference_structure =
-        reference::check_reference_structure(problem, &mut flow, guess, settings);
+    let reference_structure = if settings.check_reference {
+        reference::check_reference_structure(problem, &mut flow, guess, settings)
+    } else {
+        None
+    };
     let mut solution = finish(
         problem, &mut flow, attempt, repairs, iterations, statistics, settings, started,
     )?;

@@ -71,6 +71,9 @@ pub struct ArcSettings {
     /// The shortest run of interior intervals that counts as a singular or interior arc, in
     /// units of the mesh's largest interval.
     pub singular_min_intervals: usize,
+    /// An inside run between arcs at opposite bounds shorter than this fraction of the
+    /// horizon is a bang-bang transition, not an arc.
+    pub transition_fraction: f64,
     /// Interval averages fitted at a junction: on the bang side for the quadratic approach of
     /// νᵏ, on the singular side for the singular control's level.
     pub junction_fit_points: usize,
@@ -84,6 +87,7 @@ impl Default for ArcSettings {
         ArcSettings {
             bound_tolerance: 1e-3,
             singular_min_intervals: 3,
+            transition_fraction: 0.02,
             junction_fit_points: 6,
             junction_guard_intervals: 2,
         }
@@ -154,9 +158,24 @@ pub fn classify(series: &ControlSeries, settings: &ArcSettings) -> Vec<Arc> {
     let long = |r: &(Label, usize, usize)| {
         nodes[r.2 + 1] - nodes[r.1] >= settings.singular_min_intervals as f64 * h_max * (1.0 - 1e-9)
     };
+    // An inside run between arcs at the two opposite bounds that lasts less than
+    // `transition_fraction` of the horizon is the transition of a bang-bang switch however
+    // many intervals it spans: the ringing penalty spreads a jump over a fixed stretch of
+    // time, which on a fine mesh is many intervals.
+    let horizon = nodes[n] - nodes[0];
+    let transition = |i: usize| {
+        let r = &runs[i];
+        let before = i.checked_sub(1).map(|j| runs[j].0);
+        let after = runs.get(i + 1).map(|x| x.0);
+        let opposite = matches!(
+            (before, after),
+            (Some(Label::Upper), Some(Label::Lower)) | (Some(Label::Lower), Some(Label::Upper))
+        );
+        opposite && nodes[r.2 + 1] - nodes[r.1] < settings.transition_fraction * horizon
+    };
     let mut arcs: Vec<(Label, usize, usize)> = Vec::new();
-    for r in &runs {
-        if r.0 == Label::Inside && !long(r) {
+    for (i, r) in runs.iter().enumerate() {
+        if r.0 == Label::Inside && (!long(r) || transition(i)) {
             continue;
         }
         match arcs.last_mut() {
@@ -446,6 +465,25 @@ mod tests {
         assert_eq!(arcs.len(), 1);
         assert_eq!(arcs[0].kind, ArcKind::Interior);
         assert_eq!((arcs[0].start, arcs[0].end), (0.0, 1.0));
+    }
+
+    #[test]
+    fn a_switch_smeared_over_many_intervals_of_a_fine_mesh_is_a_transition() {
+        // 1000 intervals; the jump from +1 to -1 takes 8 of them (0.8 % of the horizon).
+        let mut averages = vec![1.0; 500];
+        averages.extend((0..8).map(|k| 0.8 - 0.2 * k as f64));
+        averages.extend(vec![-1.0; 492]);
+        let switching: Vec<f64> = (0..1000).map(|k| 504.0 - k as f64).collect();
+        let s = series(averages, switching, ControlEntry::Affine);
+        let arcs = classify(&s, &ArcSettings::default());
+        assert_eq!(arcs.len(), 2, "{arcs:?}");
+        assert!((arcs[0].end - 0.504).abs() < 2e-3, "{}", arcs[0].end);
+        // A long inside run between opposite bounds is still an arc.
+        let mut averages = vec![1.0; 400];
+        averages.extend(vec![0.0; 200]);
+        averages.extend(vec![-1.0; 400]);
+        let s = series(averages, vec![0.0; 1000], ControlEntry::Affine);
+        assert_eq!(classify(&s, &ArcSettings::default()).len(), 3);
     }
 
     #[test]
