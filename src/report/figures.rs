@@ -171,10 +171,17 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
     };
     let figure = |name: &str, panels: Vec<Panel>| {
         let height = (250.0 * panels.len() as f64).max(500.0);
+        let what = match name {
+            "states" => "state variables",
+            "costates" => "costate variables",
+            "switching" => "switching functions",
+            "hamiltonian" => "Pontryagin's function H",
+            other => other,
+        };
         (
             format!("{name}.svg"),
             Figure {
-                title: title(name),
+                title: title(what),
                 width: 800.0,
                 height,
                 panels,
