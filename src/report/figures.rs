@@ -83,12 +83,24 @@ fn overlay(
     direct: &IndexMap<String, Vec<f64>>,
     indirect: Extremal,
 ) -> Vec<Series> {
+    overlay_labelled(names, &|n| n.to_string(), direct_t, direct, indirect)
+}
+
+/// [`overlay`] with the legend showing `label(name)`.
+fn overlay_labelled(
+    names: &[String],
+    label: &dyn Fn(&str) -> String,
+    direct_t: &[f64],
+    direct: &IndexMap<String, Vec<f64>>,
+    indirect: Extremal,
+) -> Vec<Series> {
     let mut out = Vec::new();
     for (i, name) in names.iter().enumerate() {
         let color = palette(i);
+        let shown = label(name);
         if let Some(v) = direct.get(name) {
             out.push(Series {
-                name: format!("{name} (direct)"),
+                name: format!("{shown} (direct)"),
                 points: pairs(direct_t, v),
                 style: Style::Markers,
                 color: color.clone(),
@@ -98,7 +110,7 @@ fn overlay(
             if let Some(v) = values.get(name) {
                 let scaled: Vec<f64> = v.iter().map(|x| x * scale).collect();
                 out.push(Series {
-                    name: format!("{name} (indirect)"),
+                    name: format!("{shown} (indirect)"),
                     points: pairs(t, &scaled),
                     style: Style::Line,
                     color,
@@ -320,8 +332,9 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                 let mut p = panel(
                     format!("ν({name}) = ∂H/∂{name}"),
                     "switching function",
-                    overlay(
+                    overlay_labelled(
                         &names,
+                        &|n| format!("ν({n})"),
                         &sf.t,
                         &sf.series,
                         indirect.map(|i| {
