@@ -66,6 +66,30 @@ fn check(check: String, value: f64, tolerance: f64) -> CertificateCheck {
     }
 }
 
+/// What [`visit`] calls per sample: the flow, the phase, `z`.
+type SampleVisitor<'a> = dyn FnMut(&mut Flow, usize, &[f64]) -> Result<(), String> + 'a;
+
+/// Calls `f` on the samples `(phase, z)` in order, restarting the interior-arc controls from
+/// `warm_starts` at each new phase (the continuation must start on the branch of the maximum).
+fn visit(
+    flow: &mut Flow,
+    samples: &[(usize, Vec<f64>)],
+    warm_starts: &[Vec<f64>],
+    f: &mut SampleVisitor,
+) -> Result<(), String> {
+    let mut current = usize::MAX;
+    for (j, z) in samples {
+        if *j != current {
+            if let Some(u) = warm_starts.get(*j) {
+                flow.set_warm_start(u);
+            }
+            current = *j;
+        }
+        f(flow, *j, z)?;
+    }
+    Ok(())
+}
+
 /// Builds the certificate. `boundary` is the largest final-condition residual and
 /// `continuity` the largest continuity residual of the converged shooting problem;
 /// `warm_starts` are the interior-arc controls at the phase starts (continuation along the
@@ -140,16 +164,11 @@ pub fn certify(
                 ControlMode::Fixed(bound) => {
                     let sign = if bound >= 0.5 * (lo + hi) { 1.0 } else { -1.0 };
                     let mut wrong = 0.0f64;
-                    let mut current = usize::MAX;
-                    for (j, z) in &inside {
-                        if *j != current {
-                            restart(flow, *j);
-                            current = *j;
-                        }
-                        let (nu, _) =
-                            flow.function(Function::Switching, z, &sequence.phases[*j])?;
+                    visit(flow, &inside, warm_starts, &mut |flow, j, z| {
+                        let (nu, _) = flow.function(Function::Switching, z, &sequence.phases[j])?;
                         wrong = wrong.max(-sign * nu[k] / scale);
-                    }
+                        Ok(())
+                    })?;
                     out.push(check(
                         format!(
                             "sign of ν({name}) on bang({}) {span}: largest wrong-sign ν/max|ν|",
@@ -162,13 +181,8 @@ pub fn certify(
                 ControlMode::Singular => {
                     let (mut nu_max, mut dnu_max, mut kelley_max) = (0.0f64, 0.0f64, f64::MIN);
                     let mut outside = 0.0f64;
-                    let mut current = usize::MAX;
-                    for (j, z) in &inside {
-                        if *j != current {
-                            restart(flow, *j);
-                            current = *j;
-                        }
-                        let modes = &sequence.phases[*j];
+                    visit(flow, &inside, warm_starts, &mut |flow, j, z| {
+                        let modes = &sequence.phases[j];
                         let (e, _) = flow.function(Function::Entry(k), z, modes)?;
                         nu_max = nu_max.max(e[0].abs());
                         if e.len() > 1 {
@@ -178,7 +192,8 @@ pub fn certify(
                         kelley_max = kelley_max.max(l[0]);
                         let u = flow.controls(z, modes)?;
                         outside = outside.max(lo - u[k]).max(u[k] - hi);
-                    }
+                        Ok(())
+                    })?;
                     out.push(check(
                         format!("|ν({name})| on singular {span} (relative to max|ν|)"),
                         nu_max / scale,
@@ -204,17 +219,12 @@ pub fn certify(
                 ControlMode::Interior => {
                     let mut outside = 0.0f64;
                     let mut curvature = f64::MIN;
-                    let mut current = usize::MAX;
-                    for (j, z) in &inside {
-                        if *j != current {
-                            restart(flow, *j);
-                            current = *j;
-                        }
-                        let modes = &sequence.phases[*j];
-                        let u = flow.controls(z, modes)?;
+                    visit(flow, &inside, warm_starts, &mut |flow, j, z| {
+                        let u = flow.controls(z, &sequence.phases[j])?;
                         outside = outside.max(lo - u[k]).max(u[k] - hi);
                         curvature = curvature.max(flow.switching_curvature(z, &u, k));
-                    }
+                        Ok(())
+                    })?;
                     out.push(check(
                         format!("interior {name} within [{lo}, {hi}] on {span}: largest excess"),
                         outside.max(0.0),

@@ -136,17 +136,9 @@ pub(super) fn repair(
                 continue;
             }
         }
-        if attempt.converged {
-            match try_violation(flow, &attempt, &mut solve, totals)? {
-                Some((next, text)) => {
-                    repairs.push(text);
-                    attempt = next;
-                    continue;
-                }
-                None => break,
-            }
-        }
+        // An unsolved structure with a singular arc from t = 0: a short bang arc first.
         let singular_at_start: Vec<usize> = (0..flow.variables.m())
+            .filter(|_| !attempt.converged)
             .filter(|&k| attempt.sequence.phases[0][k] == ControlMode::Singular)
             .collect();
         let mut best: Option<(Attempt, usize, f64)> = None;
@@ -169,6 +161,7 @@ pub(super) fn repair(
             }
         }
         let Some((next, k, bound)) = best else {
+            // Otherwise the largest sign or bound violation.
             match try_violation(flow, &attempt, &mut solve, totals)? {
                 Some((next, text)) => {
                     repairs.push(text);
