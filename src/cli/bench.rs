@@ -129,8 +129,16 @@ fn polished_switches(problem: &Problem, indirect: &IndirectSolution) -> Vec<Vec<
 }
 
 pub(super) fn run(args: &BenchArgs) -> ExitCode {
-    if args.repeat == 0 || args.intervals.is_empty() || args.intervals.contains(&0) {
-        eprintln!("error: --repeat and every --intervals value must be at least 1");
+    let in_range = |n: usize| (1..=super::MAX_INTERVALS).contains(&n);
+    if args.repeat == 0
+        || args.intervals.is_empty()
+        || !args.intervals.iter().all(|&n| in_range(n))
+        || !in_range(args.polish_intervals)
+    {
+        eprintln!(
+            "error: --repeat must be at least 1, and every --intervals value and --polish-intervals from 1 to {}",
+            super::MAX_INTERVALS
+        );
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
     if let Some(dir) = &args.out {
@@ -251,25 +259,23 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
             }
         }
         report.meshes.push(run);
-        if solution.status == crate::scp::DirectStatus::Converged {
+        if solution.status == crate::scp::DirectStatus::Converged
+            && finest
+                .as_ref()
+                .is_none_or(|f| solution.intervals > f.intervals)
+        {
             finest = Some(solution);
         }
     }
-    let errors: Vec<(usize, f64)> = report
-        .meshes
-        .iter()
+    // Fits and the headline use converged meshes only.
+    let converged = || report.meshes.iter().filter(|m| m.converged);
+    let errors: Vec<(usize, f64)> = converged()
         .filter_map(|m| m.error.map(|e| (m.intervals, e.abs())))
         .collect();
-    let switch_errors: Vec<(usize, f64)> = report
-        .meshes
-        .iter()
+    let switch_errors: Vec<(usize, f64)> = converged()
         .filter_map(|m| m.switching_error.map(|e| (m.intervals, e)))
         .collect();
-    let times: Vec<(usize, f64)> = report
-        .meshes
-        .iter()
-        .map(|m| (m.intervals, m.wall_time_s))
-        .collect();
+    let times: Vec<(usize, f64)> = converged().map(|m| (m.intervals, m.wall_time_s)).collect();
     report.orders = Orders {
         final_time: convergence_order(&errors),
         switching_times: convergence_order(&switch_errors),
@@ -277,7 +283,24 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
     };
     if let (Some((t_star, switches)), Some(fine)) = (&reference, &finest) {
         eprintln!("bench: polish from N = {}", fine.intervals);
-        if let Ok(p) = analyse_and_polish(&problem, &model, &system, fine, subsystems.clone()) {
+        let cross = analyse_and_polish(&problem, &model, &system, fine, subsystems.clone())
+            .and_then(|p| {
+                if p.indirect.converged {
+                    Ok(p)
+                } else {
+                    Err(format!(
+                        "the shooting did not converge: {}",
+                        p.indirect.reason
+                    ))
+                }
+            });
+        if let Err(e) = &cross {
+            report.polish_failure = Some(format!(
+                "the cross-check polish from N = {} failed: {e}",
+                fine.intervals
+            ));
+        }
+        if let Ok(p) = cross {
             let other = polished_switches(&problem, &p.indirect);
             let switching_difference = other
                 .iter()
@@ -301,10 +324,12 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
             });
         }
         let tolerance = 1e-6;
+        // The smallest converged N within the tolerance (the list need not be sorted).
         let first = report
             .meshes
             .iter()
-            .find(|m| m.error.is_some_and(|e| e.abs() <= tolerance));
+            .filter(|m| m.converged && m.error.is_some_and(|e| e.abs() <= tolerance))
+            .min_by_key(|m| m.intervals);
         report.headline = Some(Headline {
             tolerance,
             smallest_intervals: first.map(|m| m.intervals),

@@ -19,6 +19,9 @@ pub const EXIT_INVALID_INPUT: u8 = 2;
 /// Exit code for a computation that ran but failed (no convergence, solver failure).
 pub const EXIT_FAILED: u8 = 1;
 
+/// The largest mesh the command line accepts (the problem format's limit too).
+pub const MAX_INTERVALS: usize = 10_000_000;
+
 /// Minimum-time controls for rigid-body and mechanical systems, found and verified.
 #[derive(Debug, Parser)]
 #[command(name = "rigid-tmin", version, about)]
@@ -69,11 +72,17 @@ pub fn run(cli: Cli) -> ExitCode {
 }
 
 /// Writes `text` to standard output. A reader that has gone away (`| head`) is not an error
-/// of the solve: the text is dropped instead of panicking as `print!` would.
+/// of the solve: the text is dropped instead of panicking as `print!` would. Any other write
+/// error (a full disk) ends the process with exit code 1: the result did not reach its reader.
 fn emit(text: &str) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("error: cannot write to standard output: {e}");
+            std::process::exit(i32::from(EXIT_FAILED));
+        }
+    }
 }
 
 fn load(file: &str) -> Result<Problem, ExitCode> {

@@ -47,6 +47,12 @@ pub(super) fn run(args: &PlotArgs) -> ExitCode {
         eprintln!("error: cannot create {}: {e}", args.out.display());
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
+    if !report.direct.converged {
+        eprintln!(
+            "warning: {}: the direct solve of this solution did not converge; the figures show its last iterate (marked in their titles)",
+            args.solution.display()
+        );
+    }
     for (name, svg) in figures(&report) {
         if let Err(e) = write_atomically(&args.out, &name, &svg) {
             eprintln!(

@@ -65,6 +65,7 @@ pub(super) fn run(
     summary.push_str(&crate::report::reference_check::summary(
         report.reference_structure.as_ref(),
         report.reference.as_ref(),
+        report.reference_structure_failure.as_deref(),
     ));
     let trajectory = indirect::trajectory(problem, &solution);
     Ok(PolishOutcome {

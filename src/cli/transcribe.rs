@@ -68,8 +68,11 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         Err(code) => return code,
     };
     let intervals = args.intervals.or(problem.intervals).unwrap_or(100);
-    if intervals == 0 {
-        eprintln!("error: --intervals must be at least 1");
+    if !(1..=super::MAX_INTERVALS).contains(&intervals) {
+        eprintln!(
+            "error: --intervals must be from 1 to {}, found {intervals}",
+            super::MAX_INTERVALS
+        );
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
     if let Some(t) = args.final_time {
@@ -148,6 +151,7 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
     let mut structure_summary = None;
     let mut polished = None;
     let mut polish_failure: Option<String> = None;
+    let mut structure_failure: Option<String> = None;
     if solution.status == DirectStatus::Converged && !args.no_structure {
         match structure_stage::run(
             &problem,
@@ -170,17 +174,23 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 structure_markdown = Some(outcome.markdown);
                 structure_summary = Some(outcome.summary);
             }
-            Err(e) => {
-                eprintln!("error: {}: the structure stage failed: {e}", args.file);
-                return ExitCode::from(EXIT_FAILED);
-            }
+            // The direct result is still written and printed; the error comes at the end.
+            Err(e) => structure_failure = Some(e),
         }
     }
     if let Some(p) = &polished {
         report.indirect = Some(p.report.clone());
         report.certificate = Some(p.certificate.clone());
-        report.indirect_trajectory = Some(p.trajectory.clone());
+        // An unconverged shooting point is not an extremal: it is reported (converged:
+        // false, the unmet conditions) but neither tabulated nor drawn as one.
+        if p.report.converged {
+            report.indirect_trajectory = Some(p.trajectory.clone());
+        }
     }
+    let polish_converged = polished.as_ref().map(|p| p.report.converged);
+    let certificate_failures = polished
+        .as_ref()
+        .map_or(0, |p| p.certificate.iter().filter(|c| !c.passed).count());
     let json = match serde_json::to_string_pretty(&report) {
         Ok(j) => j,
         Err(e) => {
@@ -204,9 +214,10 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 .and_then(|_| write_atomically(dir, "structure.md", md));
         }
         if let Some(p) = &polished {
-            written = written
-                .and_then(|_| write_atomically(dir, "indirect.csv", &p.csv))
-                .and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
+            if p.report.converged {
+                written = written.and_then(|_| write_atomically(dir, "indirect.csv", &p.csv));
+            }
+            written = written.and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
         }
         let mut drawn = Vec::new();
         if !args.no_figures {
@@ -221,7 +232,7 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         let produced = [
             ("structure.json", structure_markdown.is_some()),
             ("structure.md", structure_markdown.is_some()),
-            ("indirect.csv", polished.is_some()),
+            ("indirect.csv", polish_converged == Some(true)),
             ("certificate.md", polished.is_some()),
             ("states.svg", figure("states.svg")),
             ("costates.svg", figure("costates.svg")),
@@ -255,8 +266,29 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             emit(&p.summary);
         }
     }
+    if let Some(e) = &structure_failure {
+        eprintln!("error: {}: the structure stage failed: {e}", args.file);
+        return ExitCode::from(EXIT_FAILED);
+    }
     if let Some(e) = &polish_failure {
         eprintln!("error: {}: the indirect polish failed: {e}", args.file);
+        return ExitCode::from(EXIT_FAILED);
+    }
+    if polish_converged == Some(false) {
+        let reason = polished
+            .as_ref()
+            .map_or(String::new(), |p| p.report.reason.clone());
+        eprintln!(
+            "error: {}: the indirect polish did not converge ({reason}); the direct solution stands, the shooting point is not an extremal",
+            args.file
+        );
+        return ExitCode::from(EXIT_FAILED);
+    }
+    if certificate_failures > 0 {
+        eprintln!(
+            "error: {}: {certificate_failures} check(s) of the certificate fail (listed above and in certificate.md): the solution is not certified",
+            args.file
+        );
         return ExitCode::from(EXIT_FAILED);
     }
     if solution.status != DirectStatus::Converged {

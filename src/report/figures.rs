@@ -174,7 +174,9 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
         format!(
             "{}: {what}, T = {t_final:.10}{}",
             report.problem,
-            if indirect.is_some() {
+            if !report.direct.converged {
+                " (direct solve NOT converged: last iterate)"
+            } else if indirect.is_some() {
                 " (markers: direct, lines: indirect)"
             } else {
                 " (direct)"

@@ -204,12 +204,32 @@ fn numbers_against(problem: &Problem, s: &mut String, best: &DroppedCondition) {
 pub fn summary(
     check: Option<&ReferenceStructureCheck>,
     comparison: Option<&ReferenceComparison>,
+    failure: Option<&str>,
 ) -> String {
     let mut s = String::new();
+    if let Some(why) = failure {
+        let _ = writeln!(s, "  the published structure could not be shot: {why}");
+    }
+    if let Some(c) = comparison {
+        let unmatched: Vec<&str> = c
+            .values
+            .iter()
+            .filter(|v| !v.ours.is_finite())
+            .map(|v| v.quantity.as_str())
+            .collect();
+        if !unmatched.is_empty() {
+            let _ = writeln!(
+                s,
+                "  reference values with nothing to compare in the polished solution: {}",
+                unmatched.join(", ")
+            );
+        }
+    }
     if let Some(c) = comparison.filter(|c| c.values.iter().all(|v| v.tolerance == 0.0)) {
         let largest = c
             .values
             .iter()
+            .filter(|v| v.difference.is_finite())
             .fold(0.0f64, |m, v| m.max(v.difference.abs()));
         if !c.values.is_empty() {
             let _ = writeln!(

@@ -271,6 +271,16 @@ fn solve_over(
     } = settled;
     let kkt = kkt_residual(&tr, &y, &multipliers, &bounds);
     let time = tr.layout.time();
+    // T at its lower bound is a collapse only when the target is (nearly) the start; else the
+    // iterates ran into the bound with defects left: the target was not reached.
+    let target_is_start = problem
+        .initial
+        .iter()
+        .zip(&problem.final_state)
+        .all(|(x0, xf)| xf.is_none_or(|xf| (xf - x0).abs() <= 1e-6 * (1.0 + x0.abs())));
+    if status == DirectStatus::TimeCollapsed && !target_is_start {
+        status = DirectStatus::Infeasible;
+    }
     if status == DirectStatus::Converged && y[time] <= tr.lower[time] * (1.0 + 1e-9) {
         status = DirectStatus::TimeCollapsed;
     }

@@ -127,9 +127,9 @@ impl DirectStatus {
             DirectStatus::Converged => "converged to the discrete optimum".into(),
             DirectStatus::IterationLimit => "the iteration limit was reached before the tolerances were met".into(),
             DirectStatus::SubproblemFailed(s) => format!("a convex subproblem could not be solved (Clarabel: {s}) even with the largest trust-region weight"),
-            DirectStatus::Infeasible => "the defects cannot be closed: the final state is unreachable from the initial state under the bounds (the iterates settled with a non-zero virtual control)".into(),
+            DirectStatus::Infeasible => "the defects could not be closed: the iterates settled with a non-zero virtual control (the final state may be unreachable under the bounds, or the straight-line start is too far from a solution: try --final-time, --controls midpoint or --guess)".into(),
             DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),
-            DirectStatus::TimeCollapsed => "the final time collapsed to its lower bound: the target may equal the start, or the problem is degenerate".into(),
+            DirectStatus::TimeCollapsed => "the final time collapsed to its lower bound with the defects closed: the target equals the start, or is reached in no time".into(),
             DirectStatus::SolverError(e) => format!("the conic solver rejected the subproblem: {e}"),
         }
     }

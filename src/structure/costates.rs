@@ -114,13 +114,16 @@ impl CostateEstimate {
     /// principle.
     pub fn normalise(&mut self, normalization: &Normalization) -> Result<(), String> {
         let t_final = *self.node_times.last().unwrap_or(&0.0);
-        if normalization.time > t_final {
+        // The structure is read from the junction-refined re-solve, whose T is a little
+        // shorter than the uniform T the user is shown: a time up to 1 % past this T is
+        // taken at T.
+        if normalization.time > 1.01 * t_final {
             return Err(format!(
                 "{}({}) is outside the solution's time interval [0, {t_final:.6}]",
                 normalization.name, normalization.time
             ));
         }
-        let current = self.at(normalization.costate, normalization.time);
+        let current = self.at(normalization.costate, normalization.time.min(t_final));
         let magnitude = self
             .nodes
             .iter()

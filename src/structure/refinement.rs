@@ -12,7 +12,8 @@ use serde::Serialize;
 pub enum RefinementVerdict {
     /// Same arcs; every switching time moved by at most one coarse interval.
     Stable,
-    /// Same arcs, but some switching time moved by more than one coarse interval.
+    /// Same arcs, but some switching time moved by more than one coarse interval, or T by
+    /// more than 1 %.
     Moving,
     /// The arcs differ, with at most one switch more per control.
     Changed,
@@ -25,7 +26,7 @@ impl RefinementVerdict {
     pub fn describe(self) -> &'static str {
         match self {
             RefinementVerdict::Stable => "stable",
-            RefinementVerdict::Moving => "same arcs, switching times still moving",
+            RefinementVerdict::Moving => "same arcs, switching times or T still moving",
             RefinementVerdict::Changed => "structure changed under refinement",
             RefinementVerdict::ChatteringSuspected => "chattering suspected",
         }
@@ -70,7 +71,11 @@ pub fn compare_refinement(
     fine_time: f64,
 ) -> RefinementCheck {
     let h = coarse_time / coarse_n as f64;
-    let (verdict, controls) = compare_controls(&coarse.controls, &fine.controls, h);
+    let (mut verdict, controls) = compare_controls(&coarse.controls, &fine.controls, h);
+    // A structure without switches compares equal on any mesh: T itself must settle too.
+    if (fine_time - coarse_time).abs() > 1e-2 * coarse_time.abs() {
+        verdict = verdict.max_by_severity(RefinementVerdict::Moving);
+    }
     RefinementCheck {
         intervals: (coarse_n, fine_n),
         verdict,
