@@ -258,7 +258,7 @@ impl Flow {
             }
             let tape = self.laws[k].as_mut().ok_or_else(|| {
                 format!(
-                    "{} has no singular law of finite order",
+                    "the structure has a singular arc of {}, but the analysis finds no singular arc of finite order for it (a mesh too coarse to resolve its switches, or an active state bound, which the indirect polish does not handle)",
                     self.control_names[k]
                 )
             })?;

@@ -205,17 +205,21 @@ pub fn polish(
     observer: &mut dyn FnMut(&NewtonRecord),
 ) -> Result<IndirectSolution, String> {
     let started = Instant::now();
-    let critical = analysis
-        .subsystems
-        .iter()
-        .find(|s| s.critical)
-        .map(|s| (s.states.clone(), s.controls.clone()))
-        .unwrap_or_else(|| {
-            (
-                (0..problem.states.len()).collect(),
-                (0..problem.controls.len()).collect(),
-            )
-        });
+    // The union of the critical subsystems (ties are all shot); the whole system when the
+    // analysis marked none.
+    let mut critical: (Vec<usize>, Vec<usize>) = (Vec::new(), Vec::new());
+    for s in analysis.subsystems.iter().filter(|s| s.critical) {
+        critical.0.extend(&s.states);
+        critical.1.extend(&s.controls);
+    }
+    if critical.0.is_empty() {
+        critical = (
+            (0..problem.states.len()).collect(),
+            (0..problem.controls.len()).collect(),
+        );
+    }
+    critical.0.sort_unstable();
+    critical.1.sort_unstable();
     let shot = ShotVariables {
         states: critical.0,
         controls: critical.1,

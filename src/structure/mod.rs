@@ -159,12 +159,18 @@ impl StructureAnalysis {
             .map(|k| (node_times[k + 1] - node_times[k]) * mid_h[k])
             .sum();
         let max_abs_hamiltonian = mid_h.iter().fold(0.0f64, |a, h| a.max(h.abs()));
-        let critical: Option<&SubsystemTime> = subsystems.iter().find(|s| s.critical);
+        // Free: a control of a subsystem that is not critical (ties are all critical).
+        let critical_controls: Vec<usize> = subsystems
+            .iter()
+            .filter(|s| s.critical)
+            .flat_map(|s| s.controls.iter().copied())
+            .collect();
+        let any_critical = subsystems.iter().any(|s| s.critical);
         let t_final = traj.final_time;
         let controls: Vec<ControlStructure> = (0..m)
             .map(|j| {
                 let c = &problem.controls[j];
-                let free = critical.is_some_and(|s| !s.controls.contains(&j));
+                let free = any_critical && !critical_controls.contains(&j);
                 let arcs = if free {
                     vec![Arc {
                         kind: ArcKind::Free,

@@ -136,14 +136,21 @@ pub fn solve_subsystems(
             out
         })
         .collect();
-    let critical = times
+    // Critical: the groups whose own time is the largest (ties within 1e-6 relative are all
+    // critical: their controls are all determined). When a group could not be solved, or the
+    // largest own time is not the whole problem's T, nothing can be called free: every group
+    // is marked critical.
+    let largest = times
         .iter()
-        .enumerate()
-        .filter_map(|(i, t)| t.final_time.map(|f| (i, f)))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i);
-    if let Some(i) = critical {
-        times[i].critical = true;
+        .filter_map(|t| t.final_time)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let unsolved = times.iter().any(|t| t.final_time.is_none());
+    let consistent = (largest - full_time).abs() <= 1e-3 * full_time.abs().max(1e-12);
+    for t in &mut times {
+        t.critical = unsolved
+            || !consistent
+            || t.final_time
+                .is_some_and(|f| f >= largest - 1e-6 * largest.abs());
     }
     times
 }

@@ -1,0 +1,144 @@
+//! Outcomes the command line must state plainly: equal subsystem times make every subsystem
+//! critical (no control is free); a polish that does not converge exits 1 and its shooting
+//! point is neither tabulated nor drawn; a failed structure stage keeps the direct result.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn rigid_tmin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("rigid-tmin-outcome-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn two_subsystems_with_equal_times_are_both_critical_and_both_shot() {
+    let dir = scratch("tie");
+    let file = dir.join("tie.toml");
+    std::fs::write(
+        &file,
+        "name = \"tie\"\n[dynamics]\nx = \"v\"\nv = \"u\"\ny = \"w\"\nw = \"z\"\n[controls]\nu = { min = -1, max = 1 }\nz = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 0\ny = 1\nw = 0\n[final]\nx = 0\nv = 0\ny = 0\nw = 0\n",
+    )
+    .unwrap();
+    let out = rigid_tmin(&[
+        "transcribe",
+        file.to_str().unwrap(),
+        "--json",
+        "--quiet",
+        "--no-refine",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for g in v["structure"]["subsystems"].as_array().unwrap() {
+        assert_eq!(g["critical"], true, "{g}");
+    }
+    assert!(v["indirect"]["free_controls"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+    assert!((v["indirect"]["final_time"].as_f64().unwrap() - 2.0).abs() < 1e-10);
+    for c in ["u", "z"] {
+        let t = v["indirect"]["switching_times"][c].as_array().unwrap();
+        assert_eq!(t.len(), 1);
+        assert!((t[0].as_f64().unwrap() - 1.0).abs() < 1e-10);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_polish_that_does_not_converge_exits_1_and_is_not_drawn() {
+    // v' = u² - 1/2 with |u| ≤ 1: the direct stage stops at a local KKT point with the wrong
+    // structure, and the shooting of that structure has no solution.
+    let dir = scratch("unconverged");
+    let file = dir.join("usq.toml");
+    std::fs::write(
+        &file,
+        "name = \"usq\"\n[dynamics]\nx = \"v\"\nv = \"u^2 - 0.5\"\n[controls]\nu = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 0\n[final]\nx = 0\nv = 0\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = rigid_tmin(&[
+        "transcribe",
+        file.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("did not converge") || err.contains("not certified"),
+        "{err}"
+    );
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap())
+            .unwrap();
+    assert_eq!(saved["indirect"]["converged"], false);
+    assert!(!out_dir.join("indirect.csv").exists());
+    assert!(saved.get("indirect_trajectory").is_none());
+    let states = std::fs::read_to_string(out_dir.join("states.svg")).unwrap();
+    assert!(!states.contains("(indirect)"));
+    let certificate = std::fs::read_to_string(out_dir.join("certificate.md")).unwrap();
+    assert!(certificate.contains("NOT CONVERGED"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_failed_structure_stage_keeps_the_direct_result_and_removes_stale_files() {
+    let dir = scratch("stale");
+    let out_dir = dir.join("out");
+    let out_path = out_dir.to_str().unwrap();
+    let first = rigid_tmin(&[
+        "transcribe",
+        "problems/double_integrator.toml",
+        "--quiet",
+        "--no-refine",
+        "--out",
+        out_path,
+    ]);
+    assert!(first.status.success());
+    assert!(out_dir.join("certificate.md").exists());
+    // A normalisation far outside [0, T] makes the structure stage fail.
+    let second = rigid_tmin(&[
+        "transcribe",
+        "problems/double_integrator.toml",
+        "--quiet",
+        "--intervals",
+        "50",
+        "--normalize",
+        "lambda_x(100) = -10",
+        "--out",
+        out_path,
+    ]);
+    assert_eq!(second.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&second.stderr).contains("structure stage failed"));
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("solution.json")).unwrap())
+            .unwrap();
+    assert_eq!(saved["direct"]["intervals"], 50);
+    for stale in [
+        "structure.md",
+        "structure.json",
+        "certificate.md",
+        "indirect.csv",
+        "costates.svg",
+    ] {
+        assert!(!out_dir.join(stale).exists(), "{stale} survived");
+    }
+    assert!(out_dir.join("states.svg").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
