@@ -143,6 +143,12 @@ pub fn to_markdown(
             table.normalization.as_deref().unwrap_or("λ0 = -1"),
             table.decimals
         );
+        if let Some(why) = &table.normalization_failure {
+            let _ = writeln!(
+                s,
+                "**The table's normalisation could not be applied** ({why}): the costates are compared unscaled.\n"
+            );
+        }
         s.push_str("| column | entries | flagged | largest deviation | largest unflagged |\n|---|---|---|---|---|\n");
         for c in &table.columns {
             let _ = writeln!(

@@ -408,6 +408,12 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
             t.normalization.as_deref().unwrap_or("λ0 = -1"),
             t.decimals
         );
+        if let Some(why) = &t.normalization_failure {
+            let _ = writeln!(
+                s,
+                "**The table's normalisation could not be applied** ({why}): our costates are compared unscaled.\n"
+            );
+        }
         let _ = writeln!(s, "| column | max deviation | max deviation of agreeing entries | entries that disagree |");
         let _ = writeln!(s, "|---|---|---|---|");
         for c in &t.columns {

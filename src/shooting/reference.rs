@@ -29,6 +29,7 @@ pub struct IndirectSource<'a> {
     solution: &'a IndirectSolution,
     subsystems: &'a [SubsystemTime],
     factor: f64,
+    failure: Option<String>,
 }
 
 impl<'a> IndirectSource<'a> {
@@ -44,6 +45,7 @@ impl<'a> IndirectSource<'a> {
             solution,
             subsystems,
             factor: 1.0,
+            failure: None,
         };
         let normalize = problem
             .reference
@@ -52,10 +54,27 @@ impl<'a> IndirectSource<'a> {
             .and_then(|t| t.normalize.as_ref());
         if let Some(n) = normalize {
             let name = &n.name;
-            if let Some((v, _)) = source.raw(name, n.time) {
-                let factor = n.value / v;
-                if factor.is_finite() && factor > 0.0 {
-                    source.factor = factor;
+            let t_final = solution.final_time;
+            match source.raw(name, n.time) {
+                _ if n.time > t_final => {
+                    source.failure =
+                        Some(format!("{name}({}) is outside [0, {t_final:.6}]", n.time));
+                }
+                Some((v, _)) => {
+                    let factor = n.value / v;
+                    if factor.is_finite() && factor > 0.0 {
+                        source.factor = factor;
+                    } else {
+                        source.failure = Some(format!(
+                            "{name}({}) = {v:.6} cannot be rescaled to {} by a positive factor",
+                            n.time, n.value
+                        ));
+                    }
+                }
+                None => {
+                    source.failure = Some(format!(
+                        "{name} is not a costate of the shot subsystem (its values are not determined)"
+                    ));
                 }
             }
         }
@@ -89,6 +108,10 @@ impl<'a> IndirectSource<'a> {
 }
 
 impl ReferenceSource for IndirectSource<'_> {
+    fn normalization_failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+
     fn final_time(&self) -> f64 {
         self.solution.final_time
     }

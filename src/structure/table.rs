@@ -69,6 +69,9 @@ pub struct TableComparison {
     pub source: String,
     /// The normalisation applied to our costates before comparing.
     pub normalization: Option<String>,
+    /// Why it could not be applied, when it could not (the costates were compared unscaled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalization_failure: Option<String>,
     /// Printed decimals.
     pub decimals: u32,
     /// Per column.
@@ -130,6 +133,11 @@ pub trait ReferenceSource {
     /// its slope, and the solution's own error estimate there. `None` when the solution does
     /// not have that column.
     fn column(&self, name: &str, t: f64) -> Option<(f64, f64, f64)>;
+    /// Why the table's costate normalisation could not be applied (the costates are then
+    /// compared unscaled), if it could not.
+    fn normalization_failure(&self) -> Option<String> {
+        None
+    }
 }
 
 /// The direct solution as a [`ReferenceSource`]; `finer` is the same analysis on the 2N
@@ -140,6 +148,7 @@ pub struct DirectSource<'a> {
     analysis: &'a StructureAnalysis,
     prepared: Option<(Vec<f64>, CostateEstimate)>,
     fine: Option<(&'a DirectSolution, Vec<f64>, CostateEstimate)>,
+    failure: Option<String>,
 }
 
 impl<'a> DirectSource<'a> {
@@ -151,12 +160,15 @@ impl<'a> DirectSource<'a> {
         finer: Option<(&'a DirectSolution, &'a StructureAnalysis)>,
     ) -> DirectSource<'a> {
         let table = problem.reference.as_ref().and_then(|r| r.table.as_ref());
+        let failure = std::cell::RefCell::new(None);
         let prepare = |sol: &DirectSolution, a: &StructureAnalysis| {
             let mut c = a.costates.clone();
             if let Some(n) = table.and_then(|t| t.normalize.as_ref()) {
                 // The table's own normalisation; when it cannot be applied the comparison
-                // runs on the unnormalised costates and the flagged list shows it.
-                let _ = c.normalise(n);
+                // runs on the unnormalised costates, and the report says why.
+                if let Err(e) = c.normalise(n) {
+                    failure.borrow_mut().get_or_insert(e);
+                }
             }
             (
                 sol.trajectory
@@ -167,20 +179,27 @@ impl<'a> DirectSource<'a> {
                 c,
             )
         };
+        let prepared = table.map(|_| prepare(solution, analysis));
+        let fine = table.and(finer).map(|(s, a)| {
+            let (t, c) = prepare(s, a);
+            (s, t, c)
+        });
         DirectSource {
             problem,
             solution,
             analysis,
-            prepared: table.map(|_| prepare(solution, analysis)),
-            fine: table.and(finer).map(|(s, a)| {
-                let (t, c) = prepare(s, a);
-                (s, t, c)
-            }),
+            prepared,
+            fine,
+            failure: failure.into_inner(),
         }
     }
 }
 
 impl ReferenceSource for DirectSource<'_> {
+    fn normalization_failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+
     fn final_time(&self) -> f64 {
         self.solution.trajectory.final_time
     }
@@ -320,6 +339,7 @@ pub fn compare_reference(
                 .normalize
                 .as_ref()
                 .map(|n| format!("{}({}) = {}", n.name, n.time, n.value)),
+            normalization_failure: source.normalization_failure(),
             decimals: table.decimals,
             columns,
             flagged,
