@@ -460,6 +460,7 @@ fn run_all(args: &BenchArgs) -> ExitCode {
             controls: problem.controls.len(),
             intervals: n,
             direct_final_time: Some(run.direct.trajectory.final_time),
+            direct_converged: run.direct.status == crate::scp::DirectStatus::Converged,
             polished_final_time: None,
             difference: None,
             structure: String::new(),

@@ -293,8 +293,10 @@ pub struct DashboardRow {
     pub controls: usize,
     /// N of the direct solve.
     pub intervals: usize,
-    /// Direct T(N).
+    /// Direct T(N) (the last iterate when it did not converge).
     pub direct_final_time: Option<f64>,
+    /// Whether the direct solve converged.
+    pub direct_converged: bool,
     /// Polished T.
     pub polished_final_time: Option<f64>,
     /// `|T(N) - T*|`.
@@ -327,7 +329,11 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
             r.states,
             r.controls,
             r.intervals,
-            f(r.direct_final_time),
+            if r.direct_converged {
+                f(r.direct_final_time)
+            } else {
+                format!("{} (not converged)", f(r.direct_final_time))
+            },
             f(r.polished_final_time),
             r.difference.map_or("—".to_string(), |d| format!("{d:.1e}")),
             super::markdown_cell(&r.structure),
