@@ -93,9 +93,14 @@ fn load(file: &str) -> Result<Problem, ExitCode> {
 }
 
 /// Writes `contents` to `dir/name` through a temporary file and a rename, so that a reader
-/// never sees a half-written result.
+/// never sees a half-written result; a failed write leaves no temporary file behind, and the
+/// error names the file.
 fn write_atomically(dir: &Path, name: &str, contents: &str) -> std::io::Result<()> {
     let tmp = dir.join(format!(".{name}.partial"));
-    std::fs::write(&tmp, contents)?;
-    std::fs::rename(&tmp, dir.join(name))
+    std::fs::write(&tmp, contents)
+        .and_then(|_| std::fs::rename(&tmp, dir.join(name)))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            std::io::Error::new(e.kind(), format!("{name}: {e}"))
+        })
 }

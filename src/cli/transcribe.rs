@@ -116,6 +116,11 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         eprintln!("error: --variation-weight: {e}");
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
+    if args.no_structure && args.normalize.is_some() {
+        eprintln!(
+            "warning: --normalize has no effect with --no-structure (no costates are estimated)"
+        );
+    }
     let mut structure_settings = StructureSettings::default();
     if let Some(text) = &args.normalize {
         match parse_normalization(text, &problem) {
