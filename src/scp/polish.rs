@@ -291,6 +291,12 @@ pub(super) fn polish(
             rhs[(nf + r, 0)] = -d;
         }
         lu.solve_in_place(rhs.as_mut());
+        // A factorisation of a numerically singular matrix can succeed and return a non-finite
+        // step: that is the same failure as no factorisation (the caller goes back to SCP),
+        // not a step to take.
+        if (0..dim).any(|k| !rhs[(k, 0)].is_finite()) {
+            return out;
+        }
         // Full Newton step; unknowns that cross a bound are clipped to it and join the active
         // set (a primal-dual active-set step: all crossings at once, not one per iteration).
         let longest = (0..free.len()).fold(0.0f64, |m, k| m.max(rhs[(k, 0)].abs()));
