@@ -142,3 +142,24 @@ fn a_failed_structure_stage_keeps_the_direct_result_and_removes_stale_files() {
     assert!(out_dir.join("states.svg").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_normalisation_by_a_costate_of_a_non_critical_subsystem_is_refused() {
+    let out = rigid_tmin(&[
+        "transcribe",
+        "problems/manipulator3.toml",
+        "--quiet",
+        "--no-refine",
+        "--no-polish",
+        "--intervals",
+        "50",
+        "--normalize",
+        "nu_p3(1.0) = -1",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("nu_p3 belongs to the non-critical subsystem {q3, p3}"),
+        "{err}"
+    );
+}

@@ -118,6 +118,21 @@ impl StructureAnalysis {
     ) -> Result<StructureAnalysis, String> {
         let mut costates = CostateEstimate::from_direct(model, solution);
         if let Some(n) = &settings.normalization {
+            // The costates of a non-critical subsystem are not determined (its controls are
+            // free): they cannot fix the scale of the others.
+            let owner = subsystems.iter().find(|g| g.states.contains(&n.costate));
+            if let Some(g) = owner.filter(|g| !g.critical) {
+                let names: Vec<&str> = g
+                    .states
+                    .iter()
+                    .map(|&i| problem.states[i].name.as_str())
+                    .collect();
+                return Err(format!(
+                    "{} belongs to the non-critical subsystem {{{}}}, whose costates are not determined: normalise with a costate of the critical subsystem",
+                    n.name,
+                    names.join(", ")
+                ));
+            }
             costates.normalise(n)?;
         }
         let traj = &solution.trajectory;
