@@ -13,7 +13,6 @@ use crate::report::bench::{
     dashboard_markdown, BenchReport, CrossCheck, DashboardRow, Headline, Orders, PolishSummary,
 };
 use crate::scp::{solve_direct, ControlGuess, DirectOptions, DirectSolution, ScpSettings, Silent};
-use crate::shooting::flow::ControlMode;
 use crate::shooting::IndirectSolution;
 use crate::structure::{solve_subsystems, SubsystemTime};
 use indexmap::IndexMap;
@@ -100,11 +99,7 @@ fn structure_text(problem: &Problem, indirect: &IndirectSolution) -> String {
                 .sequence
                 .control_arcs(local)
                 .iter()
-                .map(|(mode, _, _)| match mode {
-                    ControlMode::Fixed(b) => format!("bang({})", crate::expr::format_number(*b)),
-                    ControlMode::Singular => "singular".into(),
-                    ControlMode::Interior => "interior".into(),
-                })
+                .map(|(mode, _, _)| mode.describe())
                 .collect::<Vec<_>>()
                 .join(" → "),
             None => "free".into(),

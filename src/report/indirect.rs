@@ -4,7 +4,6 @@
 use crate::pmp::costate_name;
 use crate::problem::Problem;
 use crate::shooting::certificate::CertificateCheck;
-use crate::shooting::flow::ControlMode;
 use crate::shooting::newton::NewtonRecord;
 use crate::shooting::reference::ReferenceStructureCheck;
 use crate::shooting::IndirectSolution;
@@ -110,18 +109,11 @@ impl IndirectReport {
                         .sequence
                         .control_arcs(local)
                         .into_iter()
-                        .map(|(mode, start, end)| {
-                            let (kind, bound) = match mode {
-                                ControlMode::Fixed(b) => ("bang", Some(b)),
-                                ControlMode::Singular => ("singular", None),
-                                ControlMode::Interior => ("interior", None),
-                            };
-                            IndirectArc {
-                                kind: kind.into(),
-                                bound,
-                                start,
-                                end,
-                            }
+                        .map(|(mode, start, end)| IndirectArc {
+                            kind: mode.kind().into(),
+                            bound: mode.bound(),
+                            start,
+                            end,
                         })
                         .collect();
                     arcs.insert(control.name.clone(), list);

@@ -26,6 +26,33 @@ pub enum ControlMode {
     Interior,
 }
 
+impl ControlMode {
+    /// The arc kind in the reports' words: `bang`, `singular` or `interior`.
+    pub fn kind(self) -> &'static str {
+        match self {
+            ControlMode::Fixed(_) => "bang",
+            ControlMode::Singular => "singular",
+            ControlMode::Interior => "interior",
+        }
+    }
+
+    /// The bound of a bang arc.
+    pub fn bound(self) -> Option<f64> {
+        match self {
+            ControlMode::Fixed(b) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// `bang(<bound>)`, `singular` or `interior`.
+    pub fn describe(self) -> String {
+        match self {
+            ControlMode::Fixed(b) => format!("bang({})", crate::expr::format_number(b)),
+            other => other.kind().to_string(),
+        }
+    }
+}
+
 /// Which function of `(z, u)` to evaluate with its total gradient in `z`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Function {
@@ -61,6 +88,9 @@ pub struct Flow {
     du: Vec<f64>,
     values: Vec<f64>,
     gradient: Vec<f64>,
+    // Scratch of `resolve`, which runs at every integrator stage.
+    scratch_nu: Vec<f64>,
+    scratch_grad: Vec<f64>,
 }
 
 impl Flow {
@@ -144,6 +174,8 @@ impl Flow {
             du: vec![0.0; m * 2 * n],
             values: vec![0.0; 2 * n],
             gradient: vec![0.0; 2 * n * (2 * n + m)],
+            scratch_nu: vec![0.0; m],
+            scratch_grad: vec![0.0; m * (2 * n + m)],
             control_names,
             bounds,
             variables,
@@ -196,13 +228,12 @@ impl Flow {
             .filter(|&k| modes[k] == ControlMode::Interior)
             .collect();
         if !interior.is_empty() {
-            let mut nu = vec![0.0; m];
-            let mut grad = vec![0.0; m * width];
+            let (nu, grad) = (&mut self.scratch_nu, &mut self.scratch_grad);
             let r = interior.len();
             let mut converged = false;
             for _ in 0..50 {
                 self.switching
-                    .evaluate_with_gradient(z, &self.u, self.lambda0, &mut nu, &mut grad);
+                    .evaluate_with_gradient(z, &self.u, self.lambda0, nu, grad);
                 let jac = nalgebra::DMatrix::from_fn(r, r, |a, b| {
                     grad[interior[a] * width + dz + interior[b]]
                 });
@@ -236,7 +267,7 @@ impl Flow {
             }
             // ∂u_I/∂z = -H_{u_I u_I}⁻¹ H_{u_I z} at the root.
             self.switching
-                .evaluate_with_gradient(z, &self.u, self.lambda0, &mut nu, &mut grad);
+                .evaluate_with_gradient(z, &self.u, self.lambda0, nu, grad);
             let juu = nalgebra::DMatrix::from_fn(r, r, |a, b| {
                 grad[interior[a] * width + dz + interior[b]]
             });
@@ -263,8 +294,8 @@ impl Flow {
                 )
             })?;
             let mut value = [0.0];
-            let mut grad = vec![0.0; width];
-            tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut value, &mut grad);
+            let grad = &mut self.scratch_grad[..width];
+            tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut value, grad);
             if !value[0].is_finite() {
                 return Err(format!(
                     "the singular law of {} is not finite (its coefficient B vanishes)",

@@ -173,18 +173,23 @@ pub struct DirectGuess<'a> {
 }
 
 impl DirectGuess<'_> {
-    fn state(&self, i: usize, t: f64) -> f64 {
+    /// The mesh interval containing `t` and the position in it, in [0, 1].
+    fn locate(&self, t: f64) -> (usize, f64) {
         let tr = self.trajectory;
         let s = (t / tr.final_time).clamp(0.0, 1.0);
         let k = tr.s.partition_point(|&sk| sk <= s).clamp(1, tr.s.len() - 1) - 1;
-        let w = ((s - tr.s[k]) / (tr.s[k + 1] - tr.s[k])).clamp(0.0, 1.0);
+        (k, ((s - tr.s[k]) / (tr.s[k + 1] - tr.s[k])).clamp(0.0, 1.0))
+    }
+
+    fn state(&self, i: usize, t: f64) -> f64 {
+        let tr = self.trajectory;
+        let (k, w) = self.locate(t);
         (1.0 - w) * tr.states[k][i] + w * tr.states[k + 1][i]
     }
 
     fn control(&self, k: usize, t: f64) -> f64 {
         let tr = self.trajectory;
-        let s = (t / tr.final_time).clamp(0.0, 1.0);
-        let j = tr.s.partition_point(|&sk| sk <= s).clamp(1, tr.s.len() - 1) - 1;
+        let (j, _) = self.locate(t);
         // The interval average: node values of a control ring on singular arcs.
         0.5 * (tr.controls[j][k] + tr.controls[j + 1][k])
     }

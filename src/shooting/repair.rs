@@ -94,12 +94,9 @@ pub(super) fn repair(
         if !(next.converged || (!attempt.converged && next.residual < 0.5 * attempt.residual)) {
             return Ok(None);
         }
-        let bound = match v.mode {
-            ControlMode::Fixed(b) => crate::expr::format_number(b),
-            _ => "?".into(),
-        };
         let text = format!(
-            "inserted bang({bound}) of {} on [{:.6}, {:.6}] where {} (by {:.3e}); the new structure {}",
+            "inserted {} of {} on [{:.6}, {:.6}] where {} (by {:.3e}); the new structure {}",
+            v.mode.describe(),
             flow.control_names[v.control],
             v.start,
             v.end,

@@ -136,7 +136,7 @@ impl StructureAnalysis {
             costates.normalise(n)?;
         }
         let traj = &solution.trajectory;
-        let signals = Signals::new(system);
+        let mut signals = Signals::new(system);
         let m = problem.controls.len();
         let nodes = traj.s.len();
         let at_nodes: Vec<SignalValues> = (0..nodes)

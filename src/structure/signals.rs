@@ -23,7 +23,9 @@ pub struct SignalValues {
 /// The compiled functions.
 pub struct Signals {
     tape: Tape,
-    states: usize,
+    inputs: Vec<f64>,
+    work: Vec<f64>,
+    out: Vec<f64>,
     controls: usize,
     /// Per control, whether it has a singular arc of finite order (a law and an L).
     has_arc: Vec<bool>,
@@ -67,21 +69,31 @@ impl Signals {
             .compile(&outputs, 2 * n + m + 1, &|s| bindings.get(&s).copied())
             .expect("the Pontryagin system has only states, controls, costates, λ0, parameters");
         Signals {
+            inputs: Vec::with_capacity(tape.n_inputs()),
+            work: tape.workspace(),
+            out: vec![0.0; tape.n_outputs()],
             tape,
-            states: n,
             controls: m,
             has_arc,
         }
     }
 
     /// Evaluates everything at `(x, u, λ, λ0)`.
-    pub fn evaluate(&self, x: &[f64], u: &[f64], costates: &[f64], lambda0: f64) -> SignalValues {
-        let mut inputs = Vec::with_capacity(2 * self.states + self.controls + 1);
-        inputs.extend_from_slice(x);
-        inputs.extend_from_slice(u);
-        inputs.extend_from_slice(costates);
-        inputs.push(lambda0);
-        let out = self.tape.evaluate_to_vec(&inputs);
+    pub fn evaluate(
+        &mut self,
+        x: &[f64],
+        u: &[f64],
+        costates: &[f64],
+        lambda0: f64,
+    ) -> SignalValues {
+        self.inputs.clear();
+        self.inputs.extend_from_slice(x);
+        self.inputs.extend_from_slice(u);
+        self.inputs.extend_from_slice(costates);
+        self.inputs.push(lambda0);
+        self.tape
+            .evaluate(&self.inputs, &mut self.work, &mut self.out);
+        let out = &self.out;
         let mut values = SignalValues {
             hamiltonian: out[0],
             switching: out[1..=self.controls].to_vec(),
