@@ -150,3 +150,44 @@ impl BoundMultipliers {
         worst
     }
 }
+
+impl BoundMultipliers {
+    /// The steps that go with the primal step `dy` at `y` for barrier `mu`:
+    /// `dz_l = μω/(ŷ-l) - z_l - (z_l/(ŷ-l)) dŷ`, `dz_u = μω/(u-ŷ) - z_u + (z_u/(u-ŷ)) dŷ`.
+    pub fn steps(
+        &self,
+        bounds: &Bounds,
+        y: &[f64],
+        weight: &[f64],
+        mu: f64,
+        dy: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = dy.len();
+        let (mut dzl, mut dzu) = (vec![0.0; n], vec![0.0; n]);
+        for v in 0..n {
+            if bounds.lower[v].is_some() {
+                let s = bounds.slack_lower(y, v);
+                dzl[v] = mu * weight[v] / s - self.lower[v] - self.lower[v] / s * dy[v];
+            }
+            if bounds.upper[v].is_some() {
+                let s = bounds.slack_upper(y, v);
+                dzu[v] = mu * weight[v] / s - self.upper[v] + self.upper[v] / s * dy[v];
+            }
+        }
+        (dzl, dzu)
+    }
+
+    /// The largest step in (0, 1] that keeps every multiplier above `(1 - τ)` of its value.
+    pub fn fraction(&self, dzl: &[f64], dzu: &[f64], tau: f64) -> f64 {
+        let mut alpha: f64 = 1.0;
+        for v in 0..dzl.len() {
+            if dzl[v] < 0.0 && self.lower[v] > 0.0 {
+                alpha = alpha.min(-tau * self.lower[v] / dzl[v]);
+            }
+            if dzu[v] < 0.0 && self.upper[v] > 0.0 {
+                alpha = alpha.min(-tau * self.upper[v] / dzu[v]);
+            }
+        }
+        alpha
+    }
+}

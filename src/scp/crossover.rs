@@ -98,7 +98,6 @@ pub(super) fn crossover(
         second_order: None,
     };
     let mut g = vec![0.0; n];
-    let zero = vec![0.0; n];
     let mut previous = f64::INFINITY;
     let mut full_step = true;
     for step in 0..=settings.crossover_steps {
@@ -118,15 +117,7 @@ pub(super) fn crossover(
             // the point is optimal (a primal-dual active-set step).
             let released = release_wrong_signs(nlp, &mut active, &g, kkt_tolerance);
             if released == 0 {
-                out.converged = true;
-                for v in 0..n {
-                    if held[v] && !nlp.fixed[v] {
-                        out.bounds[v] = -g[v];
-                    }
-                }
-                if nlp.certify {
-                    out.second_order = certify(nlp, settings, &held, out.residual);
-                }
+                accept(nlp, settings, &held, &g, &mut out);
                 break;
             }
             continue;
@@ -138,70 +129,117 @@ pub(super) fn crossover(
             break;
         }
         previous = out.residual;
-        // The Newton system on the free unknowns.
-        nlp.hessian(&y, &out.lambda);
-        let delta = (0.1 * out.residual).clamp(1e-14, 1e-8);
-        let primal: Vec<f64> = nlp.weight.iter().map(|w| delta * w).collect();
-        let dual = settings.dual_regularisation.min(delta);
-        nlp.kkt
-            .assemble(&nlp.hessian, &nlp.jacobian, &zero, &held, &primal, dual);
-        if nlp.kkt.factorize().is_err() {
-            break;
-        }
-        let mut rx: Vec<f64> = (0..n).map(|v| if held[v] { 0.0 } else { -g[v] }).collect();
-        let mut ry: Vec<f64> = nlp.eval.defects.iter().map(|c| -c).collect();
-        nlp.kkt.solve(
-            &mut rx,
-            &mut ry,
-            settings.refinement_tolerance,
-            settings.max_refinements,
-        );
-        if rx.iter().chain(&ry).any(|v| !v.is_finite()) {
-            break;
-        }
-        // The Newton step, shortened to the first bound it reaches (a clipped step would no
-        // longer be a Newton step); the unknowns that reach their bound join the active set.
-        let mut alpha: f64 = 1.0;
-        let mut blocking = Vec::new();
-        for v in (0..n).filter(|&v| !held[v]) {
-            let reach = match (bounds.lower[v], bounds.upper[v]) {
-                (Some(a), _) if rx[v] < 0.0 && y[v] + rx[v] < a => (a - y[v]) / rx[v],
-                (_, Some(b)) if rx[v] > 0.0 && y[v] + rx[v] > b => (b - y[v]) / rx[v],
-                _ => continue,
-            };
-            let reach = reach.max(0.0);
-            if reach < alpha {
-                alpha = reach;
-                blocking.clear();
+        match newton_step(nlp, settings, (&y, &out.lambda), &held, &g, out.residual) {
+            Some((rx, ry)) => {
+                let alpha = advance(bounds, &held, &rx, &mut y, &mut active);
+                full_step = alpha == 1.0;
+                for (l, d) in out.lambda.iter_mut().zip(&ry) {
+                    *l += alpha * d;
+                }
             }
-            if reach <= alpha {
-                blocking.push(v);
-            }
-        }
-        for v in (0..n).filter(|&v| !held[v]) {
-            y[v] += alpha * rx[v];
-        }
-        for &v in &blocking {
-            let at = if rx[v] < 0.0 {
-                bounds.lower[v]
-            } else {
-                bounds.upper[v]
-            };
-            if let Some(b) = at {
-                y[v] = b;
-                active[v] = Some(b);
-            }
-        }
-        for d in ry.iter_mut() {
-            *d *= alpha;
-        }
-        full_step = alpha == 1.0;
-        for (l, d) in out.lambda.iter_mut().zip(&ry) {
-            *l += d;
+            None => break,
         }
     }
     out.y = y;
     out
+}
+
+/// Marks `out` optimal: the bound multipliers of the held unknowns are minus their
+/// Lagrangian gradient `g`, and on the last mesh the reduced Hessian's inertia is certified.
+fn accept(
+    nlp: &mut Nlp,
+    settings: &InteriorSettings,
+    held: &[bool],
+    g: &[f64],
+    out: &mut Crossover,
+) {
+    out.converged = true;
+    for v in 0..held.len() {
+        if held[v] && !nlp.fixed[v] {
+            out.bounds[v] = -g[v];
+        }
+    }
+    if nlp.certify {
+        out.second_order = certify(nlp, settings, held, out.residual);
+    }
+}
+
+/// The Newton step `(dŷ, dλ)` on the free unknowns (`held` fixed) at `(ŷ, λ)`, the last
+/// evaluation, with the Lagrangian gradient `g` and a proximal term that vanishes with the
+/// `residual`; `None` when the system cannot be factorised or solved.
+fn newton_step(
+    nlp: &mut Nlp,
+    settings: &InteriorSettings,
+    (y, lambda): (&[f64], &[f64]),
+    held: &[bool],
+    g: &[f64],
+    residual: f64,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = nlp.unknowns();
+    nlp.hessian(y, lambda);
+    let delta = (0.1 * residual).clamp(1e-14, 1e-8);
+    let primal: Vec<f64> = nlp.weight.iter().map(|w| delta * w).collect();
+    let dual = settings.dual_regularisation.min(delta);
+    let zero = vec![0.0; n];
+    nlp.kkt
+        .assemble(&nlp.hessian, &nlp.jacobian, &zero, held, &primal, dual);
+    nlp.kkt.factorize().ok()?;
+    let mut rx: Vec<f64> = (0..n).map(|v| if held[v] { 0.0 } else { -g[v] }).collect();
+    let mut ry: Vec<f64> = nlp.eval.defects.iter().map(|c| -c).collect();
+    nlp.kkt.solve(
+        &mut rx,
+        &mut ry,
+        settings.refinement_tolerance,
+        settings.max_refinements,
+    );
+    rx.iter()
+        .chain(&ry)
+        .all(|v| v.is_finite())
+        .then_some((rx, ry))
+}
+
+/// Takes the step `dy` on the free unknowns, shortened to the first bound it reaches (a
+/// clipped step would no longer be a Newton step); the unknowns that reach their bound join
+/// the active set. Returns the step length.
+fn advance(
+    bounds: &Bounds,
+    held: &[bool],
+    dy: &[f64],
+    y: &mut [f64],
+    active: &mut [Option<f64>],
+) -> f64 {
+    let mut alpha: f64 = 1.0;
+    let mut blocking = Vec::new();
+    for v in (0..y.len()).filter(|&v| !held[v]) {
+        let reach = match (bounds.lower[v], bounds.upper[v]) {
+            (Some(a), _) if dy[v] < 0.0 && y[v] + dy[v] < a => (a - y[v]) / dy[v],
+            (_, Some(b)) if dy[v] > 0.0 && y[v] + dy[v] > b => (b - y[v]) / dy[v],
+            _ => continue,
+        };
+        let reach = reach.max(0.0);
+        if reach < alpha {
+            alpha = reach;
+            blocking.clear();
+        }
+        if reach <= alpha {
+            blocking.push(v);
+        }
+    }
+    for v in (0..y.len()).filter(|&v| !held[v]) {
+        y[v] += alpha * dy[v];
+    }
+    for &v in &blocking {
+        let at = if dy[v] < 0.0 {
+            bounds.lower[v]
+        } else {
+            bounds.upper[v]
+        };
+        if let Some(b) = at {
+            y[v] = b;
+            active[v] = Some(b);
+        }
+    }
+    alpha
 }
 
 /// The inertia of the KKT matrix at the optimum with the active set `held`, at the smallest

@@ -318,6 +318,49 @@ fn carry(tr: &Transcription, settled: &Settled) -> Carried {
     }
 }
 
+/// The first trajectory: the user's guess, or the straight line in the guessed T.
+fn first_trajectory(problem: &Problem, model: &Model, options: &DirectOptions) -> Trajectory {
+    let final_time = options
+        .final_time
+        .or(problem.guess_final_time)
+        .unwrap_or_else(|| estimate_final_time(problem, model));
+    match &options.guess {
+        Some(g) => g.clone(),
+        None => straight_line(
+            problem,
+            &Mesh::uniform(1).nodes,
+            final_time,
+            options.controls,
+        ),
+    }
+}
+
+/// One mesh from the carried start: the warm interior-point method when `warm`, and the
+/// SCP-then-interior-point `settle` when that is not asked for or does not converge.
+fn settle_mesh(
+    nlp: &mut Nlp,
+    start: (Vec<f64>, Vec<f64>, Vec<f64>),
+    warm: bool,
+    settings: &ScpSettings,
+    stats: &mut MeshStatistics,
+    observer: &mut dyn ScpObserver,
+) -> Settled {
+    let (y0, lambda0, bounds0) = start;
+    if warm {
+        let start = InteriorStart {
+            y: y0.clone(),
+            lambda: lambda0.clone(),
+            bounds: bounds0,
+            barrier: settings.interior.warm_barrier,
+        };
+        let out = run_interior(nlp, settings, start, stats, observer);
+        if out.stop == InteriorStop::Converged {
+            return settled_from(out, nlp.tr.mesh.intervals());
+        }
+    }
+    settle(nlp, settings, y0, lambda0, stats, observer)
+}
+
 fn solve_over(
     problem: &Problem,
     model: &Model,
@@ -328,19 +371,7 @@ fn solve_over(
 ) -> DirectSolution {
     let started = Instant::now();
     let settings = &options.settings;
-    let final_time = options
-        .final_time
-        .or(problem.guess_final_time)
-        .unwrap_or_else(|| estimate_final_time(problem, model));
-    let first = match &options.guess {
-        Some(g) => g.clone(),
-        None => straight_line(
-            problem,
-            &Mesh::uniform(1).nodes,
-            final_time,
-            options.controls,
-        ),
-    };
+    let first = first_trajectory(problem, model, options);
     let scaling = Scaling::from_problem(problem, model, first.final_time);
     let minimum_time = settings.minimum_time_fraction * scaling.time_scale;
     let levels: Vec<usize> = meshes.iter().map(Mesh::intervals).collect();
@@ -355,12 +386,11 @@ fn solve_over(
     let mut result = None;
     for (level, mesh) in meshes.into_iter().enumerate() {
         let mesh_started = Instant::now();
-        let last = level + 1 == levels.len();
         let mut tr = Transcription::new(problem, model, mesh, scaling.clone(), minimum_time);
         tr.variation_weight = settings.control_variation_weight;
-        let (y0, lambda0, bounds0) = start_on(&tr, &carried);
+        let start = start_on(&tr, &carried);
         let mut nlp = Nlp::new(&tr, settings.interior.factorisation);
-        nlp.certify = last;
+        nlp.certify = level + 1 == levels.len();
         let mut stats = MeshStatistics {
             intervals: tr.mesh.intervals(),
             factor_entries: nlp.kkt.stored_entries(),
@@ -368,33 +398,14 @@ fn solve_over(
             ..MeshStatistics::default()
         };
         let warm = (level > 0 && settings.newton_on_refined_meshes) || (level == 0 && warm_first);
-        let mut settled = None;
-        if warm {
-            let start = InteriorStart {
-                y: y0.clone(),
-                lambda: lambda0.clone(),
-                bounds: bounds0,
-                barrier: settings.interior.warm_barrier,
-            };
-            let out = run_interior(&mut nlp, settings, start, &mut stats, observer);
-            if out.stop == InteriorStop::Converged {
-                settled = Some(settled_from(out, tr.mesh.intervals()));
-            }
-        }
-        let settled = match settled {
-            Some(s) => s,
-            None => settle(&mut nlp, settings, y0, lambda0, &mut stats, observer),
-        };
+        let settled = settle_mesh(&mut nlp, start, warm, settings, &mut stats, observer);
+        drop(nlp);
         stats.wall_time = mesh_started.elapsed().as_secs_f64();
         mesh_statistics.push(stats);
         carried = carry(&tr, &settled);
-        if last {
-            drop(nlp);
-            result = Some((tr, settled));
-            break;
-        }
+        result = Some((tr, settled));
     }
-    let (tr, settled) = result.expect("at least one mesh");
+    let (tr, settled) = result.expect("mesh_sequence yields at least one mesh");
     finish(
         problem,
         tr,

@@ -64,6 +64,98 @@ impl StageOrder {
     }
 }
 
+/// The structural entries `(row, column)` of the KKT matrix in stage order: every node's
+/// Hessian block and its coupling with T̂, the objective's Hessian, the defect Jacobian.
+fn pattern(
+    order: &StageOrder,
+    nodes: usize,
+    objective: &[(usize, usize, f64)],
+    jacobian: &[(usize, usize)],
+) -> Vec<(usize, usize)> {
+    let p = order.per_node;
+    let mut entries = Vec::new();
+    for j in 0..nodes {
+        for a in 0..p {
+            for b in 0..=a {
+                entries.push((order.unknown(j * p + a), order.unknown(j * p + b)));
+            }
+            entries.push((order.dim - 1, order.unknown(j * p + a)));
+        }
+    }
+    entries.extend(
+        objective
+            .iter()
+            .map(|&(r, c, _)| (order.unknown(r), order.unknown(c))),
+    );
+    entries.extend(
+        jacobian
+            .iter()
+            .map(|&(r, c)| (order.row(r), order.unknown(c))),
+    );
+    entries
+}
+
+/// Where every contribution to the KKT matrix is stored.
+struct Slots {
+    blocks: Vec<u32>,
+    cross: Vec<u32>,
+    objective: Vec<(usize, usize, usize, f64)>,
+    jacobian: Vec<(u32, u32)>,
+    diagonal: Vec<usize>,
+    by_position: Vec<usize>,
+}
+
+impl Slots {
+    fn of(
+        system: &SymmetricSystem,
+        order: &StageOrder,
+        nodes: usize,
+        objective: &[(usize, usize, f64)],
+        jacobian: &[(usize, usize)],
+    ) -> Slots {
+        let p = order.per_node;
+        let slot = |a: usize, b: usize| system.slot(a, b).expect("inside the pattern");
+        let slot32 = |a: usize, b: usize| {
+            u32::try_from(slot(a, b)).expect("a KKT matrix of fewer than 2³² entries")
+        };
+        let var = |v: usize| order.unknown(v);
+        let mut blocks = Vec::with_capacity(nodes * p * p);
+        let mut cross = Vec::with_capacity(nodes * p);
+        for j in 0..nodes {
+            for a in 0..p {
+                for b in 0..p {
+                    // Only the lower triangle (b ≤ a) is assembled.
+                    blocks.push(if b <= a {
+                        slot32(var(j * p + a), var(j * p + b))
+                    } else {
+                        0
+                    });
+                }
+                cross.push(slot32(order.dim - 1, var(j * p + a)));
+            }
+        }
+        let rows = order.dim - order.unknowns;
+        Slots {
+            blocks,
+            cross,
+            objective: objective
+                .iter()
+                .map(|&(r, c, v)| (r, c, slot(var(r), var(c)), v))
+                .collect(),
+            jacobian: jacobian
+                .iter()
+                .map(|&(r, c)| (slot32(order.row(r), var(c)), c as u32))
+                .collect(),
+            diagonal: (0..order.unknowns)
+                .map(var)
+                .chain((0..rows).map(|r| order.row(r)))
+                .map(|q| slot(q, q))
+                .collect(),
+            by_position: (0..order.dim).map(|q| slot(q, q)).collect(),
+        }
+    }
+}
+
 /// The KKT matrix of one transcription.
 pub struct Kkt {
     order: StageOrder,
@@ -105,95 +197,42 @@ impl Kkt {
     /// The pattern of `tr`'s KKT matrix.
     pub fn new(tr: &Transcription, factorisation: Factorisation) -> Kkt {
         let l = tr.layout;
-        let (n, p) = (l.states, l.per_node());
-        let unknowns = l.len();
-        let rows = l.defects();
+        let (unknowns, rows) = (l.len(), l.defects());
         let dim = unknowns + rows;
         let order = StageOrder {
-            states: n,
-            per_node: p,
+            states: l.states,
+            per_node: l.per_node(),
             unknowns,
             dim,
         };
-        let pos_var = |v: usize| order.unknown(v);
-        let pos_row = |r: usize| order.row(r);
         let mut pair = vec![false; dim];
         for r in 0..rows {
             pair[order.row(r) + 1] = true;
         }
-        let mut entries = Vec::new();
-        for j in 0..l.nodes {
-            for a in 0..p {
-                for b in 0..=a {
-                    entries.push((pos_var(j * p + a), pos_var(j * p + b)));
-                }
-                entries.push((dim - 1, pos_var(j * p + a)));
-            }
-        }
-        let objective_entries = tr.objective_hessian();
-        entries.extend(
-            objective_entries
-                .iter()
-                .map(|&(r, c, _)| (pos_var(r), pos_var(c))),
-        );
         let jac = &tr.jacobian;
-        let mut jacobian = Vec::with_capacity(jac.slot.len());
-        for c in 0..jac.cols {
-            for k in jac.col_ptr[c]..jac.col_ptr[c + 1] {
-                jacobian.push((jac.row_idx[k], c));
-            }
-        }
-        entries.extend(jacobian.iter().map(|&(r, c)| (pos_row(r), pos_var(c))));
+        let jacobian: Vec<(usize, usize)> = (0..jac.cols)
+            .flat_map(|c| (jac.col_ptr[c]..jac.col_ptr[c + 1]).map(move |k| (jac.row_idx[k], c)))
+            .collect();
+        let objective_entries = tr.objective_hessian();
+        let entries = pattern(&order, l.nodes, &objective_entries, &jacobian);
         let system = SymmetricSystem::new(dim, &entries, &pair, factorisation);
-        let slot = |a: usize, b: usize| system.slot(a, b).expect("inside the pattern");
-        let slot32 = |a: usize, b: usize| {
-            u32::try_from(slot(a, b)).expect("a KKT matrix of fewer than 2³² entries")
-        };
-        let mut block_slots = Vec::with_capacity(l.nodes * p * p);
-        let mut cross_slots = Vec::with_capacity(l.nodes * p);
-        for j in 0..l.nodes {
-            for a in 0..p {
-                for b in 0..p {
-                    block_slots.push(if b <= a {
-                        slot32(pos_var(j * p + a), pos_var(j * p + b))
-                    } else {
-                        0
-                    });
-                }
-                cross_slots.push(slot32(dim - 1, pos_var(j * p + a)));
-            }
-        }
-        let objective = objective_entries
-            .iter()
-            .map(|&(r, c, v)| (r, c, slot(pos_var(r), pos_var(c)), v))
-            .collect();
-        // The Jacobian's stored (column-compressed) entries: (slot, column).
-        let jacobian = jacobian
-            .iter()
-            .map(|&(r, c)| (slot32(pos_row(r), pos_var(c)), c as u32))
-            .collect();
-        let diagonal = (0..unknowns)
-            .map(pos_var)
-            .chain((0..rows).map(pos_row))
-            .map(|q| slot(q, q))
-            .collect();
-        let diagonal_slots = (0..dim).map(|q| slot(q, q)).collect();
+        let slots = Slots::of(&system, &order, l.nodes, &objective_entries, &jacobian);
         let stored = system.stored();
         Kkt {
             order,
-            per_node: p,
+            per_node: l.per_node(),
             nodes: l.nodes,
             unknowns,
             rows,
             system,
-            diagonal_slots,
+            diagonal_slots: slots.by_position,
             values: vec![0.0; stored],
             regularisation: vec![0.0; dim],
-            block_slots,
-            cross_slots,
-            objective,
-            jacobian,
-            diagonal,
+            block_slots: slots.blocks,
+            cross_slots: slots.cross,
+            objective: slots.objective,
+            jacobian: slots.jacobian,
+            diagonal: slots.diagonal,
             shifts: Vec::new(),
             matrix_kept: false,
             residual: vec![0.0; dim],
@@ -415,45 +454,15 @@ mod tests {
 
     const SEED: &str = include_str!("../../problems/manipulator3.toml");
 
-    /// The assembled matrix, multiplied out, equals the dense KKT matrix built directly from
-    /// the Hessian, the Jacobian, the diagonal and the identity rows of the fixed unknowns;
-    /// and a solve inverts it.
-    #[test]
-    fn the_stage_ordered_matrix_is_the_kkt_matrix() {
-        let problem = Problem::parse("manipulator3.toml", SEED).unwrap();
-        let model = Model::new(&problem);
-        let mesh = Mesh::uniform(6);
-        let mut tr = Transcription::new(
-            &problem,
-            &model,
-            mesh.clone(),
-            Scaling::from_problem(&problem, &model, 4.0),
-            4e-3,
-        );
-        tr.variation_weight = 0.1;
-        let g = straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Midpoint);
-        let y: Vec<f64> = tr
-            .pack(&g.states, &g.controls, g.final_time)
-            .iter()
-            .enumerate()
-            .map(|(i, v)| v + 0.1 * (i as f64).sin())
-            .collect();
-        let lambda: Vec<f64> = (0..tr.layout.defects()).map(|r| (r as f64).cos()).collect();
-        let mut ws = model.workspace();
-        let eval = tr.evaluate(&y, &mut ws).unwrap();
-        let h = tr.lagrangian_hessian(&y, &lambda, &eval, &mut ws);
-        let mut stored = vec![0.0; tr.jacobian.nnz()];
-        tr.jacobian.scatter(&eval.jacobian, &mut stored);
+    /// The dense KKT matrix in the problem's order: unknowns, then defect rows.
+    fn dense_kkt(
+        tr: &Transcription,
+        h: &LagrangianHessian,
+        stored: &[f64],
+        diagonal: &[f64],
+        fixed: &[bool],
+    ) -> Vec<Vec<f64>> {
         let (nv, nc) = (tr.layout.len(), tr.layout.defects());
-        let diagonal: Vec<f64> = (0..nv).map(|v| 1.0 + 0.01 * v as f64).collect();
-        let fixed: Vec<bool> = (0..nv)
-            .map(|v| tr.fixed[v].is_some() || v % 7 == 3)
-            .collect();
-        let mut kkt = Kkt::new(&tr, Factorisation::Envelope);
-        // The dual regularisation of the interior-point method: in stage order the defect rows
-        // of the first interval, whose states are fixed, would otherwise have zero pivots.
-        kkt.assemble(&h, &stored, &diagonal, &fixed, &vec![0.0; nv], 1e-10);
-        // The dense matrix in the problem's order: unknowns, then defect rows.
         let dim = nv + nc;
         let mut dense = vec![vec![0.0; dim]; dim];
         let p = tr.layout.per_node();
@@ -493,6 +502,49 @@ mod tests {
                 dense[v][v] + diagonal[v]
             };
         }
+        dense
+    }
+
+    /// The assembled matrix, multiplied out, equals the dense KKT matrix built directly from
+    /// the Hessian, the Jacobian, the diagonal and the identity rows of the fixed unknowns;
+    /// and a solve inverts it.
+    #[test]
+    fn the_stage_ordered_matrix_is_the_kkt_matrix() {
+        let problem = Problem::parse("manipulator3.toml", SEED).unwrap();
+        let model = Model::new(&problem);
+        let mesh = Mesh::uniform(6);
+        let mut tr = Transcription::new(
+            &problem,
+            &model,
+            mesh.clone(),
+            Scaling::from_problem(&problem, &model, 4.0),
+            4e-3,
+        );
+        tr.variation_weight = 0.1;
+        let g = straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Midpoint);
+        let y: Vec<f64> = tr
+            .pack(&g.states, &g.controls, g.final_time)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 0.1 * (i as f64).sin())
+            .collect();
+        let lambda: Vec<f64> = (0..tr.layout.defects()).map(|r| (r as f64).cos()).collect();
+        let mut ws = model.workspace();
+        let eval = tr.evaluate(&y, &mut ws).unwrap();
+        let h = tr.lagrangian_hessian(&y, &lambda, &eval, &mut ws);
+        let mut stored = vec![0.0; tr.jacobian.nnz()];
+        tr.jacobian.scatter(&eval.jacobian, &mut stored);
+        let (nv, nc) = (tr.layout.len(), tr.layout.defects());
+        let diagonal: Vec<f64> = (0..nv).map(|v| 1.0 + 0.01 * v as f64).collect();
+        let fixed: Vec<bool> = (0..nv)
+            .map(|v| tr.fixed[v].is_some() || v % 7 == 3)
+            .collect();
+        let mut kkt = Kkt::new(&tr, Factorisation::Envelope);
+        // The dual regularisation of the interior-point method: in stage order the defect rows
+        // of the first interval, whose states are fixed, would otherwise have zero pivots.
+        kkt.assemble(&h, &stored, &diagonal, &fixed, &vec![0.0; nv], 1e-10);
+        let dense = dense_kkt(&tr, &h, &stored, &diagonal, &fixed);
+        let dim = nv + nc;
         let x: Vec<f64> = (0..dim).map(|i| (0.3 * i as f64).sin()).collect();
         let want: Vec<f64> = (0..dim)
             .map(|i| (0..dim).map(|j| dense[i][j] * x[j]).sum())

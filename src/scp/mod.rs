@@ -29,11 +29,13 @@
 
 mod barrier;
 mod crossover;
+mod direction;
 mod driver;
 mod filter;
 mod guess;
 mod interior;
 pub mod kkt;
+mod linesearch;
 mod nlp;
 mod psd;
 mod ptr;

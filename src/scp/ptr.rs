@@ -7,9 +7,10 @@
 //! subproblem's model with `H₊`) steers `w_tr`: reject and ×4 when it is ≤ 0, ×2 below 0.1,
 //! ÷2 above 0.5, within `[trust_weight_min, trust_weight_max]`.
 
-use super::subproblem::Subproblem;
+use super::subproblem::{Subproblem, SubproblemStep};
 use super::{IterationRecord, Phase, ScpObserver, ScpSettings};
-use crate::conic::{ConicSettings, ConicSolver, ConicStatus};
+use crate::conic::{ConicSettings, ConicSolution, ConicSolver, ConicStatus};
+use crate::model::ModelWorkspace;
 use crate::transcription::{Evaluation, NonFiniteDynamics, Transcription};
 use std::time::Instant;
 
@@ -54,146 +55,221 @@ fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
-/// Runs the loop from `y` with defect multipliers `multipliers` (zeros when unknown).
-/// `handover`: stop with [`MeshStop::ReadyForNewton`] once an accepted step leaves the largest
-/// scaled defect at most this (nearly feasible: from there the interior-point Newton method is
-/// faster than the trust-region-limited SCP steps, which crawl along the feasible set).
-pub(super) fn solve_on_mesh(
+/// The weights and counters the loop carries from one iteration to the next.
+struct Weights {
+    /// Trust-region weight `w_tr`.
+    trust: f64,
+    /// Virtual-control (exact-penalty) weight `w_vc`.
+    virtual_control: f64,
+    /// Consecutive small steps that left defects the linearisation cannot close.
+    stalled_infeasible: usize,
+    /// Consecutive accepted iterates with T at its lower bound.
+    at_minimum_time: usize,
+}
+
+/// The merit test of a trial step: the ratio of actual to predicted decrease of `Φ` and the
+/// evaluation at the trial point (`None` when the dynamics are not finite there; ratio −1).
+fn merit_ratio(
+    tr: &Transcription,
+    sub: &Subproblem,
+    current: (&[f64], &Evaluation, &[f64]),
+    step: &SubproblemStep,
+    w: &Weights,
+    ws: &mut ModelWorkspace,
+) -> (f64, Vec<f64>, Option<Evaluation>) {
+    let (y, eval, multipliers) = current;
+    // The subproblem's own multipliers count too: on the first iteration the old ones are
+    // zero, and μ = 1 would let the merit trade defects for a collapsing T.
+    let largest = max_abs(multipliers).max(max_abs(&step.multipliers));
+    let mu = w.virtual_control.min((1.5 * largest).max(1.0));
+    let trial: Vec<f64> = y.iter().zip(&step.step).map(|(a, d)| a + d).collect();
+    let defect_l1: f64 = eval.defects.iter().map(|d| d.abs()).sum();
+    let mut gradient = vec![0.0; y.len()];
+    tr.add_objective_gradient(y, &mut gradient);
+    let slope: f64 = gradient.iter().zip(&step.step).map(|(g, d)| g * d).sum();
+    let predicted =
+        -(slope + sub.curvature(&step.step, w.trust)) + mu * (defect_l1 - step.virtual_control);
+    let phi0 = merit(tr.objective(y), &eval.defects, mu);
+    let Ok(te) = tr.evaluate(&trial, ws) else {
+        return (-1.0, trial, None);
+    };
+    let actual = phi0 - merit(tr.objective(&trial), &te.defects, mu);
+    let negligible = 1e-14 * (1.0 + phi0.abs());
+    let ratio = if predicted.abs() <= negligible {
+        if actual >= -negligible {
+            1.0
+        } else {
+            -1.0
+        }
+    } else {
+        actual / predicted
+    };
+    (ratio, trial, Some(te))
+}
+
+/// Step 5: the trust-region weight from the ratio, and the exact-penalty condition that
+/// `w_vc` exceed the defect multipliers (only meaningful when the linearisation is feasible;
+/// otherwise the multipliers sit at `w_vc` anyway).
+fn adapt_weights(w: &mut Weights, ratio: f64, step: &SubproblemStep, settings: &ScpSettings) {
+    w.trust = if ratio <= 0.0 {
+        w.trust * 4.0
+    } else if ratio < 0.1 {
+        w.trust * 2.0
+    } else if ratio > 0.5 {
+        w.trust / 2.0
+    } else {
+        w.trust
+    }
+    .clamp(settings.trust_weight_min, settings.trust_weight_max);
+    if step.virtual_control <= 1e-8 && max_abs(&step.multipliers) > 0.5 * w.virtual_control {
+        w.virtual_control = (w.virtual_control * 10.0).min(1e8);
+    }
+}
+
+/// Step 6: convergence, handover, a collapsing T, or a stall with defects the linearisation
+/// cannot close (the iterates settle at a minimiser of the penalised merit that is not
+/// feasible: raise `w_vc` ×10 up to 1e6 before calling the target unreachable).
+#[allow(clippy::too_many_arguments)]
+fn stop_test(
     tr: &Transcription,
     settings: &ScpSettings,
-    mut y: Vec<f64>,
-    mut multipliers: Vec<f64>,
-    trust_weight: f64,
+    w: &mut Weights,
+    y: &[f64],
+    step: &SubproblemStep,
+    accepted: bool,
+    (step_norm, max_defect, solved): (f64, f64, bool),
     handover: Option<f64>,
-    observer: &mut dyn ScpObserver,
-) -> MeshOutcome {
-    let mut ws = tr.model.workspace();
-    let time = tr.layout.time();
-    let mut outcome = MeshOutcome {
-        y: y.clone(),
-        multipliers: multipliers.clone(),
-        bound_multipliers: vec![0.0; tr.layout.len()],
-        iterations: 0,
-        conic_iterations: 0,
-        trust_weight,
-        stop: MeshStop::IterationLimit,
-    };
-    let mut eval: Evaluation = match tr.evaluate(&y, &mut ws) {
-        Ok(e) => e,
-        Err(e) => {
-            outcome.stop = MeshStop::NonFinite(e);
-            return outcome;
+) -> Option<MeshStop> {
+    if step_norm <= 1e-3 && step.virtual_control > 1e-6 {
+        w.stalled_infeasible += 1;
+        if w.stalled_infeasible >= 5 {
+            if w.virtual_control < 1e6 {
+                w.virtual_control *= 10.0;
+                w.stalled_infeasible = 0;
+            } else {
+                return Some(MeshStop::Infeasible(step.virtual_control));
+            }
         }
+    } else {
+        w.stalled_infeasible = 0;
+    }
+    if !accepted {
+        return None;
+    }
+    let time = tr.layout.time();
+    if y[time] <= tr.lower[time] * (1.0 + 1e-6) {
+        w.at_minimum_time += 1;
+        if w.at_minimum_time >= 3 {
+            return Some(MeshStop::TimeCollapsed);
+        }
+    } else {
+        w.at_minimum_time = 0;
+    }
+    let done = step_norm <= settings.step_tolerance
+        && max_defect <= settings.defect_tolerance
+        && step.virtual_control <= settings.virtual_control_tolerance
+        && solved;
+    if done {
+        return Some(MeshStop::Converged);
+    }
+    match handover {
+        Some(defect) if max_defect <= defect => Some(MeshStop::ReadyForNewton),
+        _ => None,
+    }
+}
+
+/// Step 2: the convex subproblem, solved loosely while the iterate is far from feasible.
+fn solve_subproblem(
+    solver: &mut ConicSolver,
+    sub: &Subproblem,
+    settings: &ScpSettings,
+    max_defect: f64,
+) -> Result<ConicSolution, MeshStop> {
+    let tolerance = if max_defect > settings.handover_defect {
+        settings.conic_tolerance_far
+    } else {
+        settings.conic_tolerance
     };
-    let mut sub = Subproblem::new(tr);
-    let mut solver = ConicSolver::new(ConicSettings {
-        tolerance: settings.conic_tolerance,
-        iterative_refinement: settings.conic_refinement,
-        backend: settings.conic_backend,
-        ..ConicSettings::default()
-    });
-    let mut w_tr = trust_weight;
-    let mut w_vc = settings.virtual_weight;
-    let mut bound_multipliers = vec![0.0; tr.layout.len()];
-    let mut stalled_infeasible = 0;
-    let mut at_minimum_time = 0;
-    for iteration in 1..=settings.max_iterations {
+    solver
+        .set_tolerance(tolerance)
+        .map_err(|e| MeshStop::SolverError(e.0))?;
+    solver
+        .solve(&sub.qp)
+        .map_err(|e| MeshStop::SolverError(e.0))
+}
+
+/// The iterate and what the loop carries between iterations.
+struct Loop<'a, 't> {
+    tr: &'a Transcription<'t>,
+    settings: &'a ScpSettings,
+    handover: Option<f64>,
+    ws: ModelWorkspace,
+    sub: Subproblem,
+    solver: ConicSolver,
+    y: Vec<f64>,
+    eval: Evaluation,
+    multipliers: Vec<f64>,
+    bound_multipliers: Vec<f64>,
+    w: Weights,
+    conic_iterations: u64,
+    /// The last iteration that reached the merit test.
+    iterations: usize,
+}
+
+impl Loop<'_, '_> {
+    /// One iteration (steps 1–6); `Some` when the loop stops.
+    fn iteration(&mut self, iteration: usize, observer: &mut dyn ScpObserver) -> Option<MeshStop> {
+        let (tr, settings) = (self.tr, self.settings);
         let started = Instant::now();
         // 1. Linearise about y, with the Hessian of the Lagrangian from the last multipliers.
-        let hessian = tr.lagrangian_hessian(&y, &multipliers, &eval, &mut ws);
-        sub.update(tr, &y, &eval, &hessian, w_tr, w_vc);
-        // 2. Solve the convex subproblem, loosely while the iterate is far from feasible.
-        let far = max_abs(&eval.defects) > settings.handover_defect;
-        let tolerance = if far {
-            settings.conic_tolerance_far
-        } else {
-            settings.conic_tolerance
-        };
-        if let Err(e) = solver.set_tolerance(tolerance) {
-            outcome.stop = MeshStop::SolverError(e.0);
-            break;
-        }
-        let solution = match solver.solve(&sub.qp) {
+        let hessian = tr.lagrangian_hessian(&self.y, &self.multipliers, &self.eval, &mut self.ws);
+        let w = &mut self.w;
+        self.sub.update(
+            tr,
+            &self.y,
+            &self.eval,
+            &hessian,
+            w.trust,
+            w.virtual_control,
+        );
+        // 2. Solve the convex subproblem.
+        let max_defect = max_abs(&self.eval.defects);
+        let solution = match solve_subproblem(&mut self.solver, &self.sub, settings, max_defect) {
             Ok(s) => s,
-            Err(e) => {
-                outcome.stop = MeshStop::SolverError(e.0);
-                break;
-            }
+            Err(stop) => return Some(stop),
         };
-        outcome.conic_iterations += u64::from(solution.iterations);
+        self.conic_iterations += u64::from(solution.iterations);
         if !solution.status.is_solution() {
-            if w_tr >= settings.trust_weight_max {
-                outcome.stop = MeshStop::SubproblemFailed(solution.status);
-                break;
+            if w.trust >= settings.trust_weight_max {
+                return Some(MeshStop::SubproblemFailed(solution.status));
             }
-            w_tr = (w_tr * 10.0).min(settings.trust_weight_max);
-            continue;
+            w.trust = (w.trust * 10.0).min(settings.trust_weight_max);
+            return None;
         }
-        let step = sub.read(&solution);
-        // 3. Measure the merit at the trial point.
-        // The subproblem's own multipliers count too: on the first iteration the old ones are
-        // zero, and μ = 1 would let the merit trade defects for a collapsing T.
-        let largest = max_abs(&multipliers).max(max_abs(&step.multipliers));
-        let mu = w_vc.min((1.5 * largest).max(1.0));
-        let trial: Vec<f64> = y.iter().zip(&step.step).map(|(a, d)| a + d).collect();
-        let trial_eval = tr.evaluate(&trial, &mut ws);
-        let defect_l1: f64 = eval.defects.iter().map(|d| d.abs()).sum();
-        let mut gradient = vec![0.0; y.len()];
-        tr.add_objective_gradient(&y, &mut gradient);
-        let slope: f64 = gradient.iter().zip(&step.step).map(|(g, d)| g * d).sum();
-        let predicted =
-            -(slope + sub.curvature(&step.step, w_tr)) + mu * (defect_l1 - step.virtual_control);
-        let phi0 = merit(tr.objective(&y), &eval.defects, mu);
-        let (ratio, trial_eval) = match trial_eval {
-            Ok(te) => {
-                let actual = phi0 - merit(tr.objective(&trial), &te.defects, mu);
-                let ratio = if predicted.abs() <= 1e-14 * (1.0 + phi0.abs()) {
-                    if actual >= -1e-14 * (1.0 + phi0.abs()) {
-                        1.0
-                    } else {
-                        -1.0
-                    }
-                } else {
-                    actual / predicted
-                };
-                (ratio, Some(te))
-            }
-            Err(_) => (-1.0, None),
-        };
-        // 4. Accept or reject; 5. adapt the weights.
-        let accepted = ratio > 0.0 && trial_eval.is_some();
-        if accepted {
-            y = trial;
-            eval = trial_eval.expect("checked");
-            multipliers = step.multipliers.clone();
-            bound_multipliers = step.bound_multipliers.clone();
+        let step = self.sub.read(&solution);
+        // 3. Measure the merit at the trial point; 4. accept or reject; 5. adapt the weights.
+        let current = (&self.y[..], &self.eval, &self.multipliers[..]);
+        let (ratio, trial, trial_eval) =
+            merit_ratio(tr, &self.sub, current, &step, w, &mut self.ws);
+        let accepted = ratio > 0.0;
+        if let (true, Some(te)) = (accepted, trial_eval) {
+            self.y = trial;
+            self.eval = te;
+            self.multipliers.clone_from(&step.multipliers);
+            self.bound_multipliers.clone_from(&step.bound_multipliers);
         }
-        w_tr = if ratio <= 0.0 {
-            w_tr * 4.0
-        } else if ratio < 0.1 {
-            w_tr * 2.0
-        } else if ratio > 0.5 {
-            w_tr / 2.0
-        } else {
-            w_tr
-        }
-        .clamp(settings.trust_weight_min, settings.trust_weight_max);
-        // Exact-penalty condition: w_vc must exceed the defect multipliers. Only meaningful
-        // when the linearisation is feasible (otherwise the multipliers sit at w_vc anyway).
-        if step.virtual_control <= 1e-8 && max_abs(&step.multipliers) > 0.5 * w_vc {
-            w_vc = (w_vc * 10.0).min(1e8);
-        }
+        adapt_weights(w, ratio, &step, settings);
         let step_norm = max_abs(&step.step);
-        let max_defect = max_abs(&eval.defects);
+        let max_defect = max_abs(&self.eval.defects);
         observer.iteration(&IterationRecord {
             phase: Phase::Scp,
             intervals: tr.mesh.intervals(),
             iteration,
-            final_time: tr.final_time(&y),
+            final_time: tr.final_time(&self.y),
             max_defect,
             step_norm,
-            trust_weight: w_tr,
-            virtual_weight: w_vc,
+            trust_weight: w.trust,
+            virtual_weight: w.virtual_control,
             virtual_control: step.virtual_control,
             ratio,
             accepted,
@@ -203,53 +279,93 @@ pub(super) fn solve_on_mesh(
             wall_time: started.elapsed().as_secs_f64(),
             ..IterationRecord::empty()
         });
-        outcome.iterations = iteration;
-        // 6. Test convergence, or a stall with defects the linearisation cannot close: the
-        // iterates settle at a minimiser of the penalised merit that is not feasible. Raise
-        // the virtual-control weight (×10 up to 1e6) before calling the target unreachable.
-        if step_norm <= 1e-3 && step.virtual_control > 1e-6 {
-            stalled_infeasible += 1;
-            if stalled_infeasible >= 5 {
-                if w_vc < 1e6 {
-                    w_vc *= 10.0;
-                    stalled_infeasible = 0;
-                } else {
-                    outcome.stop = MeshStop::Infeasible(step.virtual_control);
-                    break;
-                }
+        self.iterations = iteration;
+        // 6. Test convergence.
+        let measures = (
+            step_norm,
+            max_defect,
+            solution.status == ConicStatus::Solved,
+        );
+        stop_test(
+            tr,
+            settings,
+            w,
+            &self.y,
+            &step,
+            accepted,
+            measures,
+            self.handover,
+        )
+    }
+}
+
+/// Runs the loop from `y` with defect multipliers `multipliers` (zeros when unknown).
+/// `handover`: stop with [`MeshStop::ReadyForNewton`] once an accepted step leaves the largest
+/// scaled defect at most this (nearly feasible: from there the interior-point Newton method is
+/// faster than the trust-region-limited SCP steps, which crawl along the feasible set).
+pub(super) fn solve_on_mesh(
+    tr: &Transcription,
+    settings: &ScpSettings,
+    y: Vec<f64>,
+    multipliers: Vec<f64>,
+    trust_weight: f64,
+    handover: Option<f64>,
+    observer: &mut dyn ScpObserver,
+) -> MeshOutcome {
+    let mut ws = tr.model.workspace();
+    let eval = match tr.evaluate(&y, &mut ws) {
+        Ok(e) => e,
+        Err(e) => {
+            return MeshOutcome {
+                y,
+                multipliers,
+                bound_multipliers: vec![0.0; tr.layout.len()],
+                iterations: 0,
+                conic_iterations: 0,
+                trust_weight,
+                stop: MeshStop::NonFinite(e),
             }
-        } else {
-            stalled_infeasible = 0;
         }
-        if accepted && y[time] <= tr.lower[time] * (1.0 + 1e-6) {
-            at_minimum_time += 1;
-            if at_minimum_time >= 3 {
-                outcome.stop = MeshStop::TimeCollapsed;
-                break;
-            }
-        } else if accepted {
-            at_minimum_time = 0;
-        }
-        if accepted {
-            let done = step_norm <= settings.step_tolerance
-                && max_defect <= settings.defect_tolerance
-                && step.virtual_control <= settings.virtual_control_tolerance
-                && solution.status == ConicStatus::Solved;
-            if done {
-                outcome.stop = MeshStop::Converged;
-                break;
-            }
-            if let Some(defect) = handover {
-                if max_defect <= defect {
-                    outcome.stop = MeshStop::ReadyForNewton;
-                    break;
-                }
-            }
+    };
+    let mut state = Loop {
+        tr,
+        settings,
+        handover,
+        ws,
+        sub: Subproblem::new(tr),
+        solver: ConicSolver::new(ConicSettings {
+            tolerance: settings.conic_tolerance,
+            iterative_refinement: settings.conic_refinement,
+            backend: settings.conic_backend,
+            ..ConicSettings::default()
+        }),
+        y,
+        eval,
+        multipliers,
+        bound_multipliers: vec![0.0; tr.layout.len()],
+        w: Weights {
+            trust: trust_weight,
+            virtual_control: settings.virtual_weight,
+            stalled_infeasible: 0,
+            at_minimum_time: 0,
+        },
+        conic_iterations: 0,
+        iterations: 0,
+    };
+    let mut stop = MeshStop::IterationLimit;
+    for iteration in 1..=settings.max_iterations {
+        if let Some(s) = state.iteration(iteration, observer) {
+            stop = s;
+            break;
         }
     }
-    outcome.y = y;
-    outcome.multipliers = multipliers;
-    outcome.bound_multipliers = bound_multipliers;
-    outcome.trust_weight = w_tr;
-    outcome
+    MeshOutcome {
+        y: state.y,
+        multipliers: state.multipliers,
+        bound_multipliers: state.bound_multipliers,
+        iterations: state.iterations,
+        conic_iterations: state.conic_iterations,
+        trust_weight: state.w.trust,
+        stop,
+    }
 }

@@ -45,37 +45,44 @@ pub(super) struct SubproblemStep {
     pub bound_multipliers: Vec<f64>,
 }
 
-impl Subproblem {
-    /// Lays out the QP for a transcription.
-    pub fn new(tr: &Transcription) -> Subproblem {
+/// The upper-triangle pattern of P: each node's dense block with its column to T, the
+/// (T, T) entry, and the objective's own Hessian entries.
+fn hessian_pattern(
+    tr: &Transcription,
+    objective_hessian: &[(usize, usize, f64)],
+) -> Vec<(usize, usize)> {
+    let l = tr.layout;
+    let p = l.per_node();
+    let time = l.time();
+    let mut p_trip = Vec::new();
+    for j in 0..l.nodes {
+        for a in 0..p {
+            for b in a..p {
+                p_trip.push((j * p + a, j * p + b));
+            }
+            p_trip.push((j * p + a, time));
+        }
+    }
+    p_trip.push((time, time));
+    p_trip.extend(objective_hessian.iter().map(|&(r, c, _)| (r, c)));
+    p_trip
+}
+
+/// The rows of A: the linearised defects with the virtual controls `v⁺ − v⁻`, the fixed
+/// unknowns, the upper and lower bounds, the two rows of `|d_T| ≤ ½ T̂`, and `v± ≥ 0`; with
+/// the constant coefficients (the Jacobian's are written each iteration).
+struct ConstraintRows {
+    triplets: Vec<(usize, usize)>,
+    values: Vec<f64>,
+    jacobian_triplets: usize,
+    rows: usize,
+}
+
+impl ConstraintRows {
+    fn new(tr: &Transcription, fixed: &[usize], upper: &[usize], lower: &[usize]) -> Self {
         let l = tr.layout;
         let steps = l.len();
         let defects = l.defects();
-        let p = l.per_node();
-        let time = l.time();
-        let mut p_trip = Vec::new();
-        for j in 0..l.nodes {
-            for a in 0..p {
-                for b in a..p {
-                    p_trip.push((j * p + a, j * p + b));
-                }
-                p_trip.push((j * p + a, time));
-            }
-        }
-        p_trip.push((time, time));
-        let objective_hessian = tr.objective_hessian();
-        p_trip.extend(objective_hessian.iter().map(|&(r, c, _)| (r, c)));
-        let p_triplets = p_trip.len();
-        let p_pattern = Pattern::new(steps + 2 * defects, steps + 2 * defects, &p_trip);
-
-        let fixed: Vec<usize> = (0..steps).filter(|&v| tr.fixed[v].is_some()).collect();
-        let upper: Vec<usize> = (0..steps)
-            .filter(|&v| tr.fixed[v].is_none() && tr.upper[v].is_finite())
-            .collect();
-        let lower: Vec<usize> = (0..steps)
-            .filter(|&v| tr.fixed[v].is_none() && tr.lower[v].is_finite())
-            .collect();
-        let mut a_trip: Vec<(usize, usize)> = Vec::new();
         let jac = &tr.jacobian;
         // Rebuild the Jacobian triplets from the pattern's slots (same order as evaluation).
         let mut triplet_of_slot = vec![(0, 0); jac.nnz()];
@@ -84,58 +91,65 @@ impl Subproblem {
                 triplet_of_slot[k] = (jac.row_idx[k], c);
             }
         }
-        a_trip.extend(jac.slot.iter().map(|&s| triplet_of_slot[s]));
-        let jacobian_triplets = a_trip.len();
+        let mut triplets: Vec<(usize, usize)> =
+            jac.slot.iter().map(|&s| triplet_of_slot[s]).collect();
+        let jacobian_triplets = triplets.len();
+        let mut values = vec![0.0; jacobian_triplets];
         for r in 0..defects {
-            a_trip.push((r, steps + r));
-            a_trip.push((r, steps + defects + r));
+            triplets.extend([(r, steps + r), (r, steps + defects + r)]);
+            values.extend([-1.0, 1.0]);
         }
         let mut row = defects;
-        for &v in fixed.iter().chain(&upper).chain(&lower) {
-            a_trip.push((row, v));
-            row += 1;
+        for (set, sign) in [(fixed, 1.0), (upper, 1.0), (lower, -1.0)] {
+            for &v in set {
+                triplets.push((row, v));
+                values.push(sign);
+                row += 1;
+            }
         }
         // |d_T| ≤ ½ T̂: T may change by at most half per iteration (its linearisation, the
         // product T·f, is the worst part of the model far from the solution).
-        a_trip.push((row, l.time()));
-        a_trip.push((row + 1, l.time()));
+        triplets.extend([(row, l.time()), (row + 1, l.time())]);
+        values.extend([1.0, -1.0]);
         row += 2;
         for r in 0..defects {
-            a_trip.push((row + r, steps + r));
-            a_trip.push((row + defects + r, steps + defects + r));
+            triplets.push((row + r, steps + r));
+            triplets.push((row + defects + r, steps + defects + r));
+            values.extend([-1.0, -1.0]);
         }
-        let rows = row + 2 * defects;
-        let a_pattern = Pattern::new(rows, steps + 2 * defects, &a_trip);
-        let mut a_triplet_values = vec![0.0; a_trip.len()];
-        let mut t = jacobian_triplets;
-        for _ in 0..defects {
-            a_triplet_values[t] = -1.0;
-            a_triplet_values[t + 1] = 1.0;
-            t += 2;
+        ConstraintRows {
+            triplets,
+            values,
+            jacobian_triplets,
+            rows: row + 2 * defects,
         }
-        for _ in &fixed {
-            a_triplet_values[t] = 1.0;
-            t += 1;
-        }
-        for _ in &upper {
-            a_triplet_values[t] = 1.0;
-            t += 1;
-        }
-        for _ in &lower {
-            a_triplet_values[t] = -1.0;
-            t += 1;
-        }
-        a_triplet_values[t] = 1.0;
-        a_triplet_values[t + 1] = -1.0;
-        t += 2;
-        for v in &mut a_triplet_values[t..] {
-            *v = -1.0;
-        }
+    }
+}
+
+impl Subproblem {
+    /// Lays out the QP for a transcription.
+    pub fn new(tr: &Transcription) -> Subproblem {
+        let l = tr.layout;
+        let steps = l.len();
+        let defects = l.defects();
+        let objective_hessian = tr.objective_hessian();
+        let p_trip = hessian_pattern(tr, &objective_hessian);
+        let p_triplets = p_trip.len();
+        let p_pattern = Pattern::new(steps + 2 * defects, steps + 2 * defects, &p_trip);
+        let fixed: Vec<usize> = (0..steps).filter(|&v| tr.fixed[v].is_some()).collect();
+        let upper: Vec<usize> = (0..steps)
+            .filter(|&v| tr.fixed[v].is_none() && tr.upper[v].is_finite())
+            .collect();
+        let lower: Vec<usize> = (0..steps)
+            .filter(|&v| tr.fixed[v].is_none() && tr.lower[v].is_finite())
+            .collect();
+        let rows = ConstraintRows::new(tr, &fixed, &upper, &lower);
+        let a_pattern = Pattern::new(rows.rows, steps + 2 * defects, &rows.triplets);
         let qp = QuadraticProgram {
             p_values: vec![0.0; p_pattern.nnz()],
             q: vec![0.0; steps + 2 * defects],
             a_values: vec![0.0; a_pattern.nnz()],
-            b: vec![0.0; rows],
+            b: vec![0.0; rows.rows],
             equalities: defects + fixed.len(),
             p_pattern,
             a_pattern,
@@ -149,8 +163,8 @@ impl Subproblem {
             lower,
             p_triplets,
             objective_hessian: objective_hessian.iter().map(|e| e.2).collect(),
-            a_triplet_values,
-            jacobian_triplets,
+            a_triplet_values: rows.values,
+            jacobian_triplets: rows.jacobian_triplets,
         }
     }
 

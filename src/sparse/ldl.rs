@@ -173,6 +173,86 @@ pub struct LdlFactors {
     offdiag: Vec<f64>,
 }
 
+/// Turns `row`'s `W` entries in columns `fi..end` into `L = W D⁻¹`, block by block of `D`
+/// (rows `done` already factorised); returns `Σₖ wₖ lₖ`, the row's update of its pivot.
+fn to_l(
+    env: &Envelope,
+    done: &[f64],
+    offdiag: &[f64],
+    row: &mut [f64],
+    fi: usize,
+    end: usize,
+) -> f64 {
+    let mut sum = 0.0;
+    let mut k = fi;
+    while k < end {
+        let dk = done[env.start[k + 1] - 1];
+        if k + 1 < end && env.pair[k + 1] {
+            let (a, b, c) = (dk, offdiag[k + 1], done[env.start[k + 2] - 1]);
+            let (w1, w2) = (row[k - fi], row[k + 1 - fi]);
+            let (l1, l2) = block_solve(w1, w2, a, b, c, a * c - b * b);
+            sum += w1 * l1 + w2 * l2;
+            row[k - fi] = l1;
+            row[k + 1 - fi] = l2;
+            k += 2;
+        } else {
+            let (w, l) = (row[k - fi], row[k - fi] / dk);
+            sum += w * l;
+            row[k - fi] = l;
+            k += 1;
+        }
+    }
+    sum
+}
+
+/// Counts the 1 × 1 pivot `d` of row i, or fails on a zero or non-finite one.
+fn single_inertia(i: usize, d: f64, tolerance: f64, inertia: &mut Inertia) -> Result<(), LdlError> {
+    if !d.is_finite() {
+        return Err(LdlError::NonFinitePivot { index: i });
+    }
+    if d.abs() <= tolerance {
+        return Err(LdlError::ZeroPivot { index: i, value: d });
+    }
+    if d > 0.0 {
+        inertia.positive += 1;
+    } else {
+        inertia.negative += 1;
+    }
+    Ok(())
+}
+
+/// Counts the 2 × 2 pivot `[[a, b], [b, d]]` ending at row i: one eigenvalue of each sign when
+/// its determinant is negative, else two of the sign of its trace.
+fn block_inertia(
+    i: usize,
+    a: f64,
+    b: f64,
+    d: f64,
+    tolerance: f64,
+    inertia: &mut Inertia,
+) -> Result<(), LdlError> {
+    let det = a * d - b * b;
+    let scale = a.abs().max(d.abs()).max(b.abs());
+    if !det.is_finite() {
+        return Err(LdlError::NonFinitePivot { index: i });
+    }
+    if det.abs() <= tolerance * scale.max(1.0) {
+        return Err(LdlError::ZeroPivot {
+            index: i,
+            value: det,
+        });
+    }
+    if det < 0.0 {
+        inertia.positive += 1;
+        inertia.negative += 1;
+    } else if a + d > 0.0 {
+        inertia.positive += 2;
+    } else {
+        inertia.negative += 2;
+    }
+    Ok(())
+}
+
 /// `(w₁, w₂) B⁻¹` for the symmetric 2 × 2 block `B = [[a, b], [b, c]]` of determinant `det`.
 fn block_solve(w1: f64, w2: f64, a: f64, b: f64, c: f64, det: f64) -> (f64, f64) {
     ((w1 * c - w2 * b) / det, (w2 * a - w1 * b) / det)
@@ -249,31 +329,13 @@ impl LdlFactors {
                 row[j - fi] -= s;
             }
             let second = env.pair[i];
-            let first_of_pair = i + 1 < n && env.pair[i + 1];
             // L = W D⁻¹ over the earlier blocks (never this row's own), and Σ wᵢₖ lᵢₖ.
             let end = if second { i - 1 } else { i };
-            let mut sum = 0.0;
-            let mut k = fi;
-            while k < end {
-                let dk = done[env.start[k + 1] - 1];
-                if k + 1 < end && env.pair[k + 1] {
-                    let (a, b, c) = (dk, self.offdiag[k + 1], done[env.start[k + 2] - 1]);
-                    let (w1, w2) = (row[k - fi], row[k + 1 - fi]);
-                    let (l1, l2) = block_solve(w1, w2, a, b, c, a * c - b * b);
-                    sum += w1 * l1 + w2 * l2;
-                    row[k - fi] = l1;
-                    row[k + 1 - fi] = l2;
-                    k += 2;
-                } else {
-                    let (w, l) = (row[k - fi], row[k - fi] / dk);
-                    sum += w * l;
-                    row[k - fi] = l;
-                    k += 1;
-                }
-            }
+            let sum = to_l(env, done, &self.offdiag, row, fi, end);
             let d = row[i - fi] - sum;
             row[i - fi] = d;
-            if first_of_pair {
+            if i + 1 < n && env.pair[i + 1] {
+                // The first row of a pair: its pivot is judged with the second.
                 continue;
             }
             if second {
@@ -282,37 +344,9 @@ impl LdlFactors {
                 row[i - 1 - fi] = 0.0;
                 self.offdiag[i] = b;
                 let a = done[env.start[i] - 1];
-                let det = a * d - b * b;
-                let scale = a.abs().max(d.abs()).max(b.abs());
-                if !det.is_finite() {
-                    return Err(LdlError::NonFinitePivot { index: i });
-                }
-                if det.abs() <= pivot_tolerance * scale.max(1.0) {
-                    return Err(LdlError::ZeroPivot {
-                        index: i,
-                        value: det,
-                    });
-                }
-                if det < 0.0 {
-                    inertia.positive += 1;
-                    inertia.negative += 1;
-                } else if a + d > 0.0 {
-                    inertia.positive += 2;
-                } else {
-                    inertia.negative += 2;
-                }
-                continue;
-            }
-            if !d.is_finite() {
-                return Err(LdlError::NonFinitePivot { index: i });
-            }
-            if d.abs() <= pivot_tolerance {
-                return Err(LdlError::ZeroPivot { index: i, value: d });
-            }
-            if d > 0.0 {
-                inertia.positive += 1;
+                block_inertia(i, a, b, d, pivot_tolerance, &mut inertia)?;
             } else {
-                inertia.negative += 1;
+                single_inertia(i, d, pivot_tolerance, &mut inertia)?;
             }
         }
         Ok(inertia)

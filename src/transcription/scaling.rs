@@ -104,6 +104,53 @@ fn driven_travel(problem: &Problem, model: &Model, x: &[f64], end: &[f64]) -> Ve
     out
 }
 
+/// What the problem data say about the size of state `i`: the largest of its boundary
+/// travel, its initial magnitude, its half bound width and the kinematic travels in `drive`
+/// (per unit time); the controls' reach in the guessed time only when the rest says nothing.
+fn state_magnitude(
+    problem: &Problem,
+    i: usize,
+    end: &[f64],
+    reach: f64,
+    drive: &[f64],
+    time_scale: f64,
+) -> (f64, ScaleSource) {
+    let x0 = problem.initial[i];
+    let b = problem.state_bounds[i];
+    let mut candidates = vec![
+        ((end[i] - x0).abs(), ScaleSource::BoundaryData),
+        (x0.abs(), ScaleSource::BoundaryData),
+        (
+            match (b.min, b.max) {
+                (Some(lo), Some(hi)) => 0.5 * (hi - lo),
+                _ => 0.0,
+            },
+            ScaleSource::Bounds,
+        ),
+    ];
+    // A state the boundary data and bounds say nothing about (a momentum from rest to rest)
+    // is sized by how far the controls can drive it in the guessed time.
+    if !candidates.iter().any(|(v, _)| v.is_finite() && *v > 0.0) {
+        candidates.push((0.5 * time_scale * reach, ScaleSource::Dynamics));
+    }
+    candidates.extend(
+        drive
+            .iter()
+            .map(|&d| (d / time_scale, ScaleSource::Kinematics)),
+    );
+    let (s, source) = candidates
+        .into_iter()
+        .filter(|(v, _)| v.is_finite() && *v > 0.0)
+        .fold((0.0, ScaleSource::Unit), |best, c| {
+            if c.0 > best.0 {
+                c
+            } else {
+                best
+            }
+        });
+    (if source == ScaleSource::Unit { 1.0 } else { s }, source)
+}
+
 impl Scaling {
     /// Scales from the boundary data, the bounds, the dynamics at the boundary states and the
     /// guess `final_time` of T (see the module documentation).
@@ -126,60 +173,24 @@ impl Scaling {
         {
             d.extend(e);
         }
-        let mut state_scale = Vec::with_capacity(n);
-        let mut state_source = Vec::with_capacity(n);
-        for i in 0..n {
-            let x0 = problem.initial[i];
-            let b = problem.state_bounds[i];
-            let mut candidates = vec![
-                ((end[i] - x0).abs(), ScaleSource::BoundaryData),
-                (x0.abs(), ScaleSource::BoundaryData),
-                (
-                    match (b.min, b.max) {
-                        (Some(lo), Some(hi)) => 0.5 * (hi - lo),
-                        _ => 0.0,
-                    },
-                    ScaleSource::Bounds,
-                ),
-            ];
-            // A state the boundary data and bounds say nothing about (a momentum from rest
-            // to rest) is sized by how far the controls can drive it in the guessed time.
-            if !candidates.iter().any(|(v, _)| v.is_finite() && *v > 0.0) {
-                candidates.push((
-                    0.5 * time_scale * start_rates[i].max(end_rates[i]),
-                    ScaleSource::Dynamics,
-                ));
-            }
-            candidates.extend(
-                drive[i]
-                    .iter()
-                    .map(|&d| (d / time_scale, ScaleSource::Kinematics)),
-            );
-            let (s, source) = candidates
-                .into_iter()
-                .filter(|(v, _)| v.is_finite() && *v > 0.0)
-                .fold((0.0, ScaleSource::Unit), |best, c| {
-                    if c.0 > best.0 {
-                        c
-                    } else {
-                        best
-                    }
-                });
-            state_scale.push(if source == ScaleSource::Unit { 1.0 } else { s });
-            state_source.push(source);
-        }
-        let mut control_scale = Vec::new();
-        let mut control_source = Vec::new();
-        for c in &problem.controls {
-            let half = 0.5 * (c.max - c.min);
-            let ok = half.is_finite() && half > 0.0;
-            control_scale.push(if ok { half } else { 1.0 });
-            control_source.push(if ok {
-                ScaleSource::Bounds
-            } else {
-                ScaleSource::Unit
-            });
-        }
+        let (state_scale, state_source): (Vec<f64>, Vec<ScaleSource>) = (0..n)
+            .map(|i| {
+                let reach = start_rates[i].max(end_rates[i]);
+                state_magnitude(problem, i, &end, reach, &drive[i], time_scale)
+            })
+            .unzip();
+        let (control_scale, control_source): (Vec<f64>, Vec<ScaleSource>) = problem
+            .controls
+            .iter()
+            .map(|c| {
+                let half = 0.5 * (c.max - c.min);
+                if half.is_finite() && half > 0.0 {
+                    (half, ScaleSource::Bounds)
+                } else {
+                    (1.0, ScaleSource::Unit)
+                }
+            })
+            .unzip();
         Scaling {
             state_scale,
             state_offset: problem.initial.clone(),
