@@ -1,6 +1,7 @@
-//! Direct-stage benchmarks: the full direct solve of manipulator3 (SCP + mesh sequencing +
-//! Newton polish) at N = 100, 400, 1600, one convex subproblem, and the collocation assembly
-//! of one SCP iteration.
+//! Direct-stage benchmarks: the full direct solve of manipulator3 (mesh sequence, SCP on the
+//! coarsest mesh, primal-dual interior point and active-set crossover with its inertia
+//! certificate) at N = 100, 400, 1600, and the collocation assembly (defects, Jacobian,
+//! Lagrangian Hessian) of one iteration at N = 400.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rigid_tmin::model::Model;

@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rigid_tmin::benchmark::analyse_and_polish;
-use rigid_tmin::conic::{ConicSettings, ConicSolver};
+use rigid_tmin::conic::ConicSolver;
 use rigid_tmin::model::Model;
 use rigid_tmin::pmp::PontryaginSystem;
 use rigid_tmin::problem::Problem;
@@ -87,10 +87,7 @@ fn bench_subproblem(c: &mut Criterion) {
         let qp = subproblem_at(&tr, &settings, &y).expect("finite");
         group.bench_function(format!("N = {n}"), |b| {
             b.iter(|| {
-                let mut solver = ConicSolver::new(ConicSettings {
-                    tolerance: settings.conic_tolerance,
-                    ..ConicSettings::default()
-                });
+                let mut solver = ConicSolver::new(settings.conic_settings());
                 let s = solver.solve(black_box(&qp)).expect("solves");
                 black_box(s.iterations)
             })

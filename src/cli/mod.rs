@@ -51,7 +51,8 @@ enum Command {
         json: bool,
     },
     /// Solve the problem by trapezoidal collocation with free final time (sequential convex
-    /// programming on Clarabel, then a Newton polish to the discrete optimum).
+    /// programming on Clarabel, then an interior-point method and an active-set crossover to the
+    /// discrete optimum).
     Transcribe(transcribe::TranscribeArgs),
     /// Benchmark the direct method on a list of meshes against the indirect polish
     /// (convergence orders, cost, accuracy per second); with --all, one row per problem file.

@@ -107,7 +107,7 @@ impl BenchReport {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "# Benchmark: {}\n\nDirect (trapezoidal collocation, SCP on Clarabel, Newton polish) against the indirect polish; medians of {} run(s); {} logical CPUs.\n",
+            "# Benchmark: {}\n\nDirect (trapezoidal collocation: SCP on Clarabel, interior point and crossover to the discrete optimum) against the indirect polish; medians of {} run(s); {} logical CPUs.\n",
             self.problem, self.repeat, self.cpus
         );
         s.push_str("| N | T(N) | T(N) − T* | switching error | SCP | Newton | interior-point | wall (s) | memory peak (MiB) |\n|---|---|---|---|---|---|---|---|---|\n");

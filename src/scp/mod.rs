@@ -1,16 +1,4 @@
 //! The direct solve: sequential convex programming on the trapezoidal transcription, with mesh
-//! sequencing and a final Newton polish on the KKT system of the discrete problem.
-//!
-//! On each mesh of the sequence N/2^k, …, N/2, N the penalised-trust-region loop (`ptr`)
-//! solves convex QPs (Clarabel) built from the linearised defects and a PSD part of the Hessian
-//! of the Lagrangian (`subproblem`); each mesh starts from the interpolated solution and
-//! multipliers of the previous one. On the final mesh, once the step and the defects are small,
-//! Newton's method on the KKT conditions with the active bounds fixed (`polish`) converges to
-//! the discrete optimum to near machine precision; the KKT residual certifies it.
-//!
-//! The library never prints: every iteration is reported to a [`ScpObserver`].
-
-//! The direct solve: sequential convex programming on the trapezoidal transcription, with mesh
 //! sequencing, an interior-point Newton method on every mesh and an active-set crossover to
 //! the discrete optimum.
 //!

@@ -9,7 +9,7 @@
 
 use super::subproblem::{Subproblem, SubproblemStep};
 use super::{IterationRecord, Phase, ScpObserver, ScpSettings};
-use crate::conic::{ConicSettings, ConicSolution, ConicSolver, ConicStatus};
+use crate::conic::{ConicSolution, ConicSolver, ConicStatus};
 use crate::model::ModelWorkspace;
 use crate::transcription::{Evaluation, NonFiniteDynamics, Transcription};
 use std::time::Instant;
@@ -333,12 +333,7 @@ pub(super) fn solve_on_mesh(
         handover,
         ws,
         sub: Subproblem::new(tr),
-        solver: ConicSolver::new(ConicSettings {
-            tolerance: settings.conic_tolerance,
-            iterative_refinement: settings.conic_refinement,
-            backend: settings.conic_backend,
-            ..ConicSettings::default()
-        }),
+        solver: ConicSolver::new(settings.conic_settings()),
         y,
         eval,
         multipliers,

@@ -323,6 +323,16 @@ pub enum SettingsError {
 }
 
 impl ScpSettings {
+    /// The settings of Clarabel for one convex subproblem.
+    pub fn conic_settings(&self) -> crate::conic::ConicSettings {
+        crate::conic::ConicSettings {
+            tolerance: self.conic_tolerance,
+            iterative_refinement: self.conic_refinement,
+            backend: self.conic_backend,
+            ..crate::conic::ConicSettings::default()
+        }
+    }
+
     /// Reads settings from TOML text (every key optional, unknown keys rejected; the
     /// interior-point settings in an `[interior]` table) and validates them; `path` names the
     /// file in messages.

@@ -6,7 +6,7 @@
 //! optimum is flat along it and the controls ring node to node. Any `γ > 0` gives that mode
 //! curvature and selects the smooth member; on bang arcs the differences vanish, so the cost
 //! to T is only the few jumps at switches, `O(γ)`. A quadratic rather than a total-variation
-//! penalty keeps the objective smooth for the Newton polish.
+//! penalty keeps the objective smooth for the interior-point and crossover Newton steps.
 
 use super::Transcription;
 
