@@ -3,16 +3,12 @@
 //! analysis outside the timed region), and one convex subproblem of the SCP loop.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rigid_tmin::benchmark::analyse_and_polish;
 use rigid_tmin::conic::ConicSolver;
 use rigid_tmin::model::Model;
-use rigid_tmin::pmp::PontryaginSystem;
+use rigid_tmin::pipeline::{Pipeline, PipelineSettings, Start};
 use rigid_tmin::problem::Problem;
-use rigid_tmin::scp::{
-    solve_direct, straight_line, subproblem_at, ControlGuess, DirectOptions, ScpSettings, Silent,
-};
-use rigid_tmin::shooting::{polish, DirectGuess, ShootingSettings};
-use rigid_tmin::structure::{solve_subsystems, StructureAnalysis, StructureSettings};
+use rigid_tmin::scp::{straight_line, subproblem_at, ControlGuess, ScpSettings};
+use rigid_tmin::shooting::{polish, DirectGuess};
 use rigid_tmin::transcription::{Mesh, Scaling, Transcription};
 use std::hint::black_box;
 
@@ -27,43 +23,29 @@ fn bench_polish(c: &mut Criterion) {
     let mut group = c.benchmark_group("indirect polish from the N = 100 direct solution");
     group.sample_size(20);
     for name in ["manipulator3", "double_integrator"] {
-        let (problem, model) = load(name);
-        let system = PontryaginSystem::derive(&problem, &model);
-        let options = DirectOptions {
-            intervals: 100,
-            settings: ScpSettings::default(),
-            guess: None,
-            final_time: None,
-            controls: ControlGuess::Zero,
+        let (problem, _) = load(name);
+        // The structure read on the N = 100 mesh itself, as `bench` reads it; the check of the
+        // file's published structure is left out of the timed polish.
+        let mut settings = PipelineSettings::default();
+        settings.structure.junction_refinement = 1;
+        settings.refinement_check = false;
+        settings.shooting.check_reference = false;
+        let pipeline = Pipeline::new(&problem, settings.clone()).expect("valid settings");
+        let solution = pipeline.solve(&Start::intervals(100), &mut ());
+        // Check once that the polish converges and is certified, outside the timing.
+        assert!(solution.extremal().is_some());
+        let Some(Ok(stage)) = &solution.structure else {
+            panic!("structure stage")
         };
-        let direct = solve_direct(&problem, &model, &options, &mut Silent);
-        let t = direct.trajectory.final_time;
-        let subsystems = solve_subsystems(&problem, &model, &system.subsystems, &options, t);
-        // Check once that the polish converges, outside the timing.
-        let check = analyse_and_polish(&problem, &model, &system, &direct, subsystems.clone())
-            .expect("polish");
-        assert!(check.indirect.converged);
-        let analysis = StructureAnalysis::new(
-            &problem,
-            &model,
-            &system,
-            &direct,
-            subsystems,
-            &StructureSettings::default(),
-        )
-        .expect("analysis");
+        let (system, analysis) = (&stage.system, &stage.analysis);
         let guess = DirectGuess {
-            trajectory: &direct.trajectory,
+            trajectory: &stage.trajectory,
             costates: &analysis.costates,
         };
-        // The polish itself: the check of the file's published structure is left out.
-        let settings = ShootingSettings {
-            check_reference: false,
-            ..ShootingSettings::default()
-        };
+        let settings = &settings.shooting;
         group.bench_function(name, |b| {
             b.iter(|| {
-                let p = polish(&problem, &system, &analysis, &guess, &settings, &mut |_| {})
+                let p = polish(&problem, system, analysis, &guess, settings, &mut |_| {})
                     .expect("polish");
                 black_box(p.final_time)
             })

@@ -8,12 +8,7 @@
 //! continuous conditions to ~1e-15, so it is the reference the direct errors are measured
 //! against. The wall-time exponent is the slope of `log t(N)` against `log N`.
 
-use crate::model::Model;
-use crate::pmp::PontryaginSystem;
-use crate::problem::Problem;
 use crate::scp::DirectSolution;
-use crate::shooting::{polish, DirectGuess, IndirectSolution, ShootingSettings};
-use crate::structure::{StructureAnalysis, StructureSettings, SubsystemTime};
 use serde::{Deserialize, Serialize};
 
 /// Least-squares slope of `y` against `x` over the pairs with finite values; `None` with
@@ -152,50 +147,6 @@ impl MeshRun {
             memory_peak_mib: memory,
         }
     }
-}
-
-/// The structure read from a direct solution on its own mesh, and the polish from it.
-pub struct Polished {
-    /// The analysis of the direct solution.
-    pub analysis: StructureAnalysis,
-    /// The polished extremal.
-    pub indirect: IndirectSolution,
-}
-
-/// Structure analysis of `solution` (on its own mesh, with the given subsystem times) and the
-/// indirect polish from it (without the check of a published structure, which is not part of
-/// finding the extremal).
-pub fn analyse_and_polish(
-    problem: &Problem,
-    model: &Model,
-    system: &PontryaginSystem,
-    solution: &DirectSolution,
-    subsystems: Vec<SubsystemTime>,
-) -> Result<Polished, String> {
-    let analysis = StructureAnalysis::new(
-        problem,
-        model,
-        system,
-        solution,
-        subsystems,
-        &StructureSettings::default(),
-    )?;
-    let guess = DirectGuess {
-        trajectory: &solution.trajectory,
-        costates: &analysis.costates,
-    };
-    let indirect = polish(
-        problem,
-        system,
-        &analysis,
-        &guess,
-        &ShootingSettings {
-            check_reference: false,
-            ..ShootingSettings::default()
-        },
-        &mut |_| {},
-    )?;
-    Ok(Polished { analysis, indirect })
 }
 
 #[cfg(test)]

@@ -1,13 +1,32 @@
 //! rigid-tmin: minimum-time controls of mechanical systems, found and verified.
 //!
-//! The pipeline follows A. Obradović, "Optimal control of a rigid body system in a complex
+//! Start at [`pipeline`]: [`pipeline::Pipeline::solve`] runs the whole method on a problem —
+//! the direct solve, the structure of the optimal control read from it, the indirect polish
+//! and the certificate of the maximum principle — and returns every stage's outcome.
+//!
+//! ```no_run
+//! use rigid_tmin::pipeline::{Pipeline, PipelineSettings, Start};
+//! use rigid_tmin::problem::Problem;
+//!
+//! let problem = Problem::load("problems/manipulator3.toml").unwrap();
+//! let pipeline = Pipeline::new(&problem, PipelineSettings::default()).unwrap();
+//! let solution = pipeline.solve(&Start::intervals(200), &mut ());
+//! if let Some(extremal) = solution.extremal() {
+//!     println!("T = {:.12}", extremal.final_time);
+//! }
+//! ```
+//!
+//! The method follows A. Obradović, "Optimal control of a rigid body system in a complex
 //! case" (1992): a mechanical system in canonical form (eq. 1) with bounded generalised forces
-//! (eq. 2) is brought to a target state (eq. 3) in minimum time. This crate reads such a problem
-//! ([`problem`]), expands it into explicit dynamics ([`model`]), derives the maximum-principle
-//! system symbolically ([`pmp`]: eqs. 4, 5, 8-10), transcribes it by trapezoidal collocation
-//! with free final time ([`transcription`]) and solves the discrete problem by sequential convex
-//! programming on Clarabel ([`scp`], [`conic`]) to its certified optimum; [`report`] presents
-//! the results and [`cli`] is the command line.
+//! (eq. 2) is brought to a target state (eq. 3) in minimum time. The layers, each using only
+//! those before it: [`expr`] (expressions, derivatives, tapes), [`problem`] (the file format
+//! and its validation), [`model`] (the explicit dynamics), [`pmp`] (the maximum-principle
+//! system, eqs. 4, 5, 8-10), [`sparse`] and [`conic`] (linear algebra, Clarabel),
+//! [`transcription`] (trapezoidal collocation with free final time and its scaling), [`scp`]
+//! (the direct solve to the certified discrete optimum), [`structure`] (costates, arcs,
+//! subsystems, checks), [`shooting`] (multiple shooting, repair, certificate), [`pipeline`]
+//! (all of it as one call), [`benchmark`] and [`report`] (measurements and the results as
+//! Markdown, JSON, CSV and SVG) and [`cli`], the command line over the library.
 
 // Index loops over nodes k and states i mirror the formulas they implement.
 #![allow(clippy::needless_range_loop)]
@@ -17,6 +36,7 @@ pub mod cli;
 pub mod conic;
 pub mod expr;
 pub mod model;
+pub mod pipeline;
 pub mod pmp;
 pub mod problem;
 pub mod report;

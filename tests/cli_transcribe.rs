@@ -28,7 +28,21 @@ fn summary_and_progress_lines() {
     ]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("SCP   1"), "no progress lines:\n{text}");
+    let progress = String::from_utf8(out.stderr).unwrap();
+    // Progress on standard error, the results alone on standard output.
+    assert!(
+        progress.contains("SCP   1"),
+        "no progress lines:\n{progress}"
+    );
+    assert!(
+        progress.contains("shooting LM  1"),
+        "no polish progress:\n{progress}"
+    );
+    assert!(
+        !text.contains("SCP   1") && !text.contains("shooting LM"),
+        "{text}"
+    );
+    assert!(text.starts_with("double_integrator: converged"), "{text}");
     assert!(text.contains("converged to the discrete optimum"));
     for key in [
         "final time T",

@@ -28,7 +28,14 @@ fn a_missing_final_bang_arc_of_the_pendulum_is_inserted() {
     assert_eq!(direct.status, DirectStatus::Converged);
     let system = PontryaginSystem::derive(&problem, &model);
     let t = direct.trajectory.final_time;
-    let subsystems = solve_subsystems(&problem, &model, &system.subsystems, &options, t);
+    let subsystems = solve_subsystems(
+        &problem,
+        &model,
+        &system.subsystems,
+        &options,
+        t,
+        &mut |_, _| {},
+    );
     let analysis = StructureAnalysis::new(
         &problem,
         &model,

@@ -3,18 +3,16 @@
 
 use super::{emit, load, write_atomically, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::benchmark::{
-    analyse_and_polish, convergence_order, median, memory_peak_mib, reset_memory_peak,
-    switching_error, time_exponent, MeshRun, Polished,
+    convergence_order, median, memory_peak_mib, reset_memory_peak, switching_error, time_exponent,
+    MeshRun,
 };
-use crate::model::Model;
-use crate::pmp::PontryaginSystem;
+use crate::pipeline::{Pipeline, PipelineSettings, Solution, Start};
 use crate::problem::Problem;
 use crate::report::bench::{
     dashboard_markdown, BenchReport, CrossCheck, DashboardRow, Headline, Orders, PolishSummary,
 };
-use crate::scp::{solve_direct, ControlGuess, DirectOptions, DirectSolution, ScpSettings, Silent};
+use crate::scp::{solve_direct, DirectSolution, Silent};
 use crate::shooting::IndirectSolution;
-use crate::structure::{solve_subsystems, SubsystemTime};
 use indexmap::IndexMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,43 +48,49 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
 }
 
-fn options(intervals: usize) -> DirectOptions {
-    DirectOptions {
-        intervals,
-        settings: ScpSettings::default(),
-        guess: None,
-        final_time: None,
-        controls: ControlGuess::Zero,
-    }
+/// The pipeline as the bench runs it: the structure read on the direct solution's own mesh
+/// (no junction re-solve, no 2N check) and the polish without the check of a published
+/// structure, which is not part of finding the extremal.
+fn bench_settings() -> PipelineSettings {
+    let mut settings = PipelineSettings::default();
+    settings.structure.junction_refinement = 1;
+    settings.refinement_check = false;
+    settings.shooting.check_reference = false;
+    settings
 }
 
-/// The pipeline from a straight-line start: direct at N, subsystem times, structure, polish.
-struct Pipeline {
-    direct: DirectSolution,
-    subsystems: Vec<SubsystemTime>,
-    polished: Result<Polished, String>,
+/// One timed run of the pipeline from the straight line to N intervals.
+struct Run {
+    solution: Solution,
     wall_time: f64,
 }
 
-fn pipeline(problem: &Problem, model: &Model, system: &PontryaginSystem, n: usize) -> Pipeline {
-    let started = Instant::now();
-    let opts = options(n);
-    let direct = solve_direct(problem, model, &opts, &mut Silent);
-    let t = direct.trajectory.final_time;
-    let subsystems = solve_subsystems(problem, model, &system.subsystems, &opts, t);
-    let polished = if direct.status == crate::scp::DirectStatus::Converged {
-        analyse_and_polish(problem, model, system, &direct, subsystems.clone())
-    } else {
-        Err(format!(
-            "the direct solve at N = {n} did not converge: {}",
-            direct.status.describe()
-        ))
-    };
-    Pipeline {
-        direct,
-        subsystems,
-        polished,
-        wall_time: started.elapsed().as_secs_f64(),
+impl Run {
+    fn new(pipeline: &Pipeline, n: usize) -> Run {
+        let started = Instant::now();
+        let solution = pipeline.solve(&Start::intervals(n), &mut ());
+        Run {
+            solution,
+            wall_time: started.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The polished extremal, or why there is none.
+    fn polished(&self) -> Result<&IndirectSolution, String> {
+        polished(&self.solution)
+    }
+}
+
+/// The polished extremal of a pipeline run, or why there is none.
+fn polished(solution: &Solution) -> Result<&IndirectSolution, String> {
+    match (&solution.structure, &solution.polish) {
+        (_, Some(Ok(p))) => Ok(&p.indirect),
+        (_, Some(Err(e))) | (Some(Err(e)), _) => Err(e.to_string()),
+        _ => Err(format!(
+            "the direct solve at N = {} did not converge: {}",
+            solution.direct.intervals,
+            solution.direct.status.describe()
+        )),
     }
 }
 
@@ -149,8 +153,14 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         Ok(p) => p,
         Err(code) => return code,
     };
-    let model = Model::new(&problem);
-    let system = PontryaginSystem::derive(&problem, &model);
+    let pipeline = match Pipeline::new(&problem, bench_settings()) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    };
+    let model = pipeline.model();
     let mut report = BenchReport {
         problem: problem.name.clone(),
         repeat: args.repeat,
@@ -167,23 +177,26 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     // The pipeline first: its T* is the reference of every direct error.
-    let mut runs: Vec<Pipeline> = Vec::new();
+    let mut runs: Vec<Run> = Vec::new();
     for _ in 0..args.repeat {
         eprintln!("bench: pipeline from N = {}", args.polish_intervals);
-        runs.push(pipeline(&problem, &model, &system, args.polish_intervals));
+        runs.push(Run::new(&pipeline, args.polish_intervals));
     }
     let pipeline_time = median(&runs.iter().map(|r| r.wall_time).collect::<Vec<_>>());
     let last = runs.pop().expect("repeat ≥ 1");
-    let subsystems = last.subsystems.clone();
-    let reference = match &last.polished {
-        Ok(p) => {
+    let (system, subsystems) = match &last.solution.structure {
+        Some(Ok(stage)) => (Some(&stage.system), stage.subsystems.clone()),
+        _ => (None, Vec::new()),
+    };
+    let reference = match last.polished() {
+        Ok(indirect) => {
             let polish_times: Vec<f64> = runs
                 .iter()
-                .filter_map(|r| r.polished.as_ref().ok().map(|p| p.indirect.wall_time))
-                .chain([p.indirect.wall_time])
+                .filter_map(|r| r.polished().ok().map(|p| p.wall_time))
+                .chain([indirect.wall_time])
                 .collect();
             let mut switching_times = IndexMap::new();
-            for (k, t) in polished_switches(&problem, &p.indirect)
+            for (k, t) in polished_switches(&problem, indirect)
                 .into_iter()
                 .enumerate()
             {
@@ -191,26 +204,23 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
             }
             report.polish = Some(PolishSummary {
                 intervals: args.polish_intervals,
-                converged: p.indirect.converged,
-                certified: p.indirect.certified(),
-                final_time: p.indirect.final_time,
+                converged: indirect.converged,
+                certified: indirect.certified(),
+                final_time: indirect.final_time,
                 switching_times,
-                residual: p.indirect.residual,
-                newton_iterations: p.indirect.newton_iterations,
+                residual: indirect.residual,
+                newton_iterations: indirect.newton_iterations,
                 polish_time_s: median(&polish_times),
                 pipeline_time_s: pipeline_time,
-                structure: structure_text(&problem, &p.indirect),
-                repairs: p.indirect.repairs.clone(),
+                structure: structure_text(&problem, indirect),
+                repairs: indirect.repairs.clone(),
             });
-            p.indirect.converged.then(|| {
-                (
-                    p.indirect.final_time,
-                    polished_switches(&problem, &p.indirect),
-                )
-            })
+            indirect
+                .converged
+                .then(|| (indirect.final_time, polished_switches(&problem, indirect)))
         }
         Err(e) => {
-            report.polish_failure = Some(e.clone());
+            report.polish_failure = Some(e);
             None
         }
     };
@@ -222,7 +232,8 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         let mut solution = None;
         for r in 0..args.repeat {
             let tracked = r == 0 && reset_memory_peak();
-            let s = solve_direct(&problem, &model, &options(n), &mut Silent);
+            let options = pipeline.direct_options(&Start::intervals(n));
+            let s = solve_direct(&problem, model, &options, &mut Silent);
             if tracked {
                 memory = memory_peak_mib();
             }
@@ -231,16 +242,16 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         }
         let solution = solution.expect("repeat ≥ 1");
         let mut run = MeshRun::new(&solution, times, memory);
-        if let Some((t_star, switches)) = &reference {
+        if let (Some((t_star, switches)), Some(system)) = (&reference, system) {
             run.error = Some(solution.trajectory.final_time - t_star);
             if run.converged {
                 let analysis = crate::structure::StructureAnalysis::new(
                     &problem,
-                    &model,
-                    &system,
+                    model,
+                    system,
                     &solution,
                     subsystems.clone(),
-                    &crate::structure::StructureSettings::default(),
+                    &pipeline.settings().structure,
                 );
                 if let Ok(a) = analysis {
                     let direct: Vec<Vec<f64>> = a
@@ -278,17 +289,15 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
     };
     if let (Some((t_star, switches)), Some(fine)) = (&reference, &finest) {
         eprintln!("bench: polish from N = {}", fine.intervals);
-        let cross = analyse_and_polish(&problem, &model, &system, fine, subsystems.clone())
-            .and_then(|p| {
-                if p.indirect.converged {
-                    Ok(p)
-                } else {
-                    Err(format!(
-                        "the shooting did not converge: {}",
-                        p.indirect.reason
-                    ))
-                }
-            });
+        let cross_run =
+            pipeline.after_direct(&Start::intervals(fine.intervals), fine.clone(), &mut ());
+        let cross = polished(&cross_run).and_then(|p| {
+            if p.converged {
+                Ok(p)
+            } else {
+                Err(format!("the shooting did not converge: {}", p.reason))
+            }
+        });
         if let Err(e) = &cross {
             report.polish_failure = Some(format!(
                 "the cross-check polish from N = {} failed: {e}",
@@ -296,7 +305,7 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
             ));
         }
         if let Ok(p) = cross {
-            let other = polished_switches(&problem, &p.indirect);
+            let other = polished_switches(&problem, p);
             let switching_difference = other
                 .iter()
                 .zip(switches)
@@ -313,8 +322,8 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
                 .fold(0.0f64, f64::max);
             report.cross_check = Some(CrossCheck {
                 intervals: fine.intervals,
-                final_time: p.indirect.final_time,
-                difference: (p.indirect.final_time - t_star).abs(),
+                final_time: p.final_time,
+                difference: (p.final_time - t_star).abs(),
                 switching_difference,
             });
         }
@@ -445,45 +454,46 @@ fn run_all(args: &BenchArgs) -> ExitCode {
             problem.intervals.unwrap_or(100)
         };
         eprintln!("bench: {path} at N = {n}");
-        let model = Model::new(&problem);
-        let system = PontryaginSystem::derive(&problem, &model);
-        let run = pipeline(&problem, &model, &system, n);
+        let pipeline = match Pipeline::new(&problem, bench_settings()) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(EXIT_FAILED);
+            }
+        };
+        let run = Run::new(&pipeline, n);
+        let direct = &run.solution.direct;
         let mut row = DashboardRow {
             file: path.clone(),
             problem: problem.name.clone(),
             states: problem.states.len(),
             controls: problem.controls.len(),
             intervals: n,
-            direct_final_time: Some(run.direct.trajectory.final_time),
-            direct_converged: run.direct.status == crate::scp::DirectStatus::Converged,
+            direct_final_time: Some(direct.trajectory.final_time),
+            direct_converged: direct.status == crate::scp::DirectStatus::Converged,
             polished_final_time: None,
             difference: None,
             structure: String::new(),
             certified: false,
             reference: (0, 0),
             reference_failures: Vec::new(),
-            direct_time_s: run.direct.wall_time,
+            direct_time_s: direct.wall_time,
             pipeline_time_s: run.wall_time,
             failure: None,
         };
-        match &run.polished {
-            Ok(p) if p.indirect.converged => {
-                let t = p.indirect.final_time;
+        match run.polished() {
+            Ok(p) if p.converged => {
+                let t = p.final_time;
                 row.polished_final_time = Some(t);
-                row.difference = Some((run.direct.trajectory.final_time - t).abs());
-                row.structure = structure_text(&problem, &p.indirect);
-                row.certified = p.indirect.certified();
-                let (met, total, failures) = check_reference(&problem, &p.indirect);
+                row.difference = Some((direct.trajectory.final_time - t).abs());
+                row.structure = structure_text(&problem, p);
+                row.certified = p.certified();
+                let (met, total, failures) = check_reference(&problem, p);
                 row.reference = (met, total);
                 row.reference_failures = failures;
             }
-            Ok(p) => {
-                row.failure = Some(format!(
-                    "the polish did not converge: {}",
-                    p.indirect.reason
-                ))
-            }
-            Err(e) => row.failure = Some(e.clone()),
+            Ok(p) => row.failure = Some(format!("the polish did not converge: {}", p.reason)),
+            Err(e) => row.failure = Some(e),
         }
         failed |= row.failure.is_some() || !row.certified || !row.reference_failures.is_empty();
         rows.push(row);

@@ -4,9 +4,7 @@
 mod analyze;
 mod bench;
 mod plot;
-mod polish_stage;
 mod progress;
-mod structure_stage;
 mod transcribe;
 
 use crate::problem::Problem;
@@ -88,12 +86,12 @@ fn emit(text: &str) {
 
 /// Reads and checks a `--settings` file; the message names the file (and place) and the exit
 /// code is that of invalid input.
-fn read_settings(path: &std::path::Path) -> Result<crate::scp::ScpSettings, ExitCode> {
+fn read_settings(path: &std::path::Path) -> Result<crate::pipeline::PipelineSettings, ExitCode> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         eprintln!("error: {}: {e}", path.display());
         ExitCode::from(EXIT_INVALID_INPUT)
     })?;
-    crate::scp::ScpSettings::from_toml(&path.display().to_string(), &text).map_err(|e| {
+    crate::pipeline::PipelineSettings::from_toml(&path.display().to_string(), &text).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_INVALID_INPUT)
     })

@@ -1,20 +1,23 @@
-//! The progress display of the direct solve: one line per iteration, rewritten in place on a
+//! The progress display: one line per iteration of the direct solve and of the polish, on
+//! standard error (standard output carries the results alone), rewritten in place on a
 //! terminal and printed as plain lines otherwise.
 
+use crate::pipeline::{PipelineObserver, Stage};
 use crate::scp::{IterationRecord, Phase, ScpObserver};
+use crate::shooting::newton::NewtonRecord;
 use std::io::{IsTerminal, Write};
 
-/// Prints iteration records to standard output.
+/// Prints iteration records to standard error.
 pub struct Progress {
     live: bool,
     wrote_live_line: bool,
 }
 
 impl Progress {
-    /// A display for standard output; live when it is a terminal.
+    /// A display on standard error; live when it is a terminal.
     pub fn new() -> Progress {
         Progress {
-            live: std::io::stdout().is_terminal(),
+            live: std::io::stderr().is_terminal(),
             wrote_live_line: false,
         }
     }
@@ -22,7 +25,7 @@ impl Progress {
     /// Ends a live line so that the summary starts on a fresh one.
     pub fn finish(&mut self) {
         if self.wrote_live_line {
-            let _ = writeln!(std::io::stdout());
+            let _ = writeln!(std::io::stderr());
             self.wrote_live_line = false;
         }
     }
@@ -77,7 +80,7 @@ fn line(r: &IterationRecord) -> String {
 
 impl ScpObserver for Progress {
     fn iteration(&mut self, r: &IterationRecord) {
-        let mut out = std::io::stdout().lock();
+        let mut out = std::io::stderr().lock();
         if self.live {
             let _ = write!(out, "\r\x1b[2K{}", line(r));
             let _ = out.flush();
@@ -85,5 +88,36 @@ impl ScpObserver for Progress {
         } else {
             let _ = writeln!(out, "{}", line(r));
         }
+    }
+}
+
+/// The pipeline's progress as `transcribe` shows it: the direct solve on the requested mesh
+/// and the polish's Levenberg–Marquardt iterations (the auxiliary solves stay silent).
+impl PipelineObserver for Progress {
+    fn stage(&mut self, stage: Stage) {
+        if stage != Stage::Direct {
+            self.finish();
+        }
+    }
+
+    fn direct_iteration(&mut self, stage: Stage, record: &IterationRecord) {
+        if stage == Stage::Direct {
+            self.iteration(record);
+        }
+    }
+
+    fn shooting_iteration(&mut self, r: &NewtonRecord) {
+        self.finish();
+        let _ = writeln!(
+            std::io::stderr(),
+            "shooting LM {:>2}  T={:.13}  residual={:.2e}  step={:.2e}  μ={:.1e}  {}  {:.1} ms",
+            r.iteration,
+            r.final_time,
+            r.residual,
+            r.step,
+            r.damping,
+            if r.accepted { "accepted" } else { "rejected" },
+            1e3 * r.wall_time
+        );
     }
 }

@@ -1,15 +1,16 @@
-//! `rigid-tmin transcribe`: the direct solve, its progress display, summary and files.
+//! `rigid-tmin transcribe`: the pipeline on one problem file, its progress display, summary
+//! and files.
 
 use super::progress::Progress;
 use super::{emit, load, write_atomically, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
-use super::{polish_stage, structure_stage};
-use crate::model::Model;
-use crate::problem::parse_normalization;
+use crate::pipeline::{Pipeline, PipelineSettings, Solution, StageError, Start};
+use crate::problem::{parse_normalization, Problem};
 use crate::report::direct::SolutionReport;
-use crate::scp::{solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent};
-use crate::structure::StructureSettings;
+use crate::report::indirect::PolishOutputs;
+use crate::report::structure_summary::StructureOutputs;
+use crate::scp::{ControlGuess, DirectStatus};
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `transcribe`.
@@ -66,24 +67,24 @@ pub struct TranscribeArgs {
     no_refine: bool,
 }
 
-pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
-    let problem = match load(&args.file) {
-        Ok(p) => p,
-        Err(code) => return code,
+/// The start and the settings the arguments ask for; a message and exit 2 when they are not
+/// usable.
+fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSettings), ExitCode> {
+    let invalid = |message: String| {
+        eprintln!("error: {message}");
+        ExitCode::from(EXIT_INVALID_INPUT)
     };
     let intervals = args.intervals.or(problem.intervals).unwrap_or(100);
     if !(1..=super::MAX_INTERVALS).contains(&intervals) {
-        eprintln!(
-            "error: --intervals must be from 1 to {}, found {intervals}",
+        return Err(invalid(format!(
+            "--intervals must be from 1 to {}, found {intervals}",
             super::MAX_INTERVALS
-        );
-        return ExitCode::from(EXIT_INVALID_INPUT);
+        )));
     }
-    if let Some(t) = args.final_time {
-        if !(t.is_finite() && t > 0.0) {
-            eprintln!("error: --final-time must be a positive number, found {t}");
-            return ExitCode::from(EXIT_INVALID_INPUT);
-        }
+    if let Some(t) = args.final_time.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(invalid(format!(
+            "--final-time must be a positive number, found {t}"
+        )));
     }
     let guess = match &args.guess {
         None => None,
@@ -93,58 +94,37 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 .and_then(|text| {
                     serde_json::from_str::<SolutionReport>(&text).map_err(|e| e.to_string())
                 })
-                .and_then(|report| report.to_trajectory(&problem));
-            match parsed {
-                Ok(t) => Some(t),
-                Err(e) => {
-                    eprintln!("error: {}: cannot use it as a guess: {e}", path.display());
-                    return ExitCode::from(EXIT_INVALID_INPUT);
-                }
-            }
+                .and_then(|report| report.to_trajectory(problem));
+            Some(parsed.map_err(|e| {
+                invalid(format!("{}: cannot use it as a guess: {e}", path.display()))
+            })?)
         }
     };
-    if let Some(dir) = &args.out {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!(
-                "error: cannot create the output directory {}: {e}",
-                dir.display()
-            );
-            return ExitCode::from(EXIT_INVALID_INPUT);
-        }
-    }
     let mut settings = match &args.settings {
-        None => ScpSettings::default(),
-        Some(path) => match super::read_settings(path) {
-            Ok(s) => s,
-            Err(code) => return code,
-        },
+        None => PipelineSettings::default(),
+        Some(path) => super::read_settings(path)?,
     };
     if let Some(gamma) = args.variation_weight {
-        settings.control_variation_weight = gamma;
+        settings.direct.control_variation_weight = gamma;
     }
     if let Err(e) = settings.validate() {
-        eprintln!("error: --variation-weight: {e}");
-        return ExitCode::from(EXIT_INVALID_INPUT);
+        return Err(invalid(format!("--variation-weight: {e}")));
     }
     if args.no_structure && args.normalize.is_some() {
         eprintln!(
             "warning: --normalize has no effect with --no-structure (no costates are estimated)"
         );
     }
-    let mut structure_settings = StructureSettings::default();
     if let Some(text) = &args.normalize {
-        match parse_normalization(text, &problem) {
-            Ok(n) => structure_settings.normalization = Some(n),
-            Err(e) => {
-                eprintln!("error: --normalize: {e}");
-                return ExitCode::from(EXIT_INVALID_INPUT);
-            }
-        }
+        let n =
+            parse_normalization(text, problem).map_err(|e| invalid(format!("--normalize: {e}")))?;
+        settings.structure.normalization = Some(n);
     }
-    let model = Model::new(&problem);
-    let options = DirectOptions {
+    settings.run_structure &= !args.no_structure;
+    settings.run_polish &= !args.no_polish;
+    settings.refinement_check &= !args.no_refine;
+    let start = Start {
         intervals,
-        settings,
         guess,
         final_time: args.final_time,
         controls: match args.controls {
@@ -152,71 +132,70 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             ControlStart::Midpoint => ControlGuess::Midpoint,
         },
     };
-    let show_progress = !args.json && !args.quiet;
-    let solution = if show_progress {
-        let mut progress = Progress::new();
-        let s = solve_direct(&problem, &model, &options, &mut progress);
-        progress.finish();
-        s
-    } else {
-        solve_direct(&problem, &model, &options, &mut Silent)
-    };
-    let mut report = SolutionReport::new(&problem, &solution);
-    let mut structure_markdown = None;
-    let mut structure_summary = None;
-    let mut polished = None;
-    let mut polish_failure: Option<String> = None;
-    let mut structure_failure: Option<String> = None;
-    if solution.status == DirectStatus::Converged && !args.no_structure {
-        match structure_stage::run(
-            &problem,
-            &model,
-            &options,
-            &solution,
-            &structure_settings,
-            !args.no_refine,
-        ) {
-            Ok(outcome) => {
-                if !args.no_polish {
-                    match polish_stage::run(&problem, &outcome, show_progress) {
-                        Ok(p) => polished = Some(p),
-                        Err(e) => polish_failure = Some(e),
-                    }
-                }
-                report.structure = Some(outcome.report);
-                report.costates = Some(outcome.costates);
-                report.switching_functions = Some(outcome.switching_functions);
-                structure_markdown = Some(outcome.markdown);
-                structure_summary = Some(outcome.summary);
+    Ok((start, settings))
+}
+
+/// What one run writes and prints.
+struct Outputs {
+    report: SolutionReport,
+    structure: Option<StructureOutputs>,
+    polish: Option<PolishOutputs>,
+    failure: Option<StageError>,
+}
+
+impl Outputs {
+    fn new(problem: &Problem, settings: &PipelineSettings, solution: &Solution) -> Outputs {
+        let mut report = SolutionReport::new(problem, &solution.direct);
+        let mut failure = None;
+        let structure = match &solution.structure {
+            Some(Ok(stage)) => Some(StructureOutputs::new(problem, stage, &settings.structure)),
+            Some(Err(e)) => {
+                failure = Some(e.clone());
+                None
             }
-            // The direct result is still written and printed; the error comes at the end.
-            Err(e) => structure_failure = Some(e),
+            None => None,
+        };
+        let polish = match &solution.polish {
+            Some(Ok(stage)) => Some(PolishOutputs::new(
+                problem,
+                stage,
+                settings.shooting.integrator.rtol,
+            )),
+            Some(Err(e)) => {
+                failure = Some(e.clone());
+                None
+            }
+            None => None,
+        };
+        if let Some(s) = &structure {
+            report.structure = Some(s.report.clone());
+            report.costates = Some(s.costates.clone());
+            report.switching_functions = Some(s.switching_functions.clone());
+        }
+        if let Some(p) = &polish {
+            report.indirect = Some(p.report.clone());
+            report.certificate = Some(p.certificate.clone());
+            // An unconverged shooting point is not an extremal: it is reported (converged:
+            // false, the unmet conditions) but neither tabulated nor drawn as one.
+            if p.report.converged {
+                report.indirect_trajectory = Some(p.trajectory.clone());
+            }
+        }
+        Outputs {
+            report,
+            structure,
+            polish,
+            failure,
         }
     }
-    if let Some(p) = &polished {
-        report.indirect = Some(p.report.clone());
-        report.certificate = Some(p.certificate.clone());
-        // An unconverged shooting point is not an extremal: it is reported (converged:
-        // false, the unmet conditions) but neither tabulated nor drawn as one.
-        if p.report.converged {
-            report.indirect_trajectory = Some(p.trajectory.clone());
-        }
-    }
-    let polish_converged = polished.as_ref().map(|p| p.report.converged);
-    let certificate_failures = polished
-        .as_ref()
-        .map_or(0, |p| p.certificate.iter().filter(|c| !c.passed).count());
-    let json = match serde_json::to_string_pretty(&report) {
-        Ok(j) => j,
-        Err(e) => {
-            eprintln!("error: cannot serialise the solution: {e}");
-            return ExitCode::from(EXIT_FAILED);
-        }
-    };
-    if let Some(dir) = &args.out {
-        let mut written = write_atomically(dir, "solution.json", &json)
+
+    /// Writes every file of this run into `dir` and removes those of stages that did not
+    /// run, so that nothing of an earlier run survives as if it belonged to this one.
+    fn write(&self, dir: &Path, json: &str, figures: bool) -> std::io::Result<()> {
+        let report = &self.report;
+        let mut written = write_atomically(dir, "solution.json", json)
             .and_then(|_| write_atomically(dir, "trajectory.csv", &report.to_csv()));
-        if let (Some(md), Some(structure)) = (&structure_markdown, &report.structure) {
+        if let (Some(s), Some(structure)) = (&self.structure, &report.structure) {
             let structure_json = serde_json::to_string_pretty(&serde_json::json!({
                 "structure": structure,
                 "costates": report.costates,
@@ -226,29 +205,28 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             written = written
                 .and(structure_json)
                 .and_then(|j| write_atomically(dir, "structure.json", &j))
-                .and_then(|_| write_atomically(dir, "structure.md", md));
+                .and_then(|_| write_atomically(dir, "structure.md", &s.markdown));
         }
-        if let Some(p) = &polished {
+        let polish_converged = self.polish.as_ref().map(|p| p.report.converged);
+        if let Some(p) = &self.polish {
             if p.report.converged {
                 written = written.and_then(|_| write_atomically(dir, "indirect.csv", &p.csv));
             }
             written = written.and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
         }
         let mut drawn = Vec::new();
-        if !args.no_figures {
-            for (name, svg) in crate::report::figures::figures(&report) {
+        if figures {
+            for (name, svg) in crate::report::figures::figures(report) {
                 written = written.and_then(|_| write_atomically(dir, &name, &svg));
                 drawn.push(name);
             }
         }
         let figure = |name: &str| drawn.iter().any(|d| d == name);
-        // Files of stages that did not run this time must not survive from an earlier run
-        // as if they belonged to this one.
         let produced = [
-            ("structure.json", structure_markdown.is_some()),
-            ("structure.md", structure_markdown.is_some()),
+            ("structure.json", self.structure.is_some()),
+            ("structure.md", self.structure.is_some()),
             ("indirect.csv", polish_converged == Some(true)),
-            ("certificate.md", polished.is_some()),
+            ("certificate.md", self.polish.is_some()),
             ("states.svg", figure("states.svg")),
             ("costates.svg", figure("costates.svg")),
             ("controls.svg", figure("controls.svg")),
@@ -265,7 +243,93 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
                 }
             }
         }
-        if let Err(e) = written {
+        written
+    }
+
+    /// The exit code, with the message of the first failure: a failed stage, an unconverged
+    /// polish, a failed certificate check, an unconverged direct solve.
+    fn exit_code(&self, args: &TranscribeArgs, direct: &DirectStatus) -> ExitCode {
+        let file = &args.file;
+        if let Some(e) = &self.failure {
+            eprintln!("error: {file}: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+        if let Some(p) = self.polish.as_ref().filter(|p| !p.report.converged) {
+            eprintln!(
+                "error: {file}: the indirect polish did not converge ({}); the direct solution stands, the shooting point is not an extremal",
+                p.report.reason
+            );
+            return ExitCode::from(EXIT_FAILED);
+        }
+        let failures = self
+            .polish
+            .as_ref()
+            .map_or(0, |p| p.certificate.iter().filter(|c| !c.passed).count());
+        if failures > 0 {
+            eprintln!(
+                "error: {file}: {failures} check(s) of the certificate fail (listed above and in certificate.md): the solution is not certified"
+            );
+            return ExitCode::from(EXIT_FAILED);
+        }
+        if *direct != DirectStatus::Converged {
+            eprintln!(
+                "error: {file}: the direct solve did not converge: {}{}",
+                direct.describe(),
+                if args.out.is_some() {
+                    " (the last iterate was written, marked \"converged\": false)"
+                } else {
+                    ""
+                }
+            );
+            return ExitCode::from(EXIT_FAILED);
+        }
+        ExitCode::SUCCESS
+    }
+}
+
+pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
+    let problem = match load(&args.file) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let (start, settings) = match inputs(args, &problem) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if let Some(dir) = &args.out {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            eprintln!(
+                "error: cannot create the output directory {}: {e}",
+                dir.display()
+            );
+            return ExitCode::from(EXIT_INVALID_INPUT);
+        }
+    }
+    let pipeline = match Pipeline::new(&problem, settings.clone()) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_INVALID_INPUT);
+        }
+    };
+    let solution = if !args.json && !args.quiet {
+        let mut progress = Progress::new();
+        let s = pipeline.solve(&start, &mut progress);
+        progress.finish();
+        s
+    } else {
+        pipeline.solve(&start, &mut ())
+    };
+    let outputs = Outputs::new(&problem, &settings, &solution);
+    let json = match serde_json::to_string_pretty(&outputs.report) {
+        Ok(j) => j,
+        Err(e) => {
+            eprintln!("error: cannot serialise the solution: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    };
+    if let Some(dir) = &args.out {
+        if let Err(e) = outputs.write(dir, &json, !args.no_figures) {
             eprintln!("error: cannot write into {}: {e}", dir.display());
             return ExitCode::from(EXIT_FAILED);
         }
@@ -273,51 +337,13 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
     if args.json {
         emit(&format!("{json}\n"));
     } else if !args.quiet {
-        emit(&report.summary());
-        if let Some(s) = &structure_summary {
-            emit(s);
+        emit(&outputs.report.summary());
+        if let Some(s) = &outputs.structure {
+            emit(&s.summary);
         }
-        if let Some(p) = &polished {
+        if let Some(p) = &outputs.polish {
             emit(&p.summary);
         }
     }
-    if let Some(e) = &structure_failure {
-        eprintln!("error: {}: the structure stage failed: {e}", args.file);
-        return ExitCode::from(EXIT_FAILED);
-    }
-    if let Some(e) = &polish_failure {
-        eprintln!("error: {}: the indirect polish failed: {e}", args.file);
-        return ExitCode::from(EXIT_FAILED);
-    }
-    if polish_converged == Some(false) {
-        let reason = polished
-            .as_ref()
-            .map_or(String::new(), |p| p.report.reason.clone());
-        eprintln!(
-            "error: {}: the indirect polish did not converge ({reason}); the direct solution stands, the shooting point is not an extremal",
-            args.file
-        );
-        return ExitCode::from(EXIT_FAILED);
-    }
-    if certificate_failures > 0 {
-        eprintln!(
-            "error: {}: {certificate_failures} check(s) of the certificate fail (listed above and in certificate.md): the solution is not certified",
-            args.file
-        );
-        return ExitCode::from(EXIT_FAILED);
-    }
-    if solution.status != DirectStatus::Converged {
-        eprintln!(
-            "error: {}: the direct solve did not converge: {}{}",
-            args.file,
-            solution.status.describe(),
-            if args.out.is_some() {
-                " (the last iterate was written, marked \"converged\": false)"
-            } else {
-                ""
-            }
-        );
-        return ExitCode::from(EXIT_FAILED);
-    }
-    ExitCode::SUCCESS
+    outputs.exit_code(args, &solution.direct.status)
 }

@@ -1,6 +1,8 @@
 //! The indirect polish in the results: JSON (`indirect`, `certificate`), the fine-grid CSV
 //! (`indirect.csv`) and the certificate in Markdown (`certificate.md`).
 
+use super::figures::IndirectTrajectory;
+use crate::pipeline::PolishStage;
 use crate::pmp::costate_name;
 use crate::problem::Problem;
 use crate::shooting::certificate::CertificateCheck;
@@ -375,4 +377,110 @@ pub fn trajectory(
             .insert(name, std::mem::take(&mut switching[k]));
     }
     out
+}
+
+/// Everything written and printed of one polish.
+pub struct PolishOutputs {
+    /// The `indirect` object.
+    pub report: IndirectReport,
+    /// The `certificate` array.
+    pub certificate: Vec<CertificateCheck>,
+    /// `certificate.md`.
+    pub markdown: String,
+    /// `indirect.csv`.
+    pub csv: String,
+    /// The summary lines.
+    pub summary: String,
+    /// The polished trajectory for the figures.
+    pub trajectory: IndirectTrajectory,
+}
+
+impl PolishOutputs {
+    /// The outputs of `stage`, whose integration used the relative tolerance `rtol`.
+    pub fn new(problem: &Problem, stage: &PolishStage, rtol: f64) -> PolishOutputs {
+        let solution = &stage.indirect;
+        let mut report = IndirectReport::new(problem, solution, rtol);
+        report.reference = stage.reference.clone();
+        let certificate = solution.certificate.clone();
+        let markdown = to_markdown(problem, &report, &certificate);
+        let csv = to_csv(problem, solution);
+        let mut summary = summary(&report, &certificate);
+        summary.push_str(&super::reference_check::summary(
+            report.reference_structure.as_ref(),
+            report.reference.as_ref(),
+            report.reference_structure_failure.as_deref(),
+        ));
+        PolishOutputs {
+            trajectory: trajectory(problem, solution),
+            report,
+            certificate,
+            markdown,
+            csv,
+            summary,
+        }
+    }
+}
+
+fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "indirect polish: {} (largest residual {:.2e}, {} LM iterations, {} × {} shooting problem, {:.3} s)",
+        if report.converged { "converged" } else { "NOT converged" },
+        report.residual,
+        report.newton_iterations,
+        report.conditions,
+        report.unknowns,
+        report.wall_time_s
+    );
+    if !report.converged {
+        let _ = writeln!(s, "  {}", report.reason);
+        for c in report.condition_residuals.iter().take(3) {
+            let _ = writeln!(s, "  unmet: {} (residual {:+.3e})", c.condition, c.residual);
+        }
+    }
+    let _ = writeln!(s, "  final time T      {:.12}", report.final_time);
+    for (name, arcs) in &report.arcs {
+        let text: Vec<String> = arcs
+            .iter()
+            .map(|a| match a.bound {
+                Some(b) => format!("{}({})", a.kind, crate::expr::format_number(b)),
+                None => a.kind.clone(),
+            })
+            .collect();
+        let times: Vec<String> = report.switching_times[name]
+            .iter()
+            .map(|t| format!("{t:.12}"))
+            .collect();
+        let _ = write!(s, "  {name:<6} {}", text.join(" → "));
+        if !times.is_empty() {
+            let _ = write!(s, "   switches at {}", times.join(", "));
+        }
+        s.push('\n');
+    }
+    for r in &report.repairs {
+        let _ = writeln!(s, "  repair: {r}");
+    }
+    if !certificate.is_empty() {
+        let failed: Vec<&CertificateCheck> = certificate.iter().filter(|c| !c.passed).collect();
+        let _ = writeln!(
+            s,
+            "  certificate {} of {} checks pass{}",
+            certificate.len() - failed.len(),
+            certificate.len(),
+            if failed.is_empty() { "" } else { "; FAILED:" }
+        );
+        for c in failed {
+            let _ = writeln!(
+                s,
+                "    {}: {:.3e} (tolerance {:.1e})",
+                c.check, c.value, c.tolerance
+            );
+        }
+        let h = certificate.iter().find(|c| c.check.starts_with("max |H|"));
+        if let Some(h) = h {
+            let _ = writeln!(s, "  max |H| on the grid {:.2e}", h.value);
+        }
+    }
+    s
 }

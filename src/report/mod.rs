@@ -8,6 +8,7 @@ pub mod figures;
 pub mod indirect;
 pub mod reference_check;
 pub mod structure;
+pub mod structure_summary;
 pub mod svg;
 
 /// Text for a Markdown table cell: `|` would end the cell, so it is escaped.

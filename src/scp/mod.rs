@@ -34,7 +34,9 @@ mod subproblem;
 pub use crossover::SecondOrder;
 pub use driver::{solve_direct, solve_direct_on_mesh};
 pub use guess::{estimate_final_time, interpolate, straight_line, ControlGuess, Trajectory};
-pub use settings::{InteriorSettings, InvalidSetting, ScpSettings, SettingsError};
+pub use settings::{
+    at_least_one, positive, read_toml, InteriorSettings, InvalidSetting, ScpSettings, SettingsError,
+};
 
 use crate::conic::ConicStatus;
 use serde::{Deserialize, Serialize};

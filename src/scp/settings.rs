@@ -207,7 +207,8 @@ impl Default for InteriorSettings {
     }
 }
 
-fn positive(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
+/// `v` finite and positive, else the error naming the setting.
+pub fn positive(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -231,7 +232,8 @@ fn open_unit(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
     }
 }
 
-fn at_least_one(name: &'static str, v: usize) -> Result<(), InvalidSetting> {
+/// `v ≥ 1`, else the error naming the setting.
+pub fn at_least_one(name: &'static str, v: usize) -> Result<(), InvalidSetting> {
     if v >= 1 {
         Ok(())
     } else {
@@ -322,6 +324,33 @@ pub enum SettingsError {
     },
 }
 
+/// Reads settings of type `T` from TOML text (every key optional, unknown keys rejected) and
+/// checks them with `validate`; `path` names the file in messages, with line and column of a
+/// syntax error.
+pub fn read_toml<T: serde::de::DeserializeOwned>(
+    path: &str,
+    text: &str,
+    validate: impl Fn(&T) -> Result<(), InvalidSetting>,
+) -> Result<T, SettingsError> {
+    let settings: T = toml::from_str(text).map_err(|e| {
+        let at = e.span().map_or(0, |s| s.start).min(text.len());
+        let before = &text[..at];
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        SettingsError::Syntax {
+            path: path.to_string(),
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        }
+    })?;
+    validate(&settings).map_err(|invalid| SettingsError::Invalid {
+        path: path.to_string(),
+        invalid,
+    })?;
+    Ok(settings)
+}
+
 impl ScpSettings {
     /// The settings of Clarabel for one convex subproblem.
     pub fn conic_settings(&self) -> crate::conic::ConicSettings {
@@ -337,25 +366,7 @@ impl ScpSettings {
     /// interior-point settings in an `[interior]` table) and validates them; `path` names the
     /// file in messages.
     pub fn from_toml(path: &str, text: &str) -> Result<ScpSettings, SettingsError> {
-        let settings: ScpSettings = toml::from_str(text).map_err(|e| {
-            let at = e.span().map_or(0, |s| s.start).min(text.len());
-            let before = &text[..at];
-            let line = before.matches('\n').count() + 1;
-            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-            SettingsError::Syntax {
-                path: path.to_string(),
-                line,
-                column,
-                message: e.message().trim().to_string(),
-            }
-        })?;
-        settings
-            .validate()
-            .map_err(|invalid| SettingsError::Invalid {
-                path: path.to_string(),
-                invalid,
-            })?;
-        Ok(settings)
+        read_toml(path, text, ScpSettings::validate)
     }
 
     /// Checks the settings; the error names the field.

@@ -34,7 +34,8 @@ pub struct PhaseSamples {
 }
 
 /// Tolerances of the certificate.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CertificateTolerances {
     /// max |H| (λ0 = -1).
     pub hamiltonian: f64,

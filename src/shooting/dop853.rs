@@ -34,7 +34,8 @@ pub trait VectorField {
 }
 
 /// Tolerances and limits of the adaptive integration [`integrate`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Settings {
     /// Relative tolerance (≥ 0).
     pub rtol: f64,
@@ -43,7 +44,8 @@ pub struct Settings {
     pub atol: f64,
     /// The typical magnitude of each controlled component: component i's absolute tolerance
     /// is `atol · scale[i]` (1 where `scale` is shorter), so the error control follows the
-    /// problem's units.
+    /// problem's units. Set from the problem by the polish, not read from settings files.
+    #[serde(skip)]
     pub scale: Vec<f64>,
     /// Maximum number of step attempts, accepted plus rejected.
     pub max_steps: usize,

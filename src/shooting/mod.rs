@@ -39,7 +39,8 @@ use sequence::PhaseSequence;
 use std::time::Instant;
 
 /// Settings of the polish.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ShootingSettings {
     /// Integrator tolerances.
     pub integrator: Settings,

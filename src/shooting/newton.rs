@@ -14,7 +14,8 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Settings of the iteration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct NewtonSettings {
     /// Converged when the largest scaled residual is at most this.
     pub tolerance: f64,

@@ -64,7 +64,8 @@ pub struct Arc {
 }
 
 /// Thresholds of the classification.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ArcSettings {
     /// An interval is at a bound when `ū` is within this fraction of the control's range of it.
     pub bound_tolerance: f64,

@@ -33,7 +33,8 @@ use crate::problem::{Normalization, Problem};
 use crate::scp::DirectSolution;
 
 /// Thresholds of the structure analysis.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct StructureSettings {
     /// Arc classification thresholds.
     pub arcs: ArcSettings,
@@ -42,7 +43,9 @@ pub struct StructureSettings {
     pub switching_tolerance: f64,
     /// Largest `max|H| / |λ0|` accepted.
     pub hamiltonian_tolerance: f64,
-    /// Rescaling of the costates (default: λ0 = -1).
+    /// Rescaling of the costates (default: λ0 = -1); set from `--normalize`, which names the
+    /// problem's costates, not from settings files.
+    #[serde(skip)]
     pub normalization: Option<Normalization>,
     /// Junction refinement: intervals within `junction_reach` of a junction are split into
     /// this many parts and the problem is solved again (1: off).

@@ -10,7 +10,7 @@
 use crate::model::Model;
 use crate::pmp::Subsystem;
 use crate::problem::{Form, Problem};
-use crate::scp::{solve_direct, DirectOptions, DirectStatus, Silent};
+use crate::scp::{solve_direct, DirectOptions, DirectStatus, IterationRecord, ScpObserver};
 
 /// The minimum time of one group.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,6 +79,18 @@ pub fn restrict(problem: &Problem, model: &Model, group: &Subsystem) -> Problem 
     }
 }
 
+/// Forwards the iterations of one subsystem's solve with its index.
+struct Forward<'a> {
+    index: usize,
+    observer: &'a mut dyn FnMut(usize, &IterationRecord),
+}
+
+impl ScpObserver for Forward<'_> {
+    fn iteration(&mut self, record: &IterationRecord) {
+        (self.observer)(self.index, record);
+    }
+}
+
 /// Solves every group on its own (when there is more than one) and marks the critical one:
 /// the group whose own time is largest. `full_time` is the T of the whole problem, which the
 /// critical group's time should equal. With a single group it is critical with `full_time`.
@@ -88,6 +100,7 @@ pub fn solve_subsystems(
     groups: &[Subsystem],
     options: &DirectOptions,
     full_time: f64,
+    observer: &mut dyn FnMut(usize, &IterationRecord),
 ) -> Vec<SubsystemTime> {
     if groups.len() <= 1 {
         return groups
@@ -105,7 +118,8 @@ pub fn solve_subsystems(
     }
     let mut times: Vec<SubsystemTime> = groups
         .iter()
-        .map(|g| {
+        .enumerate()
+        .map(|(index, g)| {
             let any_fixed = g.states.iter().any(|&i| problem.final_state[i].is_some());
             let mut out = SubsystemTime {
                 states: g.states.clone(),
@@ -131,7 +145,11 @@ pub fn solve_subsystems(
                 guess: None,
                 ..options.clone()
             };
-            let s = solve_direct(&sub, &sub_model, &sub_options, &mut Silent);
+            let mut tagged = Forward {
+                index,
+                observer: &mut *observer,
+            };
+            let s = solve_direct(&sub, &sub_model, &sub_options, &mut tagged);
             out.status = s.status.describe();
             out.iterations = (s.scp_iterations, s.newton_iterations);
             out.wall_time = s.wall_time;

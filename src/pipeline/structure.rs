@@ -1,0 +1,201 @@
+//! The structure stage: subsystem times, arcs read from the direct solution, the re-solve on a
+//! mesh refined at the junctions, the refinement check on 2N and the `[reference]`
+//! comparison.
+//!
+//! The trapezoidal solution resolves a switch only to O(h), so the intervals within
+//! `junction_reach` of every junction are split into `junction_refinement` parts and the
+//! problem is solved again from the uniform solution; the structure (and everything after
+//! it) is read from that solution when it converges, else from the uniform one.
+
+use super::{Pipeline, PipelineObserver, Stage, StageError, Tagged};
+use crate::pmp::PontryaginSystem;
+use crate::scp::{
+    solve_direct, solve_direct_on_mesh, DirectOptions, DirectSolution, DirectStatus, Trajectory,
+};
+use crate::structure::{
+    compare_reference, compare_refinement, solve_subsystems, DirectSource, ReferenceComparison,
+    RefinementCheck, StructureAnalysis, SubsystemTime,
+};
+use crate::transcription::Mesh;
+
+/// The re-solve on the mesh refined at the junctions.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JunctionRefinement {
+    /// Not run: no junction, or refinement off in the settings.
+    NotRun,
+    /// Converged on a mesh of this many intervals; the structure was read from it.
+    Converged(usize),
+    /// Did not converge (the structure was read from the uniform mesh).
+    Failed(DirectStatus),
+}
+
+/// The check of the structure on 2N intervals.
+#[derive(Clone, Debug)]
+pub enum RefinementOutcome {
+    /// Not run (off in the settings).
+    NotRun,
+    /// The structure on 2N against the one on N.
+    Checked {
+        /// The comparison.
+        check: RefinementCheck,
+        /// The solution on 2N and its structure.
+        fine: Box<(DirectSolution, StructureAnalysis)>,
+    },
+    /// The solve on 2N did not converge.
+    Failed(DirectStatus),
+}
+
+/// What the structure stage found.
+#[derive(Clone, Debug)]
+pub struct StructureStage {
+    /// The Pontryagin system.
+    pub system: PontryaginSystem,
+    /// The minimum time of every independent subsystem.
+    pub subsystems: Vec<SubsystemTime>,
+    /// The structure read from the uniform mesh.
+    pub uniform: StructureAnalysis,
+    /// Intervals of the uniform mesh.
+    pub uniform_intervals: usize,
+    /// The junction re-solve.
+    pub junction: JunctionRefinement,
+    /// The structure the polish starts from: read from the junction-refined solution when
+    /// that converged, else the uniform one.
+    pub analysis: StructureAnalysis,
+    /// The direct solution `analysis` was read from.
+    pub trajectory: Trajectory,
+    /// T of that solution.
+    pub final_time: f64,
+    /// The refinement check on 2N.
+    pub refinement: RefinementOutcome,
+    /// `[reference]` against the direct solution (None without a reference).
+    pub reference: Option<ReferenceComparison>,
+}
+
+/// Runs the stage on a converged `solution` of `options`.
+pub(super) fn run(
+    pipeline: &Pipeline,
+    system: PontryaginSystem,
+    options: &DirectOptions,
+    solution: &DirectSolution,
+    observer: &mut dyn PipelineObserver,
+) -> Result<StructureStage, StageError> {
+    let (problem, model) = (pipeline.problem, &pipeline.model);
+    let settings = &pipeline.settings.structure;
+    let t_final = solution.trajectory.final_time;
+    let subsystems = solve_subsystems(
+        problem,
+        model,
+        &system.subsystems,
+        options,
+        t_final,
+        &mut |index, record| observer.direct_iteration(Stage::Subsystem(index), record),
+    );
+    let analyse = |s: &DirectSolution| {
+        StructureAnalysis::new(problem, model, &system, s, subsystems.clone(), settings)
+            .map_err(StageError::Structure)
+    };
+    let uniform = analyse(solution)?;
+    let (junction, refined) = resolve_at_junctions(pipeline, options, solution, &uniform, observer);
+    let (analysis, used) = match &refined {
+        Some(r) => (analyse(r)?, r),
+        None => (uniform.clone(), solution),
+    };
+    let refinement = if pipeline.settings.refinement_check {
+        observer.stage(Stage::RefinementCheck);
+        let fine_options = DirectOptions {
+            intervals: 2 * solution.intervals,
+            guess: Some(solution.trajectory.clone()),
+            ..options.clone()
+        };
+        let mut tagged = Tagged {
+            stage: Stage::RefinementCheck,
+            observer,
+        };
+        let fine = solve_direct(problem, model, &fine_options, &mut tagged);
+        if fine.status == DirectStatus::Converged {
+            let fine_analysis = analyse(&fine)?;
+            let check = compare_refinement(
+                &uniform,
+                solution.intervals,
+                t_final,
+                &fine_analysis,
+                fine.intervals,
+                fine.trajectory.final_time,
+            );
+            RefinementOutcome::Checked {
+                check,
+                fine: Box::new((fine, fine_analysis)),
+            }
+        } else {
+            RefinementOutcome::Failed(fine.status)
+        }
+    } else {
+        RefinementOutcome::NotRun
+    };
+    let fine = match &refinement {
+        RefinementOutcome::Checked { fine, .. } => Some((&fine.0, &fine.1)),
+        _ => None,
+    };
+    let reference = compare_reference(problem, &DirectSource::new(problem, used, &analysis, fine));
+    Ok(StructureStage {
+        system,
+        subsystems,
+        trajectory: used.trajectory.clone(),
+        final_time: used.trajectory.final_time,
+        uniform,
+        uniform_intervals: solution.intervals,
+        junction,
+        analysis,
+        refinement,
+        reference,
+    })
+}
+
+/// The direct solve again on the uniform mesh split around every junction of `uniform`.
+fn resolve_at_junctions(
+    pipeline: &Pipeline,
+    options: &DirectOptions,
+    solution: &DirectSolution,
+    uniform: &StructureAnalysis,
+    observer: &mut dyn PipelineObserver,
+) -> (JunctionRefinement, Option<DirectSolution>) {
+    let settings = &pipeline.settings.structure;
+    let t_final = solution.trajectory.final_time;
+    let junctions: Vec<f64> = uniform
+        .controls
+        .iter()
+        .flat_map(|c| c.switching_times.iter().map(|t| t / t_final))
+        .collect();
+    if junctions.is_empty() || settings.junction_refinement <= 1 {
+        return (JunctionRefinement::NotRun, None);
+    }
+    observer.stage(Stage::JunctionRefinement);
+    let mesh = Mesh::uniform(solution.intervals).refined_at(
+        &junctions,
+        settings.junction_reach,
+        settings.junction_refinement,
+    );
+    let refined_options = DirectOptions {
+        guess: Some(solution.trajectory.clone()),
+        ..options.clone()
+    };
+    let mut tagged = Tagged {
+        stage: Stage::JunctionRefinement,
+        observer,
+    };
+    let refined = solve_direct_on_mesh(
+        pipeline.problem,
+        &pipeline.model,
+        &refined_options,
+        mesh,
+        &mut tagged,
+    );
+    if refined.status == DirectStatus::Converged {
+        (
+            JunctionRefinement::Converged(refined.intervals),
+            Some(refined),
+        )
+    } else {
+        (JunctionRefinement::Failed(refined.status), None)
+    }
+}

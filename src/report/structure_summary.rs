@@ -1,0 +1,212 @@
+//! The outputs of the structure stage: its JSON report, the costate and switching-function
+//! series, `structure.md` and the summary lines of `transcribe`.
+
+use super::structure::{to_markdown, JunctionMesh, SeriesReport, StructureReport};
+use crate::pipeline::{JunctionRefinement, RefinementOutcome, StructureStage};
+use crate::problem::Problem;
+use crate::structure::{
+    ReferenceComparison, RefinementCheck, StructureAnalysis, StructureSettings,
+};
+use std::fmt::Write;
+
+/// Everything written and printed of one structure stage.
+pub struct StructureOutputs {
+    /// The `structure` object.
+    pub report: StructureReport,
+    /// `costates`.
+    pub costates: SeriesReport,
+    /// `switching_functions`.
+    pub switching_functions: SeriesReport,
+    /// `structure.md`.
+    pub markdown: String,
+    /// The summary lines.
+    pub summary: String,
+}
+
+impl StructureOutputs {
+    /// The outputs of `stage`, run with `settings`.
+    pub fn new(
+        problem: &Problem,
+        stage: &StructureStage,
+        settings: &StructureSettings,
+    ) -> StructureOutputs {
+        let (refinement, refinement_failure) = match &stage.refinement {
+            RefinementOutcome::Checked { check, .. } => (Some(check), None),
+            RefinementOutcome::Failed(status) => (None, Some(status.describe())),
+            RefinementOutcome::NotRun => (None, None),
+        };
+        let (refined, failure) = match &stage.junction {
+            JunctionRefinement::Converged(n) => (Some(*n), None),
+            JunctionRefinement::Failed(status) => (None, Some(status.describe())),
+            JunctionRefinement::NotRun => (None, None),
+        };
+        let analysis = &stage.analysis;
+        let reference = stage.reference.as_ref();
+        let report = StructureReport::new(
+            problem,
+            analysis,
+            settings,
+            refinement,
+            reference,
+            JunctionMesh {
+                uniform: stage.uniform_intervals,
+                refined,
+                final_time: stage.final_time,
+                failure,
+            },
+        );
+        let markdown = to_markdown(problem, &report, analysis, refinement, reference);
+        let summary = summary(&report, analysis, refinement, refinement_failure, reference);
+        StructureOutputs {
+            costates: StructureReport::costates(problem, analysis),
+            switching_functions: StructureReport::switching_functions(problem, analysis),
+            report,
+            markdown,
+            summary,
+        }
+    }
+}
+
+pub fn summary(
+    report: &StructureReport,
+    analysis: &StructureAnalysis,
+    refinement: Option<&RefinementCheck>,
+    refinement_failure: Option<String>,
+    reference: Option<&ReferenceComparison>,
+) -> String {
+    let mut s = String::new();
+    let mesh = &report.mesh;
+    match (mesh.refined, &mesh.failure) {
+        (Some(n), _) => {
+            let _ = writeln!(
+                s,
+                "structure (N = {} refined at the junctions to {n} intervals, T = {:.9}):",
+                mesh.uniform, mesh.final_time
+            );
+        }
+        (None, Some(why)) => {
+            let _ = writeln!(
+                s,
+                "structure (N = {}; the junction refinement did not converge: {why}):",
+                mesh.uniform
+            );
+        }
+        (None, None) => {
+            let _ = writeln!(s, "structure (N = {}):", mesh.uniform);
+        }
+    }
+    for (name, arcs) in &report.controls {
+        let text: Vec<String> = arcs
+            .iter()
+            .map(|a| match a.bound {
+                Some(b) => format!("{}({b})", a.kind),
+                None => a.kind.clone(),
+            })
+            .collect();
+        let times: Vec<String> = report.switching_times[name]
+            .iter()
+            .map(|t| format!("{t:.6}"))
+            .collect();
+        let _ = write!(s, "  {name:<6} {}", text.join(" → "));
+        if !times.is_empty() {
+            let _ = write!(s, "   switches at {}", times.join(", "));
+        }
+        s.push('\n');
+    }
+    if report.subsystems.len() > 1 {
+        for g in &report.subsystems {
+            let time = g
+                .final_time
+                .map_or_else(|| "not solved".to_string(), |t| format!("{t:.9}"));
+            let _ = writeln!(
+                s,
+                "  subsystem {{{}}}: own minimum time {time}{}",
+                g.states.join(", "),
+                if g.critical {
+                    " (critical)"
+                } else {
+                    " (controls free)"
+                }
+            );
+        }
+    }
+    let failed: Vec<&str> = analysis
+        .checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.check.as_str())
+        .collect();
+    let _ = writeln!(
+        s,
+        "  checks  {} of {} passed{}",
+        analysis.checks.len() - failed.len(),
+        analysis.checks.len(),
+        if failed.is_empty() {
+            String::new()
+        } else {
+            format!("; FAILED: {}", failed.join("; "))
+        }
+    );
+    let _ = writeln!(
+        s,
+        "  max |H| {:.3e}, λ0 = {} ({})",
+        report.max_abs_hamiltonian, report.lambda0, report.normalization
+    );
+    if let Some(r) = refinement {
+        let largest = r
+            .controls
+            .iter()
+            .flat_map(|c| c.shifts.iter())
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let _ = writeln!(
+            s,
+            "  refinement N = {} → {}: {} (largest switching-time shift {largest:.2e}, T {:.9} → {:.9})",
+            r.intervals.0,
+            r.intervals.1,
+            r.verdict.describe(),
+            r.final_times.0,
+            r.final_times.1
+        );
+    }
+    if let Some(why) = refinement_failure {
+        let _ = writeln!(s, "  refinement on 2N did not converge: {why}");
+    }
+    if let Some(r) = reference.filter(|r| r.values.iter().all(|v| v.tolerance == 0.0)) {
+        let list: Vec<String> = r
+            .values
+            .iter()
+            .map(|v| format!("{} {:+.2e}", v.quantity, v.difference))
+            .collect();
+        if !list.is_empty() {
+            let _ = writeln!(s, "  reference (no tolerance given): {}", list.join(", "));
+        }
+    } else if let Some(r) = reference {
+        let outside: Vec<String> = r
+            .values
+            .iter()
+            .filter(|v| !v.within)
+            .map(|v| format!("{} ({:+.2e})", v.quantity, v.difference))
+            .collect();
+        let _ = writeln!(
+            s,
+            "  reference: {} of {} values within ±{}{}",
+            r.values.len() - outside.len(),
+            r.values.len(),
+            r.values.first().map_or(0.0, |v| v.tolerance),
+            if outside.is_empty() {
+                String::new()
+            } else {
+                format!("; outside: {}", outside.join(", "))
+            }
+        );
+        if let Some(t) = &r.table {
+            let _ = writeln!(
+                s,
+                "  reference table: {} of {} entries disagree beyond their printed precision (see structure.md)",
+                t.flagged.len(),
+                t.columns.iter().map(|c| c.entries).sum::<usize>()
+            );
+        }
+    }
+    s
+}
