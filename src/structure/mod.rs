@@ -23,7 +23,7 @@ pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};
 pub use subsystems::{restrict, solve_subsystems, SubsystemTime};
 pub use table::{
-    compare_reference, subsystem_time, DirectSource, ReferenceComparison, ReferenceSource,
+    compare_reference, nearest, subsystem_time, DirectSource, ReferenceComparison, ReferenceSource,
     TableEntry,
 };
 

@@ -274,12 +274,7 @@ pub fn compare_reference(
     for (name, times) in &r.switching_times {
         let ours = source.switching_times(name);
         for &t in times {
-            let nearest = ours
-                .iter()
-                .copied()
-                .min_by(|a, b| (a - t).abs().total_cmp(&(b - t).abs()))
-                .unwrap_or(f64::NAN);
-            values.push(compare(format!("switch of {name}"), t, nearest));
+            values.push(compare(format!("switch of {name}"), t, nearest(&ours, t)));
         }
     }
     for s in &r.subsystems {
@@ -351,4 +346,13 @@ pub fn compare_reference(
         table,
         note: r.note.clone(),
     })
+}
+
+/// The time of `times` nearest to `t` (NaN when there is none).
+pub fn nearest(times: &[f64], t: f64) -> f64 {
+    times
+        .iter()
+        .copied()
+        .min_by(|a, b| (a - t).abs().total_cmp(&(b - t).abs()))
+        .unwrap_or(f64::NAN)
 }

@@ -8,6 +8,10 @@
 //! continuous conditions to ~1e-15, so it is the reference the direct errors are measured
 //! against. The wall-time exponent is the slope of `log t(N)` against `log N`.
 
+mod study;
+
+pub use study::{dashboard_row, study, StudyOptions};
+
 use crate::scp::DirectSolution;
 use serde::{Deserialize, Serialize};
 

@@ -1,0 +1,124 @@
+//! The library's entry point on the whole catalogue: `Pipeline::solve` on every problem in
+//! `problems/`, two pipelines at a time on threads, each certified at its `[reference]`
+//! minimum time; the same numbers as a run on one thread; and every stage's outcome typed in
+//! the result.
+
+use rigid_tmin::pipeline::{
+    JunctionRefinement, Pipeline, PipelineSettings, RefinementOutcome, Start,
+};
+use rigid_tmin::problem::Problem;
+use rigid_tmin::scp::DirectStatus;
+
+fn catalogue() -> Vec<Problem> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| Problem::load(f.to_str().unwrap()).unwrap())
+        .collect()
+}
+
+/// T of the certified extremal of `problem` at its file's N, with the refinement check off.
+fn certified_time(problem: &Problem) -> f64 {
+    let settings = PipelineSettings {
+        refinement_check: false,
+        ..PipelineSettings::default()
+    };
+    let pipeline = Pipeline::new(problem, settings).unwrap();
+    let start = Start::intervals(problem.intervals.unwrap_or(100));
+    let solution = pipeline.solve(&start, &mut ());
+    assert_eq!(
+        solution.direct.status,
+        DirectStatus::Converged,
+        "{}",
+        problem.name
+    );
+    let Some(Ok(structure)) = &solution.structure else {
+        panic!("{}: no structure stage", problem.name)
+    };
+    assert!(matches!(structure.refinement, RefinementOutcome::NotRun));
+    assert!(
+        !matches!(structure.junction, JunctionRefinement::Failed(_)),
+        "{}",
+        problem.name
+    );
+    let extremal = solution
+        .extremal()
+        .unwrap_or_else(|| panic!("{}: not certified", problem.name));
+    extremal.final_time
+}
+
+#[test]
+fn every_catalogue_problem_is_certified_at_its_reference_time_on_threads() {
+    let problems = catalogue();
+    assert!(problems.len() >= 9);
+    let on_threads: Vec<f64> = std::thread::scope(|scope| {
+        let (left, right) = problems.split_at(problems.len() / 2);
+        let a = scope.spawn(|| left.iter().map(certified_time).collect::<Vec<_>>());
+        let b = scope.spawn(|| right.iter().map(certified_time).collect::<Vec<_>>());
+        let mut times = a.join().unwrap();
+        times.extend(b.join().unwrap());
+        times
+    });
+    for (problem, t) in problems.iter().zip(&on_threads) {
+        let reference = problem.reference.as_ref().and_then(|r| r.final_time);
+        let want = reference.unwrap_or_else(|| panic!("{}: no reference T", problem.name));
+        let tolerance = problem
+            .reference
+            .as_ref()
+            .and_then(|r| r.tolerance)
+            .unwrap_or(1e-8 * (1.0 + want.abs()));
+        assert!(
+            (t - want).abs() <= tolerance,
+            "{}: T = {t}, reference {want} ± {tolerance}",
+            problem.name
+        );
+    }
+    // Nothing is shared between pipelines: one thread gives the same numbers to the bit.
+    let first = certified_time(&problems[0]);
+    assert_eq!(first.to_bits(), on_threads[0].to_bits());
+}
+
+#[test]
+fn stages_that_are_switched_off_do_not_run() {
+    let problem = Problem::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/double_integrator.toml"
+    ))
+    .unwrap();
+    let settings = PipelineSettings {
+        run_polish: false,
+        ..PipelineSettings::default()
+    };
+    let solution = Pipeline::new(&problem, settings)
+        .unwrap()
+        .solve(&Start::intervals(40), &mut ());
+    assert!(matches!(solution.structure, Some(Ok(_))));
+    assert!(solution.polish.is_none() && solution.extremal().is_none());
+    let settings = PipelineSettings {
+        run_structure: false,
+        ..PipelineSettings::default()
+    };
+    let solution = Pipeline::new(&problem, settings)
+        .unwrap()
+        .solve(&Start::intervals(40), &mut ());
+    assert!(solution.structure.is_none() && solution.polish.is_none());
+}
+
+#[test]
+fn invalid_settings_are_refused_before_anything_runs() {
+    let problem = Problem::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/double_integrator.toml"
+    ))
+    .unwrap();
+    let mut settings = PipelineSettings::default();
+    settings.shooting.newton.tolerance = f64::NAN;
+    let e = Pipeline::new(&problem, settings).err().expect("refused");
+    assert_eq!(e.name, "shooting.newton.tolerance");
+}
