@@ -3,7 +3,7 @@
 //! against the polished extremal.
 
 use super::{Pipeline, PipelineObserver, Stage, StageError, StructureStage};
-use crate::shooting::reference::IndirectSource;
+use crate::shooting::source::IndirectSource;
 use crate::shooting::{polish, DirectGuess, IndirectSolution};
 use crate::structure::{compare_reference, ReferenceComparison};
 

@@ -19,7 +19,7 @@ pub mod subsystems;
 
 use crate::expr::{Context, ExprId, SymbolId};
 use crate::model::Model;
-use crate::problem::{Problem, StateKind};
+use crate::problem::Problem;
 pub use singular::{SingularAnalysis, SingularArc};
 pub use subsystems::Subsystem;
 
@@ -70,14 +70,7 @@ pub struct PontryaginSystem {
     pub control_box: Vec<(f64, f64)>,
 }
 
-/// The costate name of a state: `lambda_<q>` for coordinates and general states, `nu_<p>` for
-/// momenta.
-pub fn costate_name(state: &str, kind: StateKind) -> String {
-    match kind {
-        StateKind::Momentum => format!("nu_{state}"),
-        StateKind::Coordinate | StateKind::General => format!("lambda_{state}"),
-    }
-}
+pub use crate::problem::costate_name;
 
 /// Sampling intervals of the states: from the initial to the final value (the initial value
 /// for a free final state), widened by a quarter of the distance (at least 0.25), within the

@@ -33,6 +33,15 @@ pub enum StateKind {
     General,
 }
 
+/// The costate name of a state: `lambda_<q>` for coordinates and general states, `nu_<p>` for
+/// momenta (the paper's λ and ν).
+pub fn costate_name(state: &str, kind: StateKind) -> String {
+    match kind {
+        StateKind::Momentum => format!("nu_{state}"),
+        StateKind::Coordinate | StateKind::General => format!("lambda_{state}"),
+    }
+}
+
 /// A state variable.
 #[derive(Clone, Debug)]
 pub struct State {
@@ -161,7 +170,7 @@ pub struct Normalization {
 
 /// A published table of the optimal trajectory (`[reference.table]`): one row per instant, one
 /// column per quantity. The first column is the time `t`; every other column is a state or a
-/// costate (`lambda_<q>`, `nu_<p>`, see [`crate::pmp::costate_name`]). The entries are as
+/// costate (`lambda_<q>`, `nu_<p>`, see [`costate_name`]). The entries are as
 /// printed, misprints included: this is the data that later stages compare with, not a truth.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceTable {

@@ -5,17 +5,17 @@
 //! read the same syntax from an option; it works on a validated [`Problem`] and knows nothing of
 //! TOML.
 
+use super::costate_name;
 use super::schema::{NamedTable, RawReferenceTable};
 use super::validate::Validator;
 use super::*;
-use crate::pmp::costate_name;
 use toml::Spanned;
 
 /// Parses a costate normalisation `<costate>(<time>) = <value>`, e.g. `lambda_q1(3.115) = -10`
 /// or `nu_p2(0) = 1e-3`, against the states of `problem`.
 ///
 /// White space is allowed around every part. The costate is named as in
-/// [`crate::pmp::costate_name`] (`lambda_<q>` for a coordinate or general state, `nu_<p>` for
+/// [`super::costate_name`] (`lambda_<q>` for a coordinate or general state, `nu_<p>` for
 /// a momentum); the time and the value are plain decimal or scientific numbers (Rust's `f64`
 /// syntax); the time must be finite and `≥ 0`, the value finite and non-zero. The error says
 /// what is wrong, e.g. `unknown costate "lambda_q9" (the costates are lambda_q1, …, nu_p3)`.

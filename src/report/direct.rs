@@ -97,7 +97,7 @@ pub struct SolutionReport {
     pub certificate: Option<Vec<crate::shooting::certificate::CertificateCheck>>,
     /// The polished extremal on its fine grid (for the figures).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub indirect_trajectory: Option<super::figures::IndirectTrajectory>,
+    pub indirect_trajectory: Option<super::indirect::IndirectTrajectory>,
     /// Bounds of every control, `[min, max]` (for the figures).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control_bounds: Option<IndexMap<String, (f64, f64)>>,

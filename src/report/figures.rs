@@ -14,24 +14,6 @@
 use super::direct::SolutionReport;
 use super::svg::{palette, Band, Figure, Panel, Scale, Series, Style};
 use indexmap::IndexMap;
-use serde::{Deserialize, Serialize};
-
-/// The polished extremal on its fine grid, as stored in `solution.json`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct IndirectTrajectory {
-    /// Grid times (a phase boundary appears twice).
-    pub t: Vec<f64>,
-    /// Shot states.
-    pub states: IndexMap<String, Vec<f64>>,
-    /// Their costates (λ0 = -1).
-    pub costates: IndexMap<String, Vec<f64>>,
-    /// Shot controls.
-    pub controls: IndexMap<String, Vec<f64>>,
-    /// Their switching functions.
-    pub switching_functions: IndexMap<String, Vec<f64>>,
-    /// H.
-    pub hamiltonian: Vec<f64>,
-}
 
 /// Label and colour of an arc's band: bang arcs at the upper and lower bound differ.
 fn arc_band(kind: &str, bound: Option<f64>, bounds: Option<(f64, f64)>) -> (String, &'static str) {

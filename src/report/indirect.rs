@@ -1,7 +1,6 @@
 //! The indirect polish in the results: JSON (`indirect`, `certificate`), the fine-grid CSV
 //! (`indirect.csv`) and the certificate in Markdown (`certificate.md`).
 
-use super::figures::IndirectTrajectory;
 use crate::pipeline::PolishStage;
 use crate::pmp::costate_name;
 use crate::problem::Problem;
@@ -13,6 +12,23 @@ use crate::structure::ReferenceComparison;
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
+
+/// The polished extremal on its fine grid, as stored in `solution.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IndirectTrajectory {
+    /// Grid times (a phase boundary appears twice).
+    pub t: Vec<f64>,
+    /// Shot states.
+    pub states: IndexMap<String, Vec<f64>>,
+    /// Their costates (λ0 = -1).
+    pub costates: IndexMap<String, Vec<f64>>,
+    /// Shot controls.
+    pub controls: IndexMap<String, Vec<f64>>,
+    /// Their switching functions.
+    pub switching_functions: IndexMap<String, Vec<f64>>,
+    /// H.
+    pub hamiltonian: Vec<f64>,
+}
 
 /// One arc in the report.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -335,11 +351,8 @@ pub fn to_markdown(
 }
 
 /// The fine grid of the extremal for `solution.json` (what `indirect.csv` holds, by name).
-pub fn trajectory(
-    problem: &Problem,
-    solution: &IndirectSolution,
-) -> super::figures::IndirectTrajectory {
-    let mut out = super::figures::IndirectTrajectory::default();
+pub fn trajectory(problem: &Problem, solution: &IndirectSolution) -> IndirectTrajectory {
+    let mut out = IndirectTrajectory::default();
     let n = solution.shot.n();
     let mut states: Vec<Vec<f64>> = vec![Vec::new(); n];
     let mut costates: Vec<Vec<f64>> = vec![Vec::new(); n];

@@ -1,7 +1,7 @@
 //! The problem file's `[reference]` checked by the indirect method, not copied.
 //!
 //! Two things are checked. First, the published numbers (T, switching times, a table of
-//! states and costates) against the polished extremal, through [`IndirectSource`]: every
+//! states and costates) against the polished extremal, through [`super::source::IndirectSource`]: every
 //! value is compared with the file's tolerance, every table entry with its printed precision.
 //! Second, the published structure (`[reference.structure]`, e.g. the paper's (18)): it is
 //! shot as it stands, from the published switching times. If its conditions cannot all be
@@ -10,156 +10,14 @@
 //! condition then takes says by how much the structure misses it, and the solution is what the
 //! published structure really implies (its exact T and switching times).
 
+use super::attempt::{shoot_with, DirectGuess, ShootOptions, ShootingSettings};
 use super::equations::{Condition, ShootingProblem};
 use super::flow::Flow;
 use super::sequence::PhaseSequence;
-use super::{shoot_with, DirectGuess, IndirectSolution, ShootOptions, ShootingSettings};
-use crate::pmp::costate_name;
 use crate::problem::{Problem, ReferenceArc};
-use crate::structure::{
-    subsystem_time, Arc, ArcKind, ControlStructure, ReferenceSource, SubsystemTime,
-};
+use crate::structure::{Arc, ArcKind, ControlStructure};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
-
-/// The polished extremal as a [`ReferenceSource`]. Columns of states outside the shot
-/// subsystem are absent; costates are rescaled by the table's normalisation.
-pub struct IndirectSource<'a> {
-    problem: &'a Problem,
-    solution: &'a IndirectSolution,
-    subsystems: &'a [SubsystemTime],
-    factor: f64,
-    failure: Option<String>,
-}
-
-impl<'a> IndirectSource<'a> {
-    /// With the table's normalisation applied when the file has one (a factor that is not
-    /// positive, or a costate outside the shot subsystem, leaves λ0 = -1).
-    pub fn new(
-        problem: &'a Problem,
-        solution: &'a IndirectSolution,
-        subsystems: &'a [SubsystemTime],
-    ) -> IndirectSource<'a> {
-        let mut source = IndirectSource {
-            problem,
-            solution,
-            subsystems,
-            factor: 1.0,
-            failure: None,
-        };
-        let normalize = problem
-            .reference
-            .as_ref()
-            .and_then(|r| r.table.as_ref())
-            .and_then(|t| t.normalize.as_ref());
-        if let Some(n) = normalize {
-            let name = &n.name;
-            let t_final = solution.final_time;
-            match source.raw(name, n.time) {
-                _ if n.time > t_final => {
-                    source.failure =
-                        Some(format!("{name}({}) is outside [0, {t_final:.6}]", n.time));
-                }
-                Some((v, _)) => {
-                    let factor = n.value / v;
-                    if factor.is_finite() && factor > 0.0 {
-                        source.factor = factor;
-                    } else {
-                        source.failure = Some(format!(
-                            "{name}({}) = {v:.6} cannot be rescaled to {} by a positive factor",
-                            n.time, n.value
-                        ));
-                    }
-                }
-                None => {
-                    source.failure = Some(format!(
-                        "{name} is not a costate of the shot subsystem (its values are not determined)"
-                    ));
-                }
-            }
-        }
-        source
-    }
-
-    /// The factor applied to (λ0, λ).
-    pub fn factor(&self) -> f64 {
-        self.factor
-    }
-
-    /// Column value (costates unscaled) and its index in z.
-    fn raw(&self, name: &str, t: f64) -> Option<(f64, usize)> {
-        let shot = &self.solution.shot;
-        let n = shot.n();
-        let c = shot
-            .states
-            .iter()
-            .position(|&i| self.problem.states[i].name == name)
-            .or_else(|| {
-                shot.states
-                    .iter()
-                    .position(|&i| {
-                        let s = &self.problem.states[i];
-                        costate_name(&s.name, s.kind) == name
-                    })
-                    .map(|c| c + n)
-            })?;
-        Some((self.solution.state_costate_at(t)[c], c))
-    }
-}
-
-impl ReferenceSource for IndirectSource<'_> {
-    fn normalization_failure(&self) -> Option<String> {
-        self.failure.clone()
-    }
-
-    fn final_time(&self) -> f64 {
-        self.solution.final_time
-    }
-
-    fn switching_times(&self, control: &str) -> Vec<f64> {
-        self.solution
-            .shot
-            .controls
-            .iter()
-            .position(|&k| self.problem.controls[k].name == control)
-            .map(|local| self.solution.switching_times(local))
-            .unwrap_or_default()
-    }
-
-    fn subsystem_time(&self, states: &[String]) -> Option<f64> {
-        let shot: Vec<&str> = self
-            .solution
-            .shot
-            .states
-            .iter()
-            .map(|&i| self.problem.states[i].name.as_str())
-            .collect();
-        let mut a: Vec<&str> = states.iter().map(String::as_str).collect();
-        let mut b = shot.clone();
-        a.sort_unstable();
-        b.sort_unstable();
-        if a == b {
-            return Some(self.solution.final_time);
-        }
-        subsystem_time(self.problem, self.subsystems, states)
-    }
-
-    fn column(&self, name: &str, t: f64) -> Option<(f64, f64, f64)> {
-        let (v, c) = self.raw(name, t)?;
-        let scale = if c >= self.solution.shot.n() {
-            self.factor
-        } else {
-            1.0
-        };
-        // The slope only widens the tolerance for the rounding of t: a central difference of
-        // the dense output is plenty.
-        let h = 1e-6 * self.solution.final_time;
-        let (a, _) = self.raw(name, (t - h).max(0.0))?;
-        let (b, _) = self.raw(name, (t + h).min(self.solution.final_time))?;
-        let slope = (b - a) / (2.0 * h);
-        Some((scale * v, scale * slope, 1e-9 * (1.0 + (scale * v).abs())))
-    }
-}
 
 /// One condition left out of an unmeetable reference structure.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -205,7 +63,11 @@ fn describe_arc(a: &ReferenceArc) -> String {
 }
 
 /// The published structure as a phase sequence of the shot controls, or why there is none.
-fn reference_sequence(problem: &Problem, flow: &Flow) -> Result<PhaseSequence, String> {
+fn reference_sequence(
+    problem: &Problem,
+    flow: &Flow,
+    collapse: f64,
+) -> Result<PhaseSequence, String> {
     let r = problem.reference.as_ref().ok_or("no [reference]")?;
     let final_time = r.final_time.ok_or("[reference] has no final_time")?;
     let mut structures = Vec::new();
@@ -252,7 +114,7 @@ fn reference_sequence(problem: &Problem, flow: &Flow) -> Result<PhaseSequence, S
         });
     }
     let refs: Vec<&ControlStructure> = structures.iter().collect();
-    PhaseSequence::from_structure(&refs, final_time, 1e-9 * final_time)
+    PhaseSequence::from_structure(&refs, final_time, collapse * final_time)
 }
 
 /// Shoots the published structure of the shot controls; `None` when the file has none.
@@ -275,7 +137,7 @@ fn run(
     guess: &DirectGuess,
     settings: &ShootingSettings,
 ) -> Result<ReferenceStructureCheck, String> {
-    let sequence = reference_sequence(problem, flow)?;
+    let sequence = reference_sequence(problem, flow, settings.collapse)?;
     let r = problem.reference.as_ref().ok_or("no [reference]")?;
     let structure: IndexMap<String, Vec<String>> = flow
         .variables
@@ -297,7 +159,7 @@ fn run(
         &mut quiet,
         ShootOptions::default(),
     )?;
-    let (x0, xf) = super::shot_boundary(problem, &flow.variables);
+    let (x0, xf) = super::attempt::shot_boundary(problem, &flow.variables);
     let shooting = ShootingProblem::new(
         flow,
         sequence.phases.clone(),
@@ -323,7 +185,7 @@ fn run(
     if attempt.converged {
         return Ok(check);
     }
-    let names = super::names(problem, &flow.variables);
+    let names = super::attempt::names(problem, &flow.variables);
     for (i, condition) in conditions.iter().enumerate() {
         if matches!(condition, Condition::Continuity { .. }) {
             continue;

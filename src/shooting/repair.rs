@@ -14,11 +14,11 @@
 //! Every change is kept only if the new structure solves (or, unsolved, halves the residual),
 //! and each is reported in words.
 
+use super::attempt::{add, shoot, shot_boundary, Attempt, DirectGuess, ShootingSettings};
 use super::equations::ShootingProblem;
 use super::flow::{ControlMode, Flow, Function};
 use super::newton::NewtonRecord;
 use super::sequence::PhaseSequence;
-use super::{add, shoot, shot_boundary, Attempt, DirectGuess, ShootingSettings};
 use crate::problem::Problem;
 use crate::shooting::dop853::Statistics;
 
