@@ -62,7 +62,7 @@ use crate::scp::{
     Trajectory,
 };
 use crate::shooting::newton::NewtonRecord;
-use crate::shooting::{IndirectSolution, ShootingSettings};
+use crate::shooting::{IndirectSolution, ShootingError, ShootingSettings};
 use crate::structure::StructureSettings;
 use serde::{Deserialize, Serialize};
 
@@ -210,7 +210,7 @@ pub enum StageError {
     Structure(String),
     /// The shooting problem could not be set up or solved.
     #[error("the indirect polish failed: {0}")]
-    Polish(String),
+    Polish(#[from] ShootingError),
 }
 
 /// Every stage's outcome.

@@ -7,7 +7,7 @@ use crate::problem::Problem;
 use crate::shooting::certificate::CertificateCheck;
 use crate::shooting::newton::NewtonRecord;
 use crate::shooting::reference::ReferenceStructureCheck;
-use crate::shooting::IndirectSolution;
+use crate::shooting::{IndirectSolution, LmStop};
 use crate::structure::ReferenceComparison;
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
@@ -70,8 +70,12 @@ pub struct ConditionReport {
 pub struct IndirectReport {
     /// Solved to the tolerance.
     pub converged: bool,
-    /// Why Newton stopped.
+    /// Why Levenberg–Marquardt stopped, in words.
     pub reason: String,
+    /// The same, typed: `{"kind": "converged" | "iteration_limit" | "stalled" |
+    /// "damping_exhausted"}` (absent in files written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop: Option<LmStop>,
     /// T.
     pub final_time: f64,
     /// Per control.
@@ -153,7 +157,8 @@ impl IndirectReport {
         }
         IndirectReport {
             converged: solution.converged,
-            reason: solution.reason.clone(),
+            reason: solution.reason.to_string(),
+            stop: Some(solution.reason),
             final_time: t_final,
             switching_times,
             arcs,
@@ -193,7 +198,7 @@ impl IndirectReport {
             reference_structure_failure: solution
                 .reference_structure
                 .as_ref()
-                .and_then(|r| r.as_ref().err().cloned()),
+                .and_then(|r| r.as_ref().err().map(|e| e.to_string())),
         }
     }
 }

@@ -6,9 +6,10 @@
 use super::certificate::CertificateTolerances;
 use super::dop853::{Settings, Statistics};
 use super::equations::{Condition, ShootingProblem};
+use super::error::ShootingError;
 use super::flow::Flow;
 use super::functions::ShotVariables;
-use super::newton::{self, NewtonRecord, NewtonSettings};
+use super::newton::{self, LmStop, NewtonRecord, NewtonSettings};
 use super::sequence::PhaseSequence;
 use crate::problem::Problem;
 use crate::scp::Trajectory;
@@ -104,7 +105,7 @@ pub(super) struct Attempt {
     pub(super) residual: f64,
     pub(super) residuals: Vec<f64>,
     pub(super) converged: bool,
-    pub(super) reason: String,
+    pub(super) reason: LmStop,
     pub(super) iterations: usize,
     pub(super) records: Vec<NewtonRecord>,
     pub(super) statistics: Statistics,
@@ -231,7 +232,7 @@ pub(super) fn shoot(
     guess: &DirectGuess,
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
-) -> Result<Attempt, String> {
+) -> Result<Attempt, ShootingError> {
     shoot_with(
         problem,
         flow,
@@ -251,7 +252,7 @@ pub(super) fn shoot_with(
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
     options: ShootOptions,
-) -> Result<Attempt, String> {
+) -> Result<Attempt, ShootingError> {
     let shot = flow.variables.clone();
     let (x0, xf) = shot_boundary(problem, &shot);
     let starts: Vec<Vec<f64>> = sequence

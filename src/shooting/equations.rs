@@ -19,6 +19,7 @@
 //! variational equations, `∂Φ/∂τ = F(Φ)`.
 
 use super::dop853::{integrate, DenseOutput, Settings, Statistics};
+use super::error::ShootingError;
 use super::flow::{ControlMode, Flow, Function, PhaseField};
 use nalgebra::DMatrix;
 
@@ -206,7 +207,7 @@ impl<'a> ShootingProblem<'a> {
         w: &[f64],
         variational: bool,
         dense: bool,
-    ) -> Result<PhaseSweep, String> {
+    ) -> Result<PhaseSweep, ShootingError> {
         let (starts, durations) = self.unpack(w);
         let d = 2 * self.initial_state.len();
         let mut sweep = PhaseSweep {
@@ -234,11 +235,18 @@ impl<'a> ShootingProblem<'a> {
             }
             let tau = durations[j];
             if tau.is_nan() || tau < 0.0 || !tau.is_finite() {
-                return Err(format!("phase {} has duration {tau}", j + 1));
+                return Err(ShootingError::InvalidDuration {
+                    phase: j + 1,
+                    duration: tau,
+                });
             }
             let mut field = PhaseField::new(self.flow, &modes, variational);
             let solution = integrate(&mut field, t, &y0, t + tau, &self.integrator, dense)
-                .map_err(|e| format!("phase {} (from t = {t:.6}): {e}", j + 1))?;
+                .map_err(|error| ShootingError::Integration {
+                    phase: j + 1,
+                    start: t,
+                    error,
+                })?;
             self.statistics.steps += solution.statistics.steps;
             self.statistics.rejected += solution.statistics.rejected;
             self.statistics.evaluations += solution.statistics.evaluations;
@@ -263,7 +271,7 @@ impl<'a> ShootingProblem<'a> {
         &mut self,
         w: &[f64],
         jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError> {
         let sweep = self.sweep(w, jacobian, false)?;
         let n = self.initial_state.len();
         let d = 2 * n;
@@ -465,7 +473,7 @@ impl super::newton::Equations for ShootingProblem<'_> {
         &mut self,
         w: &[f64],
         jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError> {
         ShootingProblem::evaluate(self, w, jacobian)
     }
 

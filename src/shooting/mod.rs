@@ -19,6 +19,7 @@ pub mod certificate;
 pub mod dop853;
 mod dop853_tableau;
 pub mod equations;
+mod error;
 pub mod flow;
 pub mod functions;
 pub mod newton;
@@ -28,6 +29,8 @@ pub mod sequence;
 pub mod source;
 
 pub use attempt::{DirectGuess, ShootingSettings};
+pub use error::ShootingError;
+pub use newton::LmStop;
 
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
@@ -56,7 +59,7 @@ pub struct IndirectSolution {
     /// Whether the shooting problem was solved to the tolerance.
     pub converged: bool,
     /// Why the last Newton iteration stopped.
-    pub reason: String,
+    pub reason: LmStop,
     /// T.
     pub final_time: f64,
     /// The phases, with their start times.
@@ -93,7 +96,7 @@ pub struct IndirectSolution {
     pub sample_hamiltonian: Vec<Vec<f64>>,
     /// The published structure of `[reference.structure]`, shot as it stands (None without
     /// one; Err when it could not be set up).
-    pub reference_structure: Option<Result<reference::ReferenceStructureCheck, String>>,
+    pub reference_structure: Option<Result<reference::ReferenceStructureCheck, ShootingError>>,
     /// Wall time in seconds.
     pub wall_time: f64,
 }
@@ -136,7 +139,7 @@ pub fn polish(
     guess: &DirectGuess,
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
-) -> Result<IndirectSolution, String> {
+) -> Result<IndirectSolution, ShootingError> {
     let started = Instant::now();
     // The union of the critical subsystems (ties are all shot); the whole system when the
     // analysis marked none.
@@ -214,7 +217,7 @@ fn finish(
     mut statistics: Statistics,
     settings: &ShootingSettings,
     started: Instant,
-) -> Result<IndirectSolution, String> {
+) -> Result<IndirectSolution, ShootingError> {
     let shot = flow.variables.clone();
     let (x0, xf) = shot_boundary(problem, &shot);
     let mut integrator = settings.integrator.clone();

@@ -9,6 +9,7 @@
 //! The iteration stops at `max|r| ≤ tolerance` (converged), or when the steps no longer
 //! reduce `‖r‖` (a least-squares point: the structure cannot meet every condition).
 
+use super::error::ShootingError;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -68,9 +69,35 @@ pub struct NewtonOutcome {
     /// Iterations (accepted and rejected).
     pub iterations: usize,
     /// Why it stopped.
-    pub reason: String,
+    pub reason: LmStop,
     /// Every iteration.
     pub records: Vec<NewtonRecord>,
+}
+
+/// Why the Levenberg–Marquardt iteration stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum LmStop {
+    /// `max|r| ≤ tolerance`.
+    Converged,
+    /// [`NewtonSettings::max_iterations`] iterations without convergence.
+    IterationLimit,
+    /// Three accepted steps in a row each lowered `‖r‖²` by less than a relative 1e-6: a
+    /// least-squares point, not a solution.
+    Stalled,
+    /// The damping grew past 1e12 without a step that lowers the residual.
+    DampingExhausted,
+}
+
+impl std::fmt::Display for LmStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            LmStop::Converged => "converged",
+            LmStop::IterationLimit => "iteration limit",
+            LmStop::Stalled => "the residual stopped decreasing (least-squares point)",
+            LmStop::DampingExhausted => "no step reduces the residual (damping exhausted)",
+        })
+    }
 }
 
 /// What the iteration needs from the equations.
@@ -80,7 +107,7 @@ pub trait Equations {
         &mut self,
         w: &[f64],
         jacobian: bool,
-    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String>;
+    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError>;
     /// Indices of unknowns that must stay positive (durations).
     fn positive(&self) -> std::ops::Range<usize>;
 }
@@ -99,7 +126,7 @@ pub fn solve(
     w0: &[f64],
     settings: &NewtonSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
-) -> Result<NewtonOutcome, String> {
+) -> Result<NewtonOutcome, ShootingError> {
     let mut w = w0.to_vec();
     let (mut r, jac) = equations.evaluate(&w, true)?;
     let mut jac = jac.expect("requested");
@@ -108,7 +135,7 @@ pub fn solve(
     let mut records = Vec::new();
     let positive = equations.positive();
     let final_time = |w: &[f64]| w[positive.clone()].iter().sum::<f64>();
-    let mut reason = String::from("iteration limit");
+    let mut reason = LmStop::IterationLimit;
     let mut converged = max_abs(&r) <= settings.tolerance;
     let mut stalled = 0;
     let mut iteration = 0;
@@ -138,7 +165,7 @@ pub fn solve(
         let upper = qr.r();
         let delta = upper
             .solve_upper_triangular(&qtb.rows(0, cols).into_owned())
-            .ok_or_else(|| "the shooting Jacobian is rank deficient".to_string())?;
+            .ok_or(ShootingError::RankDeficient)?;
         // Keep durations positive: shorten the step to 90 % of the way to zero.
         let mut alpha = 1.0f64;
         for i in positive.clone() {
@@ -205,20 +232,20 @@ pub fn solve(
             break;
         }
         if converged {
-            reason = "converged".into();
+            reason = LmStop::Converged;
             continue;
         }
         if stalled >= 3 {
-            reason = "the residual stopped decreasing (least-squares point)".into();
+            reason = LmStop::Stalled;
             break;
         }
         if mu > 1e12 {
-            reason = "no step reduces the residual (damping exhausted)".into();
+            reason = LmStop::DampingExhausted;
             break;
         }
     }
     if converged {
-        reason = "converged".into();
+        reason = LmStop::Converged;
     }
     Ok(NewtonOutcome {
         unknowns: w,
@@ -243,7 +270,7 @@ mod tests {
             &mut self,
             w: &[f64],
             jacobian: bool,
-        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError> {
             let r = vec![10.0 * (w[1] - w[0] * w[0]), 1.0 - w[0]];
             let j = DMatrix::from_row_slice(2, 2, &[-20.0 * w[0], 10.0, -1.0, 0.0]);
             Ok((r, jacobian.then_some(j)))
@@ -260,7 +287,7 @@ mod tests {
             &mut self,
             w: &[f64],
             jacobian: bool,
-        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError> {
             // w0 = 1 and w0 = 3 cannot both hold; the least-squares point is w0 = 2.
             let r = vec![w[0] - 1.0, w[0] - 3.0, w[1] - 0.5];
             let j = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
@@ -282,6 +309,7 @@ mod tests {
         )
         .expect("solves");
         assert!(out.converged, "{}", out.reason);
+        assert_eq!(out.reason, LmStop::Converged);
         assert!((out.unknowns[0] - 1.0).abs() < 1e-10 && (out.unknowns[1] - 1.0).abs() < 1e-10);
         assert_eq!(seen, out.iterations);
     }
@@ -293,7 +321,7 @@ mod tests {
             &mut self,
             w: &[f64],
             jacobian: bool,
-        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), String> {
+        ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError> {
             Ok((
                 vec![w[0] + 1.0],
                 jacobian.then(|| DMatrix::from_element(1, 1, 1.0)),
@@ -332,6 +360,11 @@ mod tests {
         )
         .expect("solves");
         assert!(!out.converged);
+        assert!(
+            matches!(out.reason, LmStop::Stalled | LmStop::DampingExhausted),
+            "{:?}",
+            out.reason
+        );
         assert!((out.unknowns[0] - 2.0).abs() < 1e-8, "{:?}", out.unknowns);
         assert!((max_abs(&out.residual) - 1.0).abs() < 1e-8);
     }

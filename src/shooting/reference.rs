@@ -12,6 +12,7 @@
 
 use super::attempt::{shoot_with, DirectGuess, ShootOptions, ShootingSettings};
 use super::equations::{Condition, ShootingProblem};
+use super::error::ShootingError;
 use super::flow::Flow;
 use super::sequence::PhaseSequence;
 use crate::problem::{Problem, ReferenceArc};
@@ -123,7 +124,7 @@ pub fn check_reference_structure(
     flow: &mut Flow,
     guess: &DirectGuess,
     settings: &ShootingSettings,
-) -> Option<Result<ReferenceStructureCheck, String>> {
+) -> Option<Result<ReferenceStructureCheck, ShootingError>> {
     let r = problem.reference.as_ref()?;
     if r.structure.is_empty() {
         return None;
@@ -136,7 +137,7 @@ fn run(
     flow: &mut Flow,
     guess: &DirectGuess,
     settings: &ShootingSettings,
-) -> Result<ReferenceStructureCheck, String> {
+) -> Result<ReferenceStructureCheck, ShootingError> {
     let sequence = reference_sequence(problem, flow, settings.collapse)?;
     let r = problem.reference.as_ref().ok_or("no [reference]")?;
     let structure: IndexMap<String, Vec<String>> = flow

@@ -16,6 +16,7 @@
 
 use super::attempt::{add, shoot, shot_boundary, Attempt, DirectGuess, ShootingSettings};
 use super::equations::ShootingProblem;
+use super::error::ShootingError;
 use super::flow::{ControlMode, Flow, Function};
 use super::newton::NewtonRecord;
 use super::sequence::PhaseSequence;
@@ -48,12 +49,12 @@ pub(super) fn repair(
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
     totals: &mut Totals,
-) -> Result<(Attempt, Vec<String>), String> {
+) -> Result<(Attempt, Vec<String>), ShootingError> {
     let mut repairs = Vec::new();
     let mut solve = |flow: &mut Flow,
                      sequence: &PhaseSequence,
                      totals: &mut Totals|
-     -> Result<Attempt, String> {
+     -> Result<Attempt, ShootingError> {
         let next = shoot(problem, flow, sequence, guess, settings, observer)?;
         totals.iterations += next.iterations;
         add(&mut totals.statistics, &next.statistics);
@@ -67,9 +68,9 @@ pub(super) fn repair(
         &mut Flow,
         &PhaseSequence,
         &mut Totals,
-    ) -> Result<Attempt, String>,
+    ) -> Result<Attempt, ShootingError>,
                          totals: &mut Totals|
-     -> Result<Option<(Attempt, String)>, String> {
+     -> Result<Option<(Attempt, String)>, ShootingError> {
         // A least-squares point can be far from anything (T drifts); an unsolved structure
         // is judged on its starting point instead, the direct solution integrated phase by
         // phase, whose switching functions carry the direct costates.
@@ -190,7 +191,7 @@ fn violation(
     unknowns: &[f64],
     warm_starts: &[Vec<f64>],
     settings: &ShootingSettings,
-) -> Result<Option<Violation>, String> {
+) -> Result<Option<Violation>, ShootingError> {
     let (x0, xf) = shot_boundary(problem, &flow.variables);
     let phases = sequence.phases.clone();
     let mut shooting =
