@@ -149,7 +149,7 @@ fn odd_mesh_sizes_converge_through_the_coarse_start() {
 }
 
 /// The default control-variation penalty suppresses the ringing of u2 on its singular arc
-/// (numerics notes §4) and changes T by less than 1e-6 relative at N = 200.
+/// (docs/numerics.md §4) and changes T by less than 1e-6 relative at N = 200.
 #[test]
 fn ringing_penalty_is_small_and_smooths_the_singular_arc() {
     let (problem, model) = load("manipulator3");

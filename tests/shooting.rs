@@ -158,7 +158,7 @@ fn double_integrator_polish_reaches_one_plus_sqrt6_and_certifies_h_zero() {
         .as_array()
         .unwrap()
         .iter()
-        .find(|c| c["check"].as_str().unwrap().starts_with("max |H|"))
+        .find(|c| c["kind"] == "hamiltonian")
         .expect("a `max |H|` check in the certificate");
     let h_value = num(&h["value"], "max |H|");
     assert!(h_value < 1e-8, "max |H| = {h_value:e}");

@@ -66,6 +66,14 @@ pub struct Control {
     pub max: f64,
 }
 
+/// Whether a bang arc at `bound` is at the upper of the bounds `(lo, hi)`: the one rule for
+/// which side of its box a bang arc is on (the nearer bound; the upper one at the midpoint).
+/// On a bang arc at the upper bound H is maximised by `u = max`, so its switching function is
+/// positive there.
+pub fn at_upper_bound(bound: f64, (lo, hi): (f64, f64)) -> bool {
+    bound >= 0.5 * (lo + hi)
+}
+
 /// A named constant.
 #[derive(Clone, Debug)]
 pub struct Parameter {

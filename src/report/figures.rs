@@ -20,7 +20,7 @@ fn arc_band(kind: &str, bound: Option<f64>, bounds: Option<(f64, f64)>) -> (Stri
     match kind {
         "bang" => {
             let upper = match (bound, bounds) {
-                (Some(b), Some((lo, hi))) => b >= 0.5 * (lo + hi),
+                (Some(b), Some(box_)) => crate::problem::at_upper_bound(b, box_),
                 (Some(b), None) => b >= 0.0,
                 _ => true,
             };

@@ -495,7 +495,9 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
                 c.check, c.value, c.tolerance
             );
         }
-        let h = certificate.iter().find(|c| c.check.starts_with("max |H|"));
+        let h = certificate
+            .iter()
+            .find(|c| c.kind == crate::structure::CheckKind::Hamiltonian);
         if let Some(h) = h {
             let _ = writeln!(s, "  max |H| on the grid {:.2e}", h.value);
         }

@@ -1,6 +1,7 @@
 //! The direct solve over a mesh sequence. On each mesh after the first, the interior-point
 //! Newton method starts from the solution and multipliers interpolated from the previous mesh;
-//! when that fails (and always on the first mesh, from the straight line), SCP runs until the
+//! when that fails (and always on the first mesh, from the straight line or the given guess),
+//! SCP runs until the
 //! iterate is nearly feasible and the interior-point method takes over from its point, with
 //! up to two more rounds of SCP at 10× tighter hand-over tolerances. On a coarse mesh a point that
 //! did not converge is still passed on as the next mesh's start; only the last mesh decides.

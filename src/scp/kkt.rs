@@ -13,8 +13,10 @@
 //! The order is by time stage (`StageOrder`: each defect multiplier next to the state it
 //! constrains at the interval's end, the two a 2 × 2 pivot), and T̂ last; the matrix is banded
 //! with one dense last row, and the factorisation (`sparse::symmetric`: the envelope in this
-//! order, or minimum degree) costs O(N). Solves are refined iteratively against the matrix without
-//! δ_w and δ_c. The inertia of the factorisation (negative pivots = defect rows) says whether
+//! order, or minimum degree) costs O(N). Solves can be refined iteratively against the
+//! assembled matrix without the regularisation δ_c (the interior-point method adds δ_w to the
+//! diagonal it assembles; its directions are unrefined unless `refine_directions` is set, the
+//! crossover's solves are refined). The inertia of the factorisation (negative pivots = defect rows) says whether
 //! the Hessian is positive definite on the null space of the constraints.
 
 use crate::sparse::ldl::{Inertia, LdlError};

@@ -1,8 +1,9 @@
 //! Projection of a symmetric matrix onto the positive semidefinite cone: `V max(Λ, 0) Vᵀ` for
 //! `M = V Λ Vᵀ`, the nearest PSD matrix in the Frobenius norm. Used per node block of the
-//! Hessian of the Lagrangian, so that Clarabel's P stays convex (numerics notes §2b).
+//! Hessian of the Lagrangian, so that Clarabel's P stays convex (docs/numerics.md §2b).
 //!
-//! A block that an LDLᵀ shows to be positive semidefinite is left as it is. Otherwise the
+//! A block that an LDLᵀ shows to be positive definite (every pivot positive) is left as it
+//! is. Otherwise (a semidefinite block included) the
 //! eigen-decomposition is the cyclic Jacobi method: slower than a QL iteration for large
 //! matrices but unconditionally convergent and never producing non-finite values from finite
 //! ones (a QL routine returned NaN on a rank-two "arrow" block — zero but for one row and

@@ -1,9 +1,9 @@
-//! The penalised-trust-region loop on one mesh (numerics notes §2, §2b), as named steps:
+//! The penalised-trust-region loop on one mesh (docs/numerics.md §2, §2b), as named steps:
 //! linearise → solve the subproblem → measure the merit → accept or reject → adapt weights →
 //! test convergence.
 //!
 //! Merit `Φ = φ + μ‖ζ̂‖₁` (φ the objective, `T̂` plus the control-variation penalty), with `μ = min(w_vc, max(1.5·max|y|, 1))` tied to the last defect
-//! multipliers y. The ratio of actual to predicted decrease of φ (the prediction uses the
+//! multipliers y. The ratio of actual to predicted decrease of Φ (the prediction uses the
 //! subproblem's model with `H₊`) steers `w_tr`: reject and ×4 when it is ≤ 0, ×2 below 0.1,
 //! ÷2 above 0.5, within `[trust_weight_min, trust_weight_max]`.
 

@@ -51,7 +51,7 @@ pub struct ScpSettings {
     /// See `trust_weight_min`.
     pub trust_weight_max: f64,
     /// Initial virtual-control weight `w_vc` (raised ×10 when a defect multiplier exceeds
-    /// half of it, the exact-penalty condition).
+    /// half of it while the virtual control is at most 1e-8: the exact-penalty condition).
     pub virtual_weight: f64,
     /// Lower bound on T as a fraction of the initial guess of T.
     pub minimum_time_fraction: f64,

@@ -1,7 +1,7 @@
 //! The convex subproblem of one SCP iteration, as a Clarabel QP with a fixed pattern.
 //!
 //! Unknowns `w = [d, v⁺, v⁻]`: the step `d` in the scaled unknowns and the virtual controls
-//! `v = v⁺ - v⁻` (numerics notes §2):
+//! `v = v⁺ - v⁻` (docs/numerics.md §2):
 //!
 //! `min  ∇φᵀd + ½ dᵀ(H₊ + w_tr I)d + w_vc Σ(v⁺ + v⁻)`
 //! `s.t. ζ̂ + J d = v⁺ - v⁻`,  fixed unknowns `d = ŷ_fix - ȳ`,  `lower ≤ ȳ + d ≤ upper`,  `v± ≥ 0`,

@@ -1,4 +1,4 @@
-//! The verification certificate of a shot extremal (paper §2-§3; numerics notes §7).
+//! The verification certificate of a shot extremal (paper §2-§3; docs/numerics.md §7).
 //!
 //! On a dense grid of every phase (plus its end points) it evaluates what the maximum
 //! principle requires of a time-optimal extremal with λ0 < 0: `H ≡ 0`; on every bang arc the
@@ -10,20 +10,10 @@
 
 use super::flow::{ControlMode, Flow, Function};
 use super::sequence::PhaseSequence;
-use serde::{Deserialize, Serialize};
+use crate::structure::{Check, CheckKind};
 
-/// One line of the certificate.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CertificateCheck {
-    /// What is checked.
-    pub check: String,
-    /// The measured value.
-    pub value: f64,
-    /// The largest accepted value (or, for a sign check, the bound on the wrong sign).
-    pub tolerance: f64,
-    /// `value ≤ tolerance`.
-    pub passed: bool,
-}
+/// One line of the certificate: the check type of the structure stage.
+pub type CertificateCheck = Check;
 
 /// The grid samples of one phase: times and `z`.
 pub struct PhaseSamples {
@@ -55,15 +45,6 @@ impl Default for CertificateTolerances {
             singular: 1e-7,
             boundary: 1e-9,
         }
-    }
-}
-
-fn check(check: String, value: f64, tolerance: f64) -> CertificateCheck {
-    CertificateCheck {
-        passed: value <= tolerance,
-        check,
-        value,
-        tolerance,
     }
 }
 
@@ -127,16 +108,19 @@ pub fn certify(
             }
         }
     }
-    out.push(check(
+    out.push(Check::at_most(
+        CheckKind::Hamiltonian,
         "max |H| on the grid (λ0 = -1)".into(),
         max_h,
         tolerances.hamiltonian,
     ));
-    out.push(CertificateCheck {
+    out.push(Check {
+        kind: CheckKind::Lambda0,
         check: "λ0 < 0 (λ0 = -1, the paper's normalisation)".into(),
         value: flow.lambda0,
         tolerance: 0.0,
         passed: flow.lambda0 < 0.0,
+        note: String::new(),
     });
     for k in 0..m {
         let name = flow.control_names[k].clone();
@@ -163,14 +147,18 @@ pub fn certify(
             }
             match mode {
                 ControlMode::Fixed(bound) => {
-                    let sign = if bound >= 0.5 * (lo + hi) { 1.0 } else { -1.0 };
+                    let upper = crate::problem::at_upper_bound(bound, (lo, hi));
+                    let sign = if upper { 1.0 } else { -1.0 };
                     let mut wrong = 0.0f64;
                     visit(flow, &inside, warm_starts, &mut |flow, j, z| {
                         let (nu, _) = flow.function(Function::Switching, z, &sequence.phases[j])?;
                         wrong = wrong.max(-sign * nu[k] / scale);
                         Ok(())
                     })?;
-                    out.push(check(
+                    out.push(Check::at_most(
+                        CheckKind::BangSign {
+                            control: name.clone(),
+                        },
                         format!(
                             "sign of ν({name}) on bang({}) {span}: largest wrong-sign ν/max|ν|",
                             crate::expr::format_number(bound)
@@ -195,27 +183,38 @@ pub fn certify(
                         outside = outside.max(lo - u[k]).max(u[k] - hi);
                         Ok(())
                     })?;
-                    out.push(check(
+                    out.push(Check::at_most(
+                        CheckKind::SingularSwitching {
+                            control: name.clone(),
+                        },
                         format!("|ν({name})| on singular {span} (relative to max|ν|)"),
                         nu_max / scale,
                         tolerances.singular,
                     ));
-                    out.push(check(
+                    out.push(Check::at_most(
+                        CheckKind::SingularSwitchingRate {
+                            control: name.clone(),
+                        },
                         format!("|dν({name})/dt| on singular {span} (relative to max|ν|)"),
                         dnu_max / scale,
                         tolerances.singular,
                     ));
-                    out.push(check(
+                    out.push(Check::at_most(
+                        CheckKind::SingularBounds {
+                            control: name.clone(),
+                        },
                         format!("singular {name} within [{lo}, {hi}] on {span}: largest excess"),
                         outside.max(0.0),
                         0.0,
                     ));
-                    out.push(CertificateCheck {
-                        check: format!("Kelley's L ≤ 0 for {name} on {span}: max L"),
-                        value: kelley_max,
-                        tolerance: 0.0,
-                        passed: kelley_max <= 0.0,
-                    });
+                    out.push(Check::at_most(
+                        CheckKind::Kelley {
+                            control: name.clone(),
+                        },
+                        format!("Kelley's L ≤ 0 for {name} on {span}: max L"),
+                        kelley_max,
+                        0.0,
+                    ));
                 }
                 ControlMode::Interior => {
                     let mut outside = 0.0f64;
@@ -226,27 +225,36 @@ pub fn certify(
                         curvature = curvature.max(flow.switching_curvature(z, &u, k));
                         Ok(())
                     })?;
-                    out.push(check(
+                    out.push(Check::at_most(
+                        CheckKind::InteriorBounds {
+                            control: name.clone(),
+                        },
                         format!("interior {name} within [{lo}, {hi}] on {span}: largest excess"),
                         outside.max(0.0),
                         0.0,
                     ));
-                    out.push(CertificateCheck {
+                    out.push(Check {
+                        kind: CheckKind::InteriorCurvature {
+                            control: name.clone(),
+                        },
                         check: format!("∂²H/∂{name}² < 0 on interior {span}: max"),
                         value: curvature,
                         tolerance: 0.0,
                         passed: curvature < 0.0,
+                        note: String::new(),
                     });
                 }
             }
         }
     }
-    out.push(check(
+    out.push(Check::at_most(
+        CheckKind::FinalConditions,
         "final conditions (x(T) targets, λ(T) = 0 where x(T) is free): max residual".into(),
         boundary,
         tolerances.boundary,
     ));
-    out.push(check(
+    out.push(Check::at_most(
+        CheckKind::Continuity,
         "continuity of (x, λ) at the shooting nodes: max residual".into(),
         continuity,
         tolerances.boundary,

@@ -1,4 +1,4 @@
-//! The multiple-shooting problem of an arc structure (numerics notes §7).
+//! The multiple-shooting problem of an arc structure (docs/numerics.md §7).
 //!
 //! The structure is a sequence of phases `j = 0 … P-1` with durations `τⱼ` (`T = Σ τⱼ`); on
 //! each, every shot control has a [`ControlMode`]. Unknowns: `λ(0)` (the initial state is

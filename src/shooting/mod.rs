@@ -1,5 +1,5 @@
 //! The indirect polish: multiple shooting of the maximum principle on the detected arc
-//! structure, its repair, and the verification certificate (numerics notes §6-§7).
+//! structure, its repair, and the verification certificate (docs/numerics.md §6-§7).
 //!
 //! The direct solution fixes the structure (which arcs, in which order) and gives the initial
 //! guess: states and costates at the phase starts, phase durations. The shooting problem of
@@ -10,7 +10,8 @@
 //! Structure repair: when the shooting problem of the direct structure has no solution (its
 //! least-squares residual stays above the tolerance) and a singular arc starts at t = 0, the
 //! initial state is not on the singular surface, so a short bang arc must come first; both
-//! bounds are tried and the one that converges with a positive duration is kept. When a phase
+//! bounds are tried and, of those that converge with a first phase longer than the collapse
+//! tolerance, the one with the smaller T is kept. When a phase
 //! collapses to zero length, it is removed and the problem solved again. Every change is
 //! reported. The certificate ([`certificate`]) then checks the extremal on a dense grid.
 

@@ -1,15 +1,16 @@
-//! Structure repair (numerics notes §7): the arcs the direct solution shows are a guess, and
+//! Structure repair (docs/numerics.md §7): the arcs the direct solution shows are a guess, and
 //! the shooting solution says where the guess is wrong.
 //!
 //! After each solve, in this order:
 //! - a phase whose duration collapsed to zero is removed;
-//! - the solution (or, when the equations could not be solved, their least-squares point) is
-//!   sampled densely: where νᵏ has the wrong sign inside a bang arc (`u = u_max` needs
-//!   `νᵏ > 0`) the other bound is inserted over that interval, and where a singular control
-//!   leaves its bounds the bound is inserted there;
 //! - when the equations could not be solved and a singular arc starts at t = 0, the initial
 //!   state is not on the singular surface: a short bang arc goes first (both bounds are
-//!   tried; the one that converges with a positive duration is kept).
+//!   tried; of those that converge with a first phase longer than the collapse tolerance, the
+//!   one with the smaller T is kept);
+//! - only when no such bang arc converges, the solution (or, when the equations could not be
+//!   solved, their least-squares point) is sampled densely: where νᵏ has the wrong sign inside
+//!   a bang arc (`u = u_max` needs `νᵏ > 0`) the other bound is inserted over that interval,
+//!   and where a singular control leaves its bounds the bound is inserted there.
 //!
 //! Every change is kept only if the new structure solves (or, unsolved, halves the residual),
 //! and each is reported in words.
@@ -231,7 +232,7 @@ fn violation(
             |x: &(f64, usize, Vec<f64>, Vec<f64>)| -> Option<(f64, ControlMode, &'static str)> {
                 match phases[x.1][k] {
                     ControlMode::Fixed(b) => {
-                        let upper = b >= 0.5 * (lo + hi);
+                        let upper = crate::problem::at_upper_bound(b, (lo, hi));
                         let wrong = if upper { -x.2[k] } else { x.2[k] } / scale;
                         (wrong > 1e-6).then(|| {
                             let other = if upper { lo } else { hi };

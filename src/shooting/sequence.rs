@@ -1,5 +1,5 @@
 //! Phase sequences: the arcs of every shot control merged on one time axis, and the edits
-//! of the structure repair (numerics notes §7).
+//! of the structure repair (docs/numerics.md §7).
 //!
 //! A phase is a maximal interval on which no shot control changes its arc; its modes say how
 //! each control is given there. The direct structure gives the first sequence; the repair

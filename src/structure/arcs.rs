@@ -1,4 +1,4 @@
-//! Arc classification of one control and its switching times (numerics notes §5).
+//! Arc classification of one control and its switching times (docs/numerics.md §5).
 //!
 //! The classification works on the intervals of the mesh, never on single nodes: the
 //! trapezoid rule sees a control only through the interval average `ū_{k+½} = (u_k +

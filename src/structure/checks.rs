@@ -9,12 +9,67 @@
 use super::{ArcKind, StructureAnalysis, StructureSettings};
 use crate::problem::Problem;
 use crate::scp::DirectSolution;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+
+/// Which condition of the maximum principle a check verifies. One list for the structure
+/// stage (on the direct solution) and the certificate (on the polished extremal).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum CheckKind {
+    /// `max |H|` (H ≡ 0 along a minimum-time extremal).
+    Hamiltonian,
+    /// `|∫H dt|`, the discrete stationarity in T.
+    HamiltonianIntegral,
+    /// `λ0 < 0`: a normal extremal.
+    Lambda0,
+    /// The switching function has the sign of the bound on every bang arc of `control`.
+    BangSign {
+        /// The control.
+        control: String,
+    },
+    /// `νᵏ = 0` on a singular arc of `control`.
+    SingularSwitching {
+        /// The control.
+        control: String,
+    },
+    /// `ν̇ᵏ = 0` on a singular arc of `control`.
+    SingularSwitchingRate {
+        /// The control.
+        control: String,
+    },
+    /// The singular control of `control` within its bounds.
+    SingularBounds {
+        /// The control.
+        control: String,
+    },
+    /// Kelley's `L ≤ 0` (eq. 10) on a singular arc of `control`.
+    Kelley {
+        /// The control.
+        control: String,
+    },
+    /// The interior control of `control` within its bounds.
+    InteriorBounds {
+        /// The control.
+        control: String,
+    },
+    /// `∂²H/∂u² < 0` on an interior arc of `control`.
+    InteriorCurvature {
+        /// The control.
+        control: String,
+    },
+    /// The final conditions (targets, and λ(T) = 0 where x(T) is free).
+    FinalConditions,
+    /// Continuity of (x, λ) at the shooting nodes.
+    Continuity,
+}
 
 /// One verified condition.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Check {
-    /// What is checked.
+    /// Which condition.
+    #[serde(flatten)]
+    pub kind: CheckKind,
+    /// What is checked, in words.
     pub check: String,
     /// The measured value.
     pub value: f64,
@@ -22,8 +77,29 @@ pub struct Check {
     pub tolerance: f64,
     /// The verdict.
     pub passed: bool,
-    /// How to read the value.
+    /// How to read the value (empty where the words say it all).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub note: String,
+}
+
+impl Check {
+    /// A check that passes when `value ≤ tolerance`.
+    pub fn at_most(kind: CheckKind, check: String, value: f64, tolerance: f64) -> Check {
+        Check {
+            kind,
+            check,
+            value,
+            tolerance,
+            passed: value <= tolerance,
+            note: String::new(),
+        }
+    }
+
+    /// The same with a note.
+    pub fn noted(mut self, note: &str) -> Check {
+        self.note = note.to_string();
+        self
+    }
 }
 
 /// Midpoint indices strictly inside an arc's intervals (one interval dropped at each end).
@@ -45,23 +121,28 @@ pub(super) fn run(
     let mut checks = Vec::new();
     let lambda0 = a.costates.lambda0;
     let scale = lambda0.abs().max(f64::MIN_POSITIVE);
-    checks.push(Check {
-        check: "max |H| / |λ0|".into(),
-        value: a.max_abs_hamiltonian / scale,
-        tolerance: settings.hamiltonian_tolerance,
-        passed: a.max_abs_hamiltonian / scale <= settings.hamiltonian_tolerance,
-        note: "H = 0 along a minimum-time extremal; the direct estimate is O(h²) accurate".into(),
-    });
+    checks.push(
+        Check::at_most(
+            CheckKind::Hamiltonian,
+            "max |H| / |λ0|".into(),
+            a.max_abs_hamiltonian / scale,
+            settings.hamiltonian_tolerance,
+        )
+        .noted("H = 0 along a minimum-time extremal; the direct estimate is O(h²) accurate"),
+    );
     let t_final = solution.trajectory.final_time;
     let integral = (a.hamiltonian_integral / (scale * t_final)).abs();
+    checks.push(
+        Check::at_most(
+            CheckKind::HamiltonianIntegral,
+            "|∫H dt| / (|λ0| T)".into(),
+            integral,
+            1e-8,
+        )
+        .noted("the discrete stationarity in T; nonzero means the costates were misread"),
+    );
     checks.push(Check {
-        check: "|∫H dt| / (|λ0| T)".into(),
-        value: integral,
-        tolerance: 1e-8,
-        passed: integral <= 1e-8,
-        note: "the discrete stationarity in T; nonzero means the costates were misread".into(),
-    });
-    checks.push(Check {
+        kind: CheckKind::Lambda0,
         check: "λ0 < 0".into(),
         value: lambda0,
         tolerance: 0.0,
@@ -88,12 +169,18 @@ pub(super) fn run(
         if !bangs.is_empty() {
             let mut worst = 0.0f64;
             for arc in &bangs {
-                let side = if arc.bound == Some(c.max) { 1.0 } else { -1.0 };
+                let upper = arc
+                    .bound
+                    .is_some_and(|b| crate::problem::at_upper_bound(b, (c.min, c.max)));
+                let side = if upper { 1.0 } else { -1.0 };
                 for k in inner(arc.intervals) {
                     worst = worst.max(-side * normalised(k));
                 }
             }
             checks.push(Check {
+                kind: CheckKind::BangSign {
+                    control: name.clone(),
+                },
                 check: format!("sign of ν({name}) matches {name} on bang arcs"),
                 value: worst,
                 tolerance: settings.switching_tolerance,
@@ -119,6 +206,9 @@ pub(super) fn run(
             }
         }
         checks.push(Check {
+            kind: CheckKind::SingularSwitching {
+                control: name.clone(),
+            },
             check: format!("|ν({name})| on singular arcs"),
             value: nu,
             tolerance: settings.switching_tolerance,
@@ -127,6 +217,9 @@ pub(super) fn run(
         });
         if kelley.is_nan() || kelley == f64::NEG_INFINITY {
             checks.push(Check {
+                kind: CheckKind::Kelley {
+                    control: name.clone(),
+                },
                 check: format!("Kelley's L ≤ 0 on singular arcs of {name} (eq. 10)"),
                 value: f64::NAN,
                 tolerance: 0.0,
@@ -136,6 +229,9 @@ pub(super) fn run(
             continue;
         }
         checks.push(Check {
+            kind: CheckKind::Kelley {
+                control: name.clone(),
+            },
             check: format!("Kelley's L ≤ 0 on singular arcs of {name} (eq. 10)"),
             value: kelley,
             tolerance: 0.0,

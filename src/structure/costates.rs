@@ -6,7 +6,7 @@
 //! `T + Σ y_kᵀ ζ_k`. Its stationarity in `x_k` is a trapezoidal discretisation of
 //! `λ̇ = -(∂f/∂x)ᵀ λ`, and its stationarity in T is `Σ h_k [1 - y_kᵀ(f_k + f_{k+1})/2] = 0`,
 //! the discrete `∫H = 0` of `H = λ0 + λᵀ f` with `λ0 = -1`. So in the paper's convention
-//! (maximum form, eq. (12)) the costate at the interval midpoint is `λ(t_{k+½}) = y_k`.
+//! (maximum form, paper eq. (4); eq. (12) for the manipulator) the costate at the interval midpoint is `λ(t_{k+½}) = y_k`.
 //!
 //! Node values: at interior nodes the linear interpolant of the neighbouring midpoints; at the
 //! ends the multipliers of the boundary conditions, i.e. minus the Lagrangian's gradient in

@@ -1,9 +1,9 @@
 //! The structure of the optimal control, inferred from a converged direct solution: costates
 //! from the multipliers, H and the switching functions on the mesh, arcs and switching times
 //! of every control, the independent subsystems and which one is critical, and the checks of
-//! the maximum principle that the direct solution allows (numerics notes §3-§5, §8).
+//! the maximum principle that the direct solution allows (docs/numerics.md §3-§5, §8).
 //!
-//! Maximum principle in the paper's form (eq. (12)): `H = λ0 + λᵀ f`, `λ0 ≤ 0`, H = 0 along a
+//! Maximum principle in the paper's form (eq. (4); eq. (12) for the manipulator): `H = λ0 + λᵀ f`, `λ0 ≤ 0`, H = 0 along a
 //! minimum-time extremal, each control maximises H: on a bang arc `uₖ = u_max` where `νᵏ > 0`
 //! and `u_min` where `νᵏ < 0`; on a singular arc `νᵏ ≡ 0` and Kelley's condition `L ≤ 0`
 //! (eq. (10)) holds.
@@ -17,7 +17,7 @@ mod subsystems;
 mod table;
 
 pub use arcs::{classify, Arc, ArcKind, ArcSettings, ControlSeries};
-pub use checks::Check;
+pub use checks::{Check, CheckKind};
 pub use costates::CostateEstimate;
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};

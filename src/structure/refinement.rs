@@ -1,4 +1,4 @@
-//! The refinement check (numerics notes §5): the structure found on N intervals against the
+//! The refinement check (docs/numerics.md §5): the structure found on N intervals against the
 //! one found on 2N, warm-started from the first. A structure of the true optimum keeps its
 //! arcs and its switching times move by O(h) or less; chattering (Fuller's phenomenon) shows
 //! as switches that multiply when the mesh is refined.

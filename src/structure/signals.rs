@@ -1,4 +1,4 @@
-//! The maximum principle's functions along a direct solution: `H = λ0 + λᵀf` (eq. (12)),
+//! The maximum principle's functions along a direct solution: `H = λ0 + λᵀf` (paper eq. (4)),
 //! the switching functions `νᵏ = ∂H/∂uₖ`, and for controls with a singular arc of finite order
 //! Kelley's `L` (eq. (10)) and the singular feedback law, each compiled once from the
 //! symbolic expressions of the analysis stage into one tape with inputs `[x, u, λ, λ0]`.

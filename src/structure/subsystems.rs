@@ -1,4 +1,4 @@
-//! Independent subsystems (paper §3 case a, §4; numerics notes §8).
+//! Independent subsystems (paper §3 case a, §4; docs/numerics.md §8).
 //!
 //! When the dynamics and the boundary data split into groups that share no state and no
 //! control, the minimum time of the whole problem is the largest of the groups' own minimum

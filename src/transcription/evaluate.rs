@@ -2,7 +2,7 @@
 //! triplet order of [`jacobian_triplets`]) and the Hessian of the Lagrangian, written into
 //! storage allocated once per mesh.
 //!
-//! With `A = ∂f/∂x`, `B = ∂f/∂u` at a node (numerics notes §1):
+//! With `A = ∂f/∂x`, `B = ∂f/∂u` at a node (docs/numerics.md §1):
 //! `∂ζ_k/∂X_k = -I - (h_k T/2) A_k`, `∂ζ_k/∂X_{k+1} = I - (h_k T/2) A_{k+1}`,
 //! `∂ζ_k/∂U_{k,k+1} = -(h_k T/2) B_{k,k+1}`, `∂ζ_k/∂T = -(h_k/2)(f_k + f_{k+1})`.
 //! For multipliers `y` of the scaled defects, the Lagrangian `T̂ + Σ yᵀζ̂` has at node j the

@@ -1,4 +1,4 @@
-//! Trapezoidal collocation with free final time (numerics notes §1).
+//! Trapezoidal collocation with free final time (docs/numerics.md §1).
 //!
 //! Time is normalised, `t = T s` with `s ∈ [0, 1]` on a mesh `0 = s₀ < … < s_N = 1`
 //! (`h_k = s_{k+1} - s_k`; uniform by default, any mesh allowed), so `dx/ds = T f(x, u)`. The

@@ -1,6 +1,6 @@
 //! The objective of the discrete problem: `T̂ + γ Σ_k Σ_j (û_{k+1,j} - û_{k,j})²`.
 //!
-//! The second term is a small control-variation penalty (numerics notes §4). In control-affine
+//! The second term is a small control-variation penalty (docs/numerics.md §4). In control-affine
 //! dynamics the trapezoid rule sees only `(u_k + u_{k+1})/2`, so on a singular arc the
 //! alternating mode `(-1)^k c` of the control is (nearly) invisible to the defects: the discrete
 //! optimum is flat along it and the controls ring node to node. Any `γ > 0` gives that mode
