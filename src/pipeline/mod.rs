@@ -121,6 +121,18 @@ impl PipelineSettings {
         positive("shooting.integrator.atol", p.integrator.atol)?;
         positive("shooting.newton.tolerance", p.newton.tolerance)?;
         at_least_one("shooting.newton.max_iterations", p.newton.max_iterations)?;
+        positive("shooting.newton.initial_damping", p.newton.initial_damping)?;
+        positive("shooting.newton.minimum_damping", p.newton.minimum_damping)?;
+        positive("shooting.newton.maximum_damping", p.newton.maximum_damping)?;
+        positive(
+            "shooting.newton.acceptance_ratio",
+            p.newton.acceptance_ratio,
+        )?;
+        positive("shooting.newton.stall_decrease", p.newton.stall_decrease)?;
+        at_least_one(
+            "shooting.newton.stall_iterations",
+            p.newton.stall_iterations,
+        )?;
         positive("shooting.inserted_arc", p.inserted_arc)?;
         positive("shooting.collapse", p.collapse)?;
         at_least_one("shooting.grid_points", p.grid_points)?;

@@ -5,7 +5,8 @@
 //! Merit `Φ = φ + μ‖ζ̂‖₁` (φ the objective, `T̂` plus the control-variation penalty), with `μ = min(w_vc, max(1.5·max|y|, 1))` tied to the last defect
 //! multipliers y. The ratio of actual to predicted decrease of Φ (the prediction uses the
 //! subproblem's model with `H₊`) steers `w_tr`: reject and ×4 when it is ≤ 0, ×2 below 0.1,
-//! ÷2 above 0.5, within `[trust_weight_min, trust_weight_max]`.
+//! ÷2 above 0.5 (the defaults of the `trust_*` settings), within
+//! `[trust_weight_min, trust_weight_max]`.
 
 use super::subproblem::{Subproblem, SubproblemStep};
 use super::{IterationRecord, Phase, ScpObserver, ScpSettings};
@@ -112,23 +113,24 @@ fn merit_ratio(
 /// otherwise the multipliers sit at `w_vc` anyway).
 fn adapt_weights(w: &mut Weights, ratio: f64, step: &SubproblemStep, settings: &ScpSettings) {
     w.trust = if ratio <= 0.0 {
-        w.trust * 4.0
-    } else if ratio < 0.1 {
-        w.trust * 2.0
-    } else if ratio > 0.5 {
-        w.trust / 2.0
+        w.trust * settings.trust_reject_factor
+    } else if ratio < settings.trust_poor_ratio {
+        w.trust * settings.trust_poor_factor
+    } else if ratio > settings.trust_good_ratio {
+        w.trust * settings.trust_good_factor
     } else {
         w.trust
     }
     .clamp(settings.trust_weight_min, settings.trust_weight_max);
     if step.virtual_control <= 1e-8 && max_abs(&step.multipliers) > 0.5 * w.virtual_control {
-        w.virtual_control = (w.virtual_control * 10.0).min(1e8);
+        w.virtual_control = (w.virtual_control * 10.0).min(settings.virtual_weight_max);
     }
 }
 
 /// Step 6: convergence, handover, a collapsing T, or a stall with defects the linearisation
 /// cannot close (the iterates settle at a minimiser of the penalised merit that is not
-/// feasible: raise `w_vc` ×10 up to 1e6 before calling the target unreachable).
+/// feasible: raise `w_vc` ×10 up to `unreachable_virtual_weight` before calling the target
+/// unreachable).
 #[allow(clippy::too_many_arguments)]
 fn stop_test(
     tr: &Transcription,
@@ -140,10 +142,10 @@ fn stop_test(
     (step_norm, max_defect, solved): (f64, f64, bool),
     handover: Option<f64>,
 ) -> Option<MeshStop> {
-    if step_norm <= 1e-3 && step.virtual_control > 1e-6 {
+    if step_norm <= settings.stall_step && step.virtual_control > settings.stall_virtual_control {
         w.stalled_infeasible += 1;
-        if w.stalled_infeasible >= 5 {
-            if w.virtual_control < 1e6 {
+        if w.stalled_infeasible >= settings.stall_iterations {
+            if w.virtual_control < settings.unreachable_virtual_weight {
                 w.virtual_control *= 10.0;
                 w.stalled_infeasible = 0;
             } else {
@@ -157,9 +159,9 @@ fn stop_test(
         return None;
     }
     let time = tr.layout.time();
-    if y[time] <= tr.lower[time] * (1.0 + 1e-6) {
+    if y[time] <= tr.lower[time] * (1.0 + settings.collapse_tolerance) {
         w.at_minimum_time += 1;
-        if w.at_minimum_time >= 3 {
+        if w.at_minimum_time >= settings.collapse_iterations {
             return Some(MeshStop::TimeCollapsed);
         }
     } else {

@@ -53,6 +53,33 @@ pub struct ScpSettings {
     /// Initial virtual-control weight `w_vc` (raised ×10 when a defect multiplier exceeds
     /// half of it while the virtual control is at most 1e-8: the exact-penalty condition).
     pub virtual_weight: f64,
+    /// Largest `w_vc` the exact-penalty condition raises it to.
+    pub virtual_weight_max: f64,
+    /// Factor of `w_tr` after a rejected step (merit ratio ≤ 0).
+    pub trust_reject_factor: f64,
+    /// Below this merit ratio an accepted step was poor: `w_tr` × `trust_poor_factor`.
+    pub trust_poor_ratio: f64,
+    /// See `trust_poor_ratio`.
+    pub trust_poor_factor: f64,
+    /// Above this merit ratio the model was good: `w_tr` × `trust_good_factor` (< 1).
+    pub trust_good_ratio: f64,
+    /// See `trust_good_ratio`.
+    pub trust_good_factor: f64,
+    /// A stall with defects the linearisation cannot close: the scaled step at most
+    /// `stall_step` while the virtual control stays above `stall_virtual_control`, for
+    /// `stall_iterations` iterations, raises `w_vc` ×10...
+    pub stall_step: f64,
+    /// See `stall_step`.
+    pub stall_virtual_control: f64,
+    /// See `stall_step`.
+    pub stall_iterations: usize,
+    /// ...and a stall at `w_vc` ≥ this ends the solve: the target may be unreachable.
+    pub unreachable_virtual_weight: f64,
+    /// T within this relative distance of its lower bound after `collapse_iterations`
+    /// accepted steps in a row: the time collapsed.
+    pub collapse_tolerance: f64,
+    /// See `collapse_tolerance`.
+    pub collapse_iterations: usize,
     /// Lower bound on T as a fraction of the initial guess of T.
     pub minimum_time_fraction: f64,
     /// Mesh sequencing: solve on N/g^k, ..., N/g, N, starting at no fewer than this many
@@ -95,6 +122,18 @@ impl Default for ScpSettings {
             trust_weight_min: 1e-10,
             trust_weight_max: 1e8,
             virtual_weight: 1e2,
+            virtual_weight_max: 1e8,
+            trust_reject_factor: 4.0,
+            trust_poor_ratio: 0.1,
+            trust_poor_factor: 2.0,
+            trust_good_ratio: 0.5,
+            trust_good_factor: 0.5,
+            stall_step: 1e-3,
+            stall_virtual_control: 1e-6,
+            stall_iterations: 5,
+            unreachable_virtual_weight: 1e6,
+            collapse_tolerance: 1e-6,
+            collapse_iterations: 3,
             minimum_time_fraction: 1e-3,
             coarsest_intervals: 25,
             mesh_growth: 2,
@@ -384,9 +423,42 @@ impl ScpSettings {
             ("minimum_time_fraction", self.minimum_time_fraction),
             ("conic_tolerance", self.conic_tolerance),
             ("conic_tolerance_far", self.conic_tolerance_far),
+            ("virtual_weight_max", self.virtual_weight_max),
+            ("trust_poor_ratio", self.trust_poor_ratio),
+            ("trust_good_ratio", self.trust_good_ratio),
+            ("stall_step", self.stall_step),
+            ("stall_virtual_control", self.stall_virtual_control),
+            (
+                "unreachable_virtual_weight",
+                self.unreachable_virtual_weight,
+            ),
+            ("collapse_tolerance", self.collapse_tolerance),
         ] {
             positive(name, v)?;
         }
+        let above_one = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 1.0 {
+                Ok(())
+            } else {
+                Err(InvalidSetting {
+                    name,
+                    value: v.to_string(),
+                    requirement: "a number above 1",
+                })
+            }
+        };
+        above_one("trust_reject_factor", self.trust_reject_factor)?;
+        above_one("trust_poor_factor", self.trust_poor_factor)?;
+        open_unit("trust_good_factor", self.trust_good_factor)?;
+        if self.trust_poor_ratio > self.trust_good_ratio {
+            return Err(InvalidSetting {
+                name: "trust_poor_ratio",
+                value: self.trust_poor_ratio.to_string(),
+                requirement: "at most trust_good_ratio",
+            });
+        }
+        at_least_one("stall_iterations", self.stall_iterations)?;
+        at_least_one("collapse_iterations", self.collapse_iterations)?;
         let gamma = self.control_variation_weight;
         if !(gamma.is_finite() && gamma >= 0.0) {
             return Err(InvalidSetting {

@@ -26,6 +26,19 @@ pub struct NewtonSettings {
     /// tolerance is what certifies convergence, rounding is what limits the accuracy (one
     /// more quadratically convergent step costs one integration).
     pub extra_steps: usize,
+    /// The damping μ of the first iteration (relative to the squared column norms of J).
+    pub initial_damping: f64,
+    /// μ never falls below this.
+    pub minimum_damping: f64,
+    /// Past this μ no step lowers the residual: the iteration stops (damping exhausted).
+    pub maximum_damping: f64,
+    /// A trial step is accepted when the ratio of actual to predicted decrease of ‖r‖²
+    /// exceeds this.
+    pub acceptance_ratio: f64,
+    /// An accepted step that lowers ‖r‖² by less than this fraction counts as a stall...
+    pub stall_decrease: f64,
+    /// ...and this many in a row end the iteration at a least-squares point.
+    pub stall_iterations: usize,
 }
 
 impl Default for NewtonSettings {
@@ -34,6 +47,12 @@ impl Default for NewtonSettings {
             tolerance: 1e-11,
             max_iterations: 60,
             extra_steps: 2,
+            initial_damping: 1e-8,
+            minimum_damping: 1e-15,
+            maximum_damping: 1e12,
+            acceptance_ratio: 1e-4,
+            stall_decrease: 1e-6,
+            stall_iterations: 3,
         }
     }
 }
@@ -82,10 +101,10 @@ pub enum LmStop {
     Converged,
     /// [`NewtonSettings::max_iterations`] iterations without convergence.
     IterationLimit,
-    /// Three accepted steps in a row each lowered `‖r‖²` by less than a relative 1e-6: a
-    /// least-squares point, not a solution.
+    /// `stall_iterations` accepted steps in a row each lowered `‖r‖²` by less than a relative
+    /// `stall_decrease`: a least-squares point, not a solution.
     Stalled,
-    /// The damping grew past 1e12 without a step that lowers the residual.
+    /// The damping grew past `maximum_damping` without a step that lowers the residual.
     DampingExhausted,
 }
 
@@ -130,7 +149,7 @@ pub fn solve(
     let mut w = w0.to_vec();
     let (mut r, jac) = equations.evaluate(&w, true)?;
     let mut jac = jac.expect("requested");
-    let mut mu: f64 = 1e-8;
+    let mut mu: f64 = settings.initial_damping;
     let mut growth = 2.0;
     let mut records = Vec::new();
     let positive = equations.positive();
@@ -191,16 +210,20 @@ pub fn solve(
                 } else {
                     -1.0
                 };
-                if rho > 1e-4 && r_trial.iter().all(|v| v.is_finite()) {
+                if rho > settings.acceptance_ratio && r_trial.iter().all(|v| v.is_finite()) {
                     let step = alpha * max_abs(delta.as_slice());
                     let relative = actual / norm2(&r).max(1e-300);
                     w = trial;
                     r = r_trial;
                     jac = j_trial.expect("requested");
                     mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                    mu = mu.max(1e-15);
+                    mu = mu.max(settings.minimum_damping);
                     growth = 2.0;
-                    stalled = if relative < 1e-6 { stalled + 1 } else { 0 };
+                    stalled = if relative < settings.stall_decrease {
+                        stalled + 1
+                    } else {
+                        0
+                    };
                     (true, step)
                 } else {
                     mu *= growth;
@@ -235,11 +258,11 @@ pub fn solve(
             reason = LmStop::Converged;
             continue;
         }
-        if stalled >= 3 {
+        if stalled >= settings.stall_iterations {
             reason = LmStop::Stalled;
             break;
         }
-        if mu > 1e12 {
+        if mu > settings.maximum_damping {
             reason = LmStop::DampingExhausted;
             break;
         }
