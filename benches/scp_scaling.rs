@@ -26,16 +26,10 @@ impl ScpObserver for Collect {
     }
 }
 
+/// The exponent p of `y ∝ x^p`: the least-squares slope in log-log.
 fn slope(points: &[(f64, f64)]) -> f64 {
     let logs: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x.ln(), y.ln())).collect();
-    let n = logs.len() as f64;
-    let (mx, my) = (
-        logs.iter().map(|p| p.0).sum::<f64>() / n,
-        logs.iter().map(|p| p.1).sum::<f64>() / n,
-    );
-    let sxy: f64 = logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    let sxx: f64 = logs.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    sxy / sxx
+    rigid_tmin::benchmark::slope(&logs).unwrap_or(f64::NAN)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -35,6 +35,7 @@ pub mod benchmark;
 pub mod cli;
 pub mod conic;
 pub mod expr;
+pub mod fit;
 pub mod model;
 pub mod pipeline;
 pub mod pmp;

@@ -23,15 +23,8 @@ pub fn slope(points: &[(f64, f64)]) -> Option<f64> {
         .copied()
         .filter(|(x, y)| x.is_finite() && y.is_finite())
         .collect();
-    if pts.len() < 2 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 0.0).then(|| sxy / sxx)
+    let (xs, ys): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
+    crate::fit::line_fit(&xs, &ys).map(|(_, b)| b)
 }
 
 /// Observed order `p` of errors `e(N) ≈ C N^-p` (errors ≤ 0 or non-finite are left out).

@@ -436,10 +436,7 @@ fn describe_structure(controls: &[crate::structure::ControlStructure]) -> String
             let arcs: Vec<String> = c
                 .arcs
                 .iter()
-                .map(|arc| match arc.bound {
-                    Some(b) => format!("{}({})", arc.kind.name(), crate::expr::format_number(b)),
-                    None => arc.kind.name().to_string(),
-                })
+                .map(|arc| crate::structure::arc_label(arc.kind.name(), arc.bound))
                 .collect();
             let times: Vec<String> = c
                 .switching_times

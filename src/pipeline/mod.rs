@@ -136,6 +136,7 @@ impl PipelineSettings {
         positive("shooting.inserted_arc", p.inserted_arc)?;
         positive("shooting.collapse", p.collapse)?;
         at_least_one("shooting.grid_points", p.grid_points)?;
+        at_least_one("shooting.repair_grid_points", p.repair_grid_points)?;
         let t = &p.tolerances;
         positive("shooting.tolerances.hamiltonian", t.hamiltonian)?;
         positive("shooting.tolerances.sign", t.sign)?;

@@ -307,15 +307,9 @@ pub fn to_markdown(
     for (name, arcs) in &report.arcs {
         let text: Vec<String> = arcs
             .iter()
-            .map(|a| match a.bound {
-                Some(b) => format!(
-                    "{}({}) [{:.10}, {:.10}]",
-                    a.kind,
-                    crate::expr::format_number(b),
-                    a.start,
-                    a.end
-                ),
-                None => format!("{} [{:.10}, {:.10}]", a.kind, a.start, a.end),
+            .map(|a| {
+                let label = crate::structure::arc_label(&a.kind, a.bound);
+                format!("{label} [{:.10}, {:.10}]", a.start, a.end)
             })
             .collect();
         let times: Vec<String> = report.switching_times[name]
@@ -461,10 +455,7 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
     for (name, arcs) in &report.arcs {
         let text: Vec<String> = arcs
             .iter()
-            .map(|a| match a.bound {
-                Some(b) => format!("{}({})", a.kind, crate::expr::format_number(b)),
-                None => a.kind.clone(),
-            })
+            .map(|a| crate::structure::arc_label(&a.kind, a.bound))
             .collect();
         let times: Vec<String> = report.switching_times[name]
             .iter()

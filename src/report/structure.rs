@@ -239,10 +239,7 @@ impl StructureReport {
 }
 
 fn arc_text(a: &ArcReport) -> String {
-    match a.bound {
-        Some(b) => format!("{}({})", a.kind, b),
-        None => a.kind.clone(),
-    }
+    crate::structure::arc_label(&a.kind, a.bound)
 }
 
 fn number(v: Option<f64>) -> String {

@@ -98,10 +98,7 @@ pub fn summary(
     for (name, arcs) in &report.controls {
         let text: Vec<String> = arcs
             .iter()
-            .map(|a| match a.bound {
-                Some(b) => format!("{}({b})", a.kind),
-                None => a.kind.clone(),
-            })
+            .map(|a| crate::structure::arc_label(&a.kind, a.bound))
             .collect();
         let times: Vec<String> = report.switching_times[name]
             .iter()

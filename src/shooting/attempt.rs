@@ -31,6 +31,9 @@ pub struct ShootingSettings {
     pub collapse: f64,
     /// Grid points of the certificate and of the fine output.
     pub grid_points: usize,
+    /// Grid points over the horizon on which the repair looks for wrong-sign switching
+    /// functions and singular controls outside their bounds.
+    pub repair_grid_points: usize,
     /// The certificate's tolerances.
     pub tolerances: CertificateTolerances,
     /// Shoot the problem file's `[reference] structure` as well (off for timing the polish).
@@ -50,6 +53,7 @@ impl Default for ShootingSettings {
             inserted_arc: 1e-4,
             collapse: 1e-9,
             grid_points: 2000,
+            repair_grid_points: 400,
             tolerances: CertificateTolerances::default(),
             check_reference: true,
         }

@@ -8,6 +8,7 @@
 //! `∂²H/∂u² < 0` and the control inside its bounds; and the boundary and continuity residuals
 //! of the shooting solution. Each check has a value, a tolerance and a verdict.
 
+use super::dop853::DenseOutput;
 use super::flow::{ControlMode, Flow, Function};
 use super::sequence::PhaseSequence;
 use crate::structure::{Check, CheckKind};
@@ -21,6 +22,27 @@ pub struct PhaseSamples {
     pub times: Vec<f64>,
     /// `z` at each.
     pub values: Vec<Vec<f64>>,
+}
+
+impl PhaseSamples {
+    /// The one way phases are sampled: a phase's dense output at equally spaced points, as
+    /// many as its share of `points` over the horizon `t_final` (at least `at_least`), both
+    /// ends included.
+    pub fn uniform(dense: &DenseOutput, points: usize, t_final: f64, at_least: usize) -> Self {
+        let (a, b) = dense.span();
+        let share = points as f64 * (b - a) / t_final.max(1e-300);
+        let count = (share.ceil() as usize).max(at_least).max(1);
+        let mut times = Vec::with_capacity(count + 1);
+        let mut values = Vec::with_capacity(count + 1);
+        for i in 0..=count {
+            let t = a + (b - a) * i as f64 / count as f64;
+            let mut z = vec![0.0; dense.components()];
+            dense.evaluate(t, &mut z);
+            times.push(t);
+            values.push(z);
+        }
+        PhaseSamples { times, values }
+    }
 }
 
 /// Tolerances of the certificate.

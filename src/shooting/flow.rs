@@ -47,7 +47,7 @@ impl ControlMode {
     /// `bang(<bound>)`, `singular` or `interior`.
     pub fn describe(self) -> String {
         match self {
-            ControlMode::Fixed(b) => format!("bang({})", crate::expr::format_number(b)),
+            ControlMode::Fixed(b) => crate::structure::arc_label("bang", Some(b)),
             other => other.kind().to_string(),
         }
     }

@@ -256,21 +256,11 @@ fn finish(
     conditions.sort_by(|a, b| b.residual.abs().total_cmp(&a.residual.abs()));
     // The dense grid: points in proportion to each phase's length, at least 8 per phase.
     let t_final = attempt.sequence.final_time;
-    let mut samples = Vec::new();
-    for dense in &sweep.dense {
-        let (a, b) = dense.span();
-        let count = ((settings.grid_points as f64 * (b - a) / t_final).ceil() as usize).max(8);
-        let mut times = Vec::with_capacity(count + 1);
-        let mut values = Vec::with_capacity(count + 1);
-        for i in 0..=count {
-            let t = a + (b - a) * i as f64 / count as f64;
-            let mut z = vec![0.0; dense.components()];
-            dense.evaluate(t, &mut z);
-            times.push(t);
-            values.push(z);
-        }
-        samples.push(PhaseSamples { times, values });
-    }
+    let samples: Vec<PhaseSamples> = sweep
+        .dense
+        .iter()
+        .map(|dense| PhaseSamples::uniform(dense, settings.grid_points, t_final, 8))
+        .collect();
     // Interior controls are followed by continuation along the grid, from the direct
     // solution's value at each phase start.
     let mut sample_controls = Vec::new();

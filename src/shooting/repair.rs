@@ -16,6 +16,7 @@
 //! and each is reported in words.
 
 use super::attempt::{add, shoot, shot_boundary, Attempt, DirectGuess, ShootingSettings};
+use super::certificate::PhaseSamples;
 use super::equations::ShootingProblem;
 use super::error::ShootingError;
 use super::flow::{ControlMode, Flow, Function};
@@ -209,14 +210,10 @@ fn violation(
         if let Some(u) = warm_starts.get(j) {
             flow.set_warm_start(u);
         }
-        let (a, b) = dense.span();
-        let count = ((400.0 * (b - a) / t_final).ceil() as usize).max(4);
-        for i in 0..=count {
-            let t = a + (b - a) * i as f64 / count as f64;
-            let mut z = vec![0.0; dense.components()];
-            dense.evaluate(t, &mut z);
-            let (nu, _) = flow.function(Function::Switching, &z, &phases[j])?;
-            let u = flow.controls(&z, &phases[j])?;
+        let grid = PhaseSamples::uniform(dense, settings.repair_grid_points, t_final, 4);
+        for (&t, z) in grid.times.iter().zip(&grid.values) {
+            let (nu, _) = flow.function(Function::Switching, z, &phases[j])?;
+            let u = flow.controls(z, &phases[j])?;
             samples.push((t, j, nu, u));
         }
     }

@@ -18,6 +18,7 @@
 //! the bang side's first midpoints and `t_e` is where it vanishes. Where a fit is not
 //! possible the junction is the node between the two runs.
 
+use crate::fit::line_fit;
 use crate::pmp::ControlEntry;
 use serde::Serialize;
 
@@ -61,6 +62,20 @@ pub struct Arc {
     /// First and last mesh interval of the arc (internal bookkeeping for the checks).
     #[serde(skip)]
     pub intervals: (usize, usize),
+}
+
+/// An arc in words: `bang(6)`, `singular`, `interior`, `free` (the bound printed as the
+/// tool prints numbers). The one formatter of arcs in summaries, tables and reports.
+pub fn arc_label(kind: &str, bound: Option<f64>) -> String {
+    match bound {
+        Some(b) => format!("{kind}({})", crate::expr::format_number(b)),
+        None => kind.to_string(),
+    }
+}
+
+/// Arcs in time order, joined by arrows.
+pub fn arc_sequence<I: IntoIterator<Item = String>>(labels: I) -> String {
+    labels.into_iter().collect::<Vec<_>>().join(" → ")
 }
 
 /// Thresholds of the classification.
@@ -285,13 +300,8 @@ fn arc_level(
     }
     let xs: Vec<f64> = indices.iter().map(|&k| series.midpoint_times[k]).collect();
     let ys: Vec<f64> = indices.iter().map(|&k| series.averages[k]).collect();
-    let m = xs.len() as f64;
-    let mx = xs.iter().sum::<f64>() / m;
-    let my = ys.iter().sum::<f64>() / m;
-    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    Some((my - slope * mx, slope))
+    // All at one time: the level alone.
+    Some(line_fit(&xs, &ys).unwrap_or((ys.iter().sum::<f64>() / ys.len() as f64, 0.0)))
 }
 
 /// The impulse-equivalent junction time: the step from arc `a`'s level to arc `b`'s that has
@@ -366,16 +376,7 @@ fn quadratic_approach(series: &ControlSeries, points: &[usize]) -> Option<f64> {
         .iter()
         .map(|&k| series.switching[k].abs().sqrt())
         .collect();
-    let m = xs.len() as f64;
-    let mx = xs.iter().sum::<f64>() / m;
-    let my = ys.iter().sum::<f64>() / m;
-    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    if sxx <= 0.0 || sxy == 0.0 {
-        return None;
-    }
-    let beta = sxy / sxx;
-    let alpha = my - beta * mx;
+    let (alpha, beta) = line_fit(&xs, &ys).filter(|&(_, b)| b != 0.0)?;
     let t = -alpha / beta;
     t.is_finite().then_some(t)
 }

@@ -16,7 +16,7 @@ mod signals;
 mod subsystems;
 mod table;
 
-pub use arcs::{classify, Arc, ArcKind, ArcSettings, ControlSeries};
+pub use arcs::{arc_label, arc_sequence, classify, Arc, ArcKind, ArcSettings, ControlSeries};
 pub use checks::{Check, CheckKind};
 pub use costates::CostateEstimate;
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
