@@ -182,3 +182,59 @@ fn degenerate_problems_fail_with_reasons() {
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The double integrator with a `[solver]` table (the table starts on line 13).
+fn with_solver(table: &str) -> String {
+    format!(
+        "name = \"di\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n[controls]\nu = {{ min = -1, max = 1 }}\n\
+         [initial]\nx = 1.0\nv = 1.0\n[final]\nx = 0.0\nv = 0.0\n{table}"
+    )
+}
+
+#[test]
+fn a_solver_table_in_the_problem_file_sets_the_pipeline_and_is_checked() {
+    let dir = scratch("solver-table");
+    let good = dir.join("good.toml");
+    std::fs::write(&good, with_solver("[solver]\nrun_polish = false\n")).unwrap();
+    let out = rigid_tmin(&["transcribe", good.to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        v.get("structure").is_some() && v.get("indirect").is_none(),
+        "{v}"
+    );
+    // A settings file overrides the table key by key.
+    let settings = dir.join("s.toml");
+    std::fs::write(&settings, "run_polish = true\n").unwrap();
+    let out = rigid_tmin(&[
+        "transcribe",
+        good.to_str().unwrap(),
+        "--json",
+        "--settings",
+        settings.to_str().unwrap(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v.get("indirect").is_some());
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, with_solver("[solver.direct]\nno_such = 1\n")).unwrap();
+    let out = rigid_tmin(&["transcribe", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml:13:2: [solver]: unknown field `no_such`"),
+        "{err}"
+    );
+    let out_of_range = dir.join("range.toml");
+    std::fs::write(
+        &out_of_range,
+        with_solver("[solver.shooting]\ncollapse = -1.0\n"),
+    )
+    .unwrap();
+    let out = rigid_tmin(&["transcribe", out_of_range.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("shooting.collapse"));
+}

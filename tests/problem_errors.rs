@@ -51,7 +51,7 @@ fn duplicate_toml_key() {
 }
 
 const UNKNOWN_TOP_LEVEL_KEY: &str = r#"name = "t"
-solver = "ipopt"
+optimiser = "ipopt"
 [dynamics]
 x = "v"
 v = "u"
@@ -70,7 +70,7 @@ fn unknown_top_level_key() {
     rejects(
         UNKNOWN_TOP_LEVEL_KEY,
         Some((2, 1)),
-        "unknown field `solver`, expected one of `name`, `description`",
+        "unknown field `optimiser`, expected one of `name`, `description`",
     );
 }
 

@@ -28,6 +28,10 @@ pub struct StudyOptions {
     pub repeat: usize,
     /// N of the direct solve the pipeline starts from.
     pub polish_intervals: usize,
+    /// The settings the bench starts from (the problem file's `[solver]`, say); the bench
+    /// then reads the structure on the direct mesh itself and skips the 2N check and the
+    /// published structure.
+    pub settings: PipelineSettings,
 }
 
 /// The benchmark of one problem; `progress` hears what is being run.
@@ -36,7 +40,7 @@ pub fn study(
     options: &StudyOptions,
     progress: &mut dyn FnMut(&str),
 ) -> Result<BenchReport, InvalidSetting> {
-    let pipeline = Pipeline::new(problem, bench_settings())?;
+    let pipeline = Pipeline::new(problem, bench_settings(&options.settings))?;
     let mut report = BenchReport {
         problem: problem.name.clone(),
         repeat: options.repeat,
@@ -276,8 +280,9 @@ pub fn dashboard_row(
     path: &str,
     problem: &Problem,
     n: usize,
+    settings: &PipelineSettings,
 ) -> Result<DashboardRow, InvalidSetting> {
-    let pipeline = Pipeline::new(problem, bench_settings())?;
+    let pipeline = Pipeline::new(problem, bench_settings(settings))?;
     let run = Run::new(&pipeline, n);
     let direct = &run.solution.direct;
     let mut row = DashboardRow {
@@ -318,8 +323,8 @@ pub fn dashboard_row(
 /// The pipeline as the bench runs it: the structure read on the direct solution's own mesh
 /// (no junction re-solve, no 2N check) and the polish without the check of a published
 /// structure, which is not part of finding the extremal.
-fn bench_settings() -> PipelineSettings {
-    let mut settings = PipelineSettings::default();
+fn bench_settings(base: &PipelineSettings) -> PipelineSettings {
+    let mut settings = base.clone();
     settings.structure.junction_refinement = 1;
     settings.refinement_check = false;
     settings.shooting.check_reference = false;

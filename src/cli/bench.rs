@@ -64,10 +64,15 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         Ok(p) => p,
         Err(code) => return code,
     };
+    let settings = match super::run_settings(&problem, None) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
     let options = StudyOptions {
         intervals: args.intervals.clone(),
         repeat: args.repeat,
         polish_intervals: args.polish_intervals,
+        settings,
     };
     let report = match study(&problem, &options, &mut |what| eprintln!("bench: {what}")) {
         Ok(r) => r,
@@ -147,7 +152,11 @@ fn run_all(args: &BenchArgs) -> ExitCode {
             problem.intervals.unwrap_or(100)
         };
         eprintln!("bench: {path} at N = {n}");
-        let row = match dashboard_row(&path, &problem, n) {
+        let settings = match super::run_settings(&problem, None) {
+            Ok(s) => s,
+            Err(code) => return code,
+        };
+        let row = match dashboard_row(&path, &problem, n, &settings) {
             Ok(row) => row,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -84,14 +84,25 @@ fn emit(text: &str) {
     }
 }
 
-/// Reads and checks a `--settings` file; the message names the file (and place) and the exit
-/// code is that of invalid input.
-fn read_settings(path: &std::path::Path) -> Result<crate::pipeline::PipelineSettings, ExitCode> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        eprintln!("error: {}: {e}", path.display());
-        ExitCode::from(EXIT_INVALID_INPUT)
-    })?;
-    crate::pipeline::PipelineSettings::from_toml(&path.display().to_string(), &text).map_err(|e| {
+/// The settings of a run on `problem`: its `[solver]` table with the `--settings` file laid
+/// over it; a message naming the file (and place) and the exit code of invalid input when
+/// either cannot be used.
+fn run_settings(
+    problem: &Problem,
+    file: Option<&std::path::Path>,
+) -> Result<crate::pipeline::PipelineSettings, ExitCode> {
+    let text = match file {
+        None => None,
+        Some(path) => Some((
+            path.display().to_string(),
+            std::fs::read_to_string(path).map_err(|e| {
+                eprintln!("error: {}: {e}", path.display());
+                ExitCode::from(EXIT_INVALID_INPUT)
+            })?,
+        )),
+    };
+    let file = text.as_ref().map(|(p, t)| (p.as_str(), t.as_str()));
+    crate::pipeline::PipelineSettings::for_problem(problem, file).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_INVALID_INPUT)
     })

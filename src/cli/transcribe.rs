@@ -45,8 +45,8 @@ pub struct TranscribeArgs {
     /// suppresses ringing on singular arcs; 0 turns it off.
     #[arg(long)]
     variation_weight: Option<f64>,
-    /// Settings of the direct solve from a TOML file (the fields of `ScpSettings`, an
-    /// `[interior]` table for the interior-point method; every key optional).
+    /// Settings of every stage from a TOML file, laid over the problem file's `[solver]`
+    /// table (tables `[direct]`, `[structure]`, `[shooting]`; every key optional).
     #[arg(long)]
     settings: Option<PathBuf>,
     /// Rescale the costates, e.g. "lambda_q1(3.1155) = -10" (default: λ0 = -1).
@@ -100,10 +100,7 @@ fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSe
             })?)
         }
     };
-    let mut settings = match &args.settings {
-        None => PipelineSettings::default(),
-        Some(path) => super::read_settings(path)?,
-    };
+    let mut settings = super::run_settings(problem, args.settings.as_deref())?;
     if let Some(gamma) = args.variation_weight {
         settings.direct.control_variation_weight = gamma;
     }

@@ -48,107 +48,22 @@
 //! ```
 
 mod polish;
+mod settings;
 mod structure;
 
 pub use polish::PolishStage;
+pub use settings::PipelineSettings;
 pub use structure::{JunctionRefinement, RefinementOutcome, StructureStage};
 
 use crate::model::Model;
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
 use crate::scp::{
-    at_least_one, positive, read_toml, solve_direct, ControlGuess, DirectOptions, DirectSolution,
-    DirectStatus, InvalidSetting, IterationRecord, ScpObserver, ScpSettings, SettingsError,
-    Trajectory,
+    solve_direct, ControlGuess, DirectOptions, DirectSolution, DirectStatus, InvalidSetting,
+    IterationRecord, ScpObserver, Trajectory,
 };
 use crate::shooting::newton::NewtonRecord;
-use crate::shooting::{IndirectSolution, ShootingError, ShootingSettings};
-use crate::structure::StructureSettings;
-use serde::{Deserialize, Serialize};
-
-/// The settings of every stage, with the stages to run. Every field has a default; read from
-/// TOML with tables `[direct]` (and `[direct.interior]`), `[structure]` (and
-/// `[structure.arcs]`), `[shooting]` (and its sub-tables); unknown keys are rejected.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PipelineSettings {
-    /// The direct stage.
-    pub direct: ScpSettings,
-    /// The structure stage.
-    pub structure: StructureSettings,
-    /// The indirect polish and its certificate.
-    pub shooting: ShootingSettings,
-    /// Run the structure stage after a converged direct solve.
-    pub run_structure: bool,
-    /// Check the structure on 2N intervals.
-    pub refinement_check: bool,
-    /// Run the indirect polish after the structure stage.
-    pub run_polish: bool,
-}
-
-impl Default for PipelineSettings {
-    fn default() -> PipelineSettings {
-        PipelineSettings {
-            direct: ScpSettings::default(),
-            structure: StructureSettings::default(),
-            shooting: ShootingSettings::default(),
-            run_structure: true,
-            refinement_check: true,
-            run_polish: true,
-        }
-    }
-}
-
-impl PipelineSettings {
-    /// Checks every setting against its range.
-    pub fn validate(&self) -> Result<(), InvalidSetting> {
-        self.direct.validate()?;
-        let s = &self.structure;
-        positive("structure.switching_tolerance", s.switching_tolerance)?;
-        positive("structure.hamiltonian_tolerance", s.hamiltonian_tolerance)?;
-        positive("structure.arcs.bound_tolerance", s.arcs.bound_tolerance)?;
-        positive(
-            "structure.arcs.transition_fraction",
-            s.arcs.transition_fraction,
-        )?;
-        at_least_one("structure.junction_refinement", s.junction_refinement)?;
-        at_least_one(
-            "structure.arcs.junction_fit_points",
-            s.arcs.junction_fit_points,
-        )?;
-        let p = &self.shooting;
-        positive("shooting.integrator.rtol", p.integrator.rtol)?;
-        positive("shooting.integrator.atol", p.integrator.atol)?;
-        positive("shooting.newton.tolerance", p.newton.tolerance)?;
-        at_least_one("shooting.newton.max_iterations", p.newton.max_iterations)?;
-        positive("shooting.newton.initial_damping", p.newton.initial_damping)?;
-        positive("shooting.newton.minimum_damping", p.newton.minimum_damping)?;
-        positive("shooting.newton.maximum_damping", p.newton.maximum_damping)?;
-        positive(
-            "shooting.newton.acceptance_ratio",
-            p.newton.acceptance_ratio,
-        )?;
-        positive("shooting.newton.stall_decrease", p.newton.stall_decrease)?;
-        at_least_one(
-            "shooting.newton.stall_iterations",
-            p.newton.stall_iterations,
-        )?;
-        positive("shooting.inserted_arc", p.inserted_arc)?;
-        positive("shooting.collapse", p.collapse)?;
-        at_least_one("shooting.grid_points", p.grid_points)?;
-        at_least_one("shooting.repair_grid_points", p.repair_grid_points)?;
-        let t = &p.tolerances;
-        positive("shooting.tolerances.hamiltonian", t.hamiltonian)?;
-        positive("shooting.tolerances.sign", t.sign)?;
-        positive("shooting.tolerances.singular", t.singular)?;
-        positive("shooting.tolerances.boundary", t.boundary)
-    }
-
-    /// Reads settings from TOML text and validates them; `path` names the file in messages.
-    pub fn from_toml(path: &str, text: &str) -> Result<PipelineSettings, SettingsError> {
-        read_toml(path, text, PipelineSettings::validate)
-    }
-}
+use crate::shooting::{IndirectSolution, ShootingError};
 
 /// Where the direct stage starts and on which mesh it ends.
 #[derive(Clone, Debug)]
@@ -347,21 +262,5 @@ mod tests {
         send::<Solution>();
         send::<PipelineSettings>();
         send::<Start>();
-    }
-
-    #[test]
-    fn settings_read_from_toml_and_are_checked() {
-        let s = PipelineSettings::from_toml(
-            "s.toml",
-            "refinement_check = false\n[direct]\nkkt_tolerance = 1e-10\n[shooting.newton]\nmax_iterations = 9\n",
-        )
-        .unwrap();
-        assert!(!s.refinement_check);
-        assert_eq!(s.direct.kkt_tolerance, 1e-10);
-        assert_eq!(s.shooting.newton.max_iterations, 9);
-        let e = PipelineSettings::from_toml("s.toml", "[structure]\nno_such = 1\n").unwrap_err();
-        assert!(matches!(e, SettingsError::Syntax { line: 2, .. }), "{e}");
-        let e = PipelineSettings::from_toml("s.toml", "[shooting]\ncollapse = -1.0\n").unwrap_err();
-        assert!(e.to_string().contains("shooting.collapse"), "{e}");
     }
 }

@@ -244,6 +244,20 @@ pub struct Problem {
     pub intervals: Option<usize>,
     /// `[reference]`.
     pub reference: Option<Reference>,
+    /// `[solver]`: settings of the pipeline for this problem, as written (the pipeline reads
+    /// and checks them).
+    pub solver: Option<SolverTable>,
+}
+
+/// The `[solver]` table of a problem file, with where it starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverTable {
+    /// The table.
+    pub table: toml::Table,
+    /// Line of the table in the file, from 1.
+    pub line: usize,
+    /// Column, from 1.
+    pub column: usize,
 }
 
 impl Problem {

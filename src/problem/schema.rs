@@ -121,6 +121,9 @@ pub struct RawProblem {
     pub transcription: RawTranscription,
     #[serde(default)]
     pub reference: Option<RawReference>,
+    /// `[solver]`: settings of the pipeline, read by the pipeline (not by this layer).
+    #[serde(default)]
+    pub solver: Option<Spanned<toml::Table>>,
 }
 
 /// `[mechanics]`: the canonical form of paper eq. (1).

@@ -326,6 +326,14 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         None => None,
         Some(r) => Some(reference(&mut v, r, &states, &controls)?),
     };
+    let solver = raw.solver.as_ref().map(|t| {
+        let (line, column) = src.line_column(t.span().start);
+        super::SolverTable {
+            table: t.get_ref().clone(),
+            line,
+            column,
+        }
+    });
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;
     if let Form::Mechanics(m) = &form {
@@ -348,6 +356,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         guess_controls,
         intervals,
         reference,
+        solver,
     })
 }
 

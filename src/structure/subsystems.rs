@@ -76,6 +76,7 @@ pub fn restrict(problem: &Problem, model: &Model, group: &Subsystem) -> Problem 
             .collect(),
         intervals: problem.intervals,
         reference: None,
+        solver: problem.solver.clone(),
     }
 }
 
