@@ -9,6 +9,7 @@ use rigid_tmin::problem::Problem;
 use rigid_tmin::scp::{
     solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent,
 };
+use rigid_tmin::shooting::repair::{Repair, ViolationKind};
 use rigid_tmin::shooting::{polish, DirectGuess, ShootingSettings};
 use rigid_tmin::structure::{solve_subsystems, StructureAnalysis, StructureSettings};
 
@@ -69,10 +70,18 @@ fn a_missing_final_bang_arc_of_the_pendulum_is_inserted() {
     assert!(repaired.certified());
     assert_eq!(repaired.repairs.len(), 1, "{:?}", repaired.repairs);
     assert!(
-        repaired.repairs[0].contains("wrong sign"),
+        matches!(
+            repaired.repairs[0],
+            Repair::InsertedArc {
+                violation: ViolationKind::WrongSign,
+                solved: Some(_),
+                ..
+            }
+        ),
         "{}",
         repaired.repairs[0]
     );
+    assert!(repaired.repairs[0].to_string().contains("wrong sign"));
     assert!((repaired.final_time - right.final_time).abs() < 1e-10);
     let again = repaired.switching_times(0);
     assert_eq!(again.len(), 2);

@@ -130,7 +130,7 @@ fn polish_summary(
         polish_time_s: median(&polish_times),
         pipeline_time_s: pipeline_time,
         structure: structure_text(problem, indirect),
-        repairs: indirect.repairs.clone(),
+        repairs: indirect.repairs.iter().map(ToString::to_string).collect(),
     });
     indirect
         .converged

@@ -98,6 +98,9 @@ pub struct IndirectReport {
     pub free_controls: Vec<String>,
     /// Structure changes made by the repair.
     pub repairs: Vec<String>,
+    /// The same, typed: `{"kind": "removed_phase" | "initial_bang" | "inserted_arc", ...}`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub repair_details: Vec<crate::shooting::repair::Repair>,
     /// Residual of every condition, largest first.
     pub condition_residuals: Vec<ConditionReport>,
     /// Integrator statistics.
@@ -174,7 +177,8 @@ impl IndirectReport {
                 .map(|&i| problem.states[i].name.clone())
                 .collect(),
             free_controls,
-            repairs: solution.repairs.clone(),
+            repairs: solution.repairs.iter().map(ToString::to_string).collect(),
+            repair_details: solution.repairs.clone(),
             condition_residuals: solution
                 .conditions
                 .iter()

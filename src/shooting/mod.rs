@@ -25,7 +25,7 @@ pub mod flow;
 pub mod functions;
 pub mod newton;
 pub mod reference;
-mod repair;
+pub mod repair;
 pub mod sequence;
 pub mod source;
 
@@ -82,7 +82,7 @@ pub struct IndirectSolution {
     /// Integrator statistics of all attempts.
     pub integrator: Statistics,
     /// The structure changes, in words.
-    pub repairs: Vec<String>,
+    pub repairs: Vec<repair::Repair>,
     /// The certificate (empty when not converged), failed checks first.
     pub certificate: Vec<CertificateCheck>,
     /// The dense grid: per phase, times and `z`.
@@ -213,7 +213,7 @@ fn finish(
     problem: &Problem,
     flow: &mut Flow,
     attempt: Attempt,
-    repairs: Vec<String>,
+    repairs: Vec<repair::Repair>,
     iterations: usize,
     mut statistics: Statistics,
     settings: &ShootingSettings,

@@ -24,6 +24,7 @@ use super::newton::NewtonRecord;
 use super::sequence::PhaseSequence;
 use crate::problem::Problem;
 use crate::shooting::dop853::Statistics;
+use serde::{Deserialize, Serialize};
 
 /// Iterations and integrator statistics over every solve of the repair.
 #[derive(Default)]
@@ -39,7 +40,113 @@ struct Violation {
     start: f64,
     end: f64,
     size: f64,
-    what: &'static str,
+    what: ViolationKind,
+}
+
+/// What the maximum principle says is wrong where an arc is inserted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViolationKind {
+    /// The switching function has the wrong sign on a bang arc.
+    WrongSign,
+    /// The singular control exceeds its upper bound.
+    AboveUpperBound,
+    /// The singular control is below its lower bound.
+    BelowLowerBound,
+}
+
+impl std::fmt::Display for ViolationKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ViolationKind::WrongSign => "its switching function has the wrong sign",
+            ViolationKind::AboveUpperBound => "the singular control exceeds its upper bound",
+            ViolationKind::BelowLowerBound => "the singular control is below its lower bound",
+        })
+    }
+}
+
+/// One change of the arc structure made by the repair.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Repair {
+    /// A phase whose duration collapsed was removed.
+    RemovedPhase {
+        /// The phase, from 1.
+        phase: usize,
+        /// Its duration.
+        duration: f64,
+    },
+    /// A bang arc before a singular arc from t = 0: the initial state is not on the singular
+    /// surface.
+    InitialBang {
+        /// The control.
+        control: String,
+        /// The bound of the inserted arc.
+        bound: f64,
+        /// Its duration in the solution.
+        duration: f64,
+        /// The largest residual of the structure without it.
+        missed_by: f64,
+    },
+    /// An arc inserted where the solution violates the maximum principle.
+    InsertedArc {
+        /// The inserted arc in words, `bang(6)`.
+        arc: String,
+        /// The control.
+        control: String,
+        /// Start of the inserted interval.
+        start: f64,
+        /// Its end.
+        end: f64,
+        /// What was wrong there.
+        violation: ViolationKind,
+        /// By how much.
+        size: f64,
+        /// T of the new structure, when it solves.
+        solved: Option<f64>,
+        /// Its residual otherwise.
+        residual: f64,
+    },
+}
+
+impl std::fmt::Display for Repair {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Repair::RemovedPhase { phase, duration } => {
+                write!(f, "removed phase {phase} of duration {duration:.3e}, which collapsed")
+            }
+            Repair::InitialBang {
+                control,
+                bound,
+                duration,
+                missed_by,
+            } => write!(
+                f,
+                "inserted bang({}) of {control} on [0, {duration:.6e}] before its singular arc: the initial state is \
+                 not on the singular surface (the structure without it misses its conditions by {missed_by:.3e})",
+                crate::expr::format_number(*bound)
+            ),
+            Repair::InsertedArc {
+                arc,
+                control,
+                start,
+                end,
+                violation,
+                size,
+                solved,
+                residual,
+            } => {
+                write!(
+                    f,
+                    "inserted {arc} of {control} on [{start:.6}, {end:.6}] where {violation} (by {size:.3e}); the new structure "
+                )?;
+                match solved {
+                    Some(t) => write!(f, "solves, T = {t:.12}"),
+                    None => write!(f, "still misses by {residual:.3e}"),
+                }
+            }
+        }
+    }
 }
 
 /// Runs the repair rounds from `attempt`.
@@ -51,7 +158,7 @@ pub(super) fn repair(
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
     totals: &mut Totals,
-) -> Result<(Attempt, Vec<String>), ShootingError> {
+) -> Result<(Attempt, Vec<Repair>), ShootingError> {
     let mut repairs = Vec::new();
     let mut solve = |flow: &mut Flow,
                      sequence: &PhaseSequence,
@@ -72,7 +179,7 @@ pub(super) fn repair(
         &mut Totals,
     ) -> Result<Attempt, ShootingError>,
                          totals: &mut Totals|
-     -> Result<Option<(Attempt, String)>, ShootingError> {
+     -> Result<Option<(Attempt, Repair)>, ShootingError> {
         // A least-squares point can be far from anything (T drifts); an unsolved structure
         // is judged on its starting point instead, the direct solution integrated phase by
         // phase, whose switching functions carry the direct costates.
@@ -97,21 +204,17 @@ pub(super) fn repair(
         if !(next.converged || (!attempt.converged && next.residual < 0.5 * attempt.residual)) {
             return Ok(None);
         }
-        let text = format!(
-            "inserted {} of {} on [{:.6}, {:.6}] where {} (by {:.3e}); the new structure {}",
-            v.mode.describe(),
-            flow.control_names[v.control],
-            v.start,
-            v.end,
-            v.what,
-            v.size,
-            if next.converged {
-                format!("solves, T = {:.12}", next.sequence.final_time)
-            } else {
-                format!("still misses by {:.3e}", next.residual)
-            }
-        );
-        Ok(Some((next, text)))
+        let repair = Repair::InsertedArc {
+            arc: v.mode.describe(),
+            control: flow.control_names[v.control].clone(),
+            start: v.start,
+            end: v.end,
+            violation: v.what,
+            size: v.size,
+            solved: next.converged.then_some(next.sequence.final_time),
+            residual: next.residual,
+        };
+        Ok(Some((next, repair)))
     };
     for _ in 0..settings.repair_rounds {
         let t_final = attempt.sequence.final_time;
@@ -127,11 +230,10 @@ pub(super) fn repair(
                 if !next.converged {
                     break;
                 }
-                repairs.push(format!(
-                    "removed phase {} of duration {:.3e}, which collapsed",
-                    j + 1,
-                    durations[j]
-                ));
+                repairs.push(Repair::RemovedPhase {
+                    phase: j + 1,
+                    duration: durations[j],
+                });
                 attempt = next;
                 continue;
             }
@@ -163,22 +265,20 @@ pub(super) fn repair(
         let Some((next, k, bound)) = best else {
             // Otherwise the largest sign or bound violation.
             match try_violation(flow, &attempt, &mut solve, totals)? {
-                Some((next, text)) => {
-                    repairs.push(text);
+                Some((next, repair)) => {
+                    repairs.push(repair);
                     attempt = next;
                     continue;
                 }
                 None => break,
             }
         };
-        repairs.push(format!(
-            "inserted bang({}) of {} on [0, {:.6e}] before its singular arc: the initial state is \
-             not on the singular surface (the structure without it misses its conditions by {:.3e})",
-            crate::expr::format_number(bound),
-            flow.control_names[k],
-            next.sequence.durations()[0],
-            attempt.residual
-        ));
+        repairs.push(Repair::InitialBang {
+            control: flow.control_names[k].clone(),
+            bound,
+            duration: next.sequence.durations()[0],
+            missed_by: attempt.residual,
+        });
         attempt = next;
     }
     Ok((attempt, repairs))
@@ -226,18 +326,14 @@ fn violation(
             .max(1e-300);
         // Per sample: the violation's size and the arc that should be there.
         let judge =
-            |x: &(f64, usize, Vec<f64>, Vec<f64>)| -> Option<(f64, ControlMode, &'static str)> {
+            |x: &(f64, usize, Vec<f64>, Vec<f64>)| -> Option<(f64, ControlMode, ViolationKind)> {
                 match phases[x.1][k] {
                     ControlMode::Fixed(b) => {
                         let upper = crate::problem::at_upper_bound(b, (lo, hi));
                         let wrong = if upper { -x.2[k] } else { x.2[k] } / scale;
                         (wrong > 1e-6).then(|| {
                             let other = if upper { lo } else { hi };
-                            (
-                                wrong,
-                                ControlMode::Fixed(other),
-                                "its switching function has the wrong sign",
-                            )
+                            (wrong, ControlMode::Fixed(other), ViolationKind::WrongSign)
                         })
                     }
                     ControlMode::Singular => {
@@ -246,13 +342,13 @@ fn violation(
                             Some((
                                 u - hi,
                                 ControlMode::Fixed(hi),
-                                "the singular control exceeds its upper bound",
+                                ViolationKind::AboveUpperBound,
                             ))
                         } else if u < lo - 1e-9 * (hi - lo) {
                             Some((
                                 lo - u,
                                 ControlMode::Fixed(lo),
-                                "the singular control is below its lower bound",
+                                ViolationKind::BelowLowerBound,
                             ))
                         } else {
                             None
