@@ -64,6 +64,7 @@ use crate::scp::{
 };
 use crate::shooting::newton::NewtonRecord;
 use crate::shooting::{IndirectSolution, ShootingError};
+use crate::structure::NormalizationError;
 
 /// Where the direct stage starts and on which mesh it ends.
 #[derive(Clone, Debug)]
@@ -133,9 +134,10 @@ impl ScpObserver for Tagged<'_> {
 /// A stage that ran and could not produce its result (the earlier stages' results stand).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StageError {
-    /// The structure could not be read from the direct solution.
+    /// The structure could not be read from the direct solution (the costates cannot be
+    /// normalised as asked).
     #[error("the structure stage failed: {0}")]
-    Structure(String),
+    Structure(#[from] NormalizationError),
     /// The shooting problem could not be set up or solved.
     #[error("the indirect polish failed: {0}")]
     Polish(#[from] ShootingError),

@@ -20,6 +20,54 @@ use crate::model::Model;
 use crate::problem::Normalization;
 use crate::scp::DirectSolution;
 
+/// Why the costates cannot be normalised as asked.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NormalizationError {
+    /// The costate belongs to a subsystem that is not critical: its costates are not
+    /// determined.
+    #[error("{costate} belongs to the non-critical subsystem {{{states}}}, whose costates are not determined: normalise with a costate of the critical subsystem")]
+    NonCritical {
+        /// The costate's name.
+        costate: String,
+        /// The subsystem's states, comma-separated.
+        states: String,
+    },
+    /// The instant is past the end of the solution.
+    #[error("{costate}({time}) is outside the solution's time interval [0, {final_time:.6}]")]
+    OutsideHorizon {
+        /// The costate's name.
+        costate: String,
+        /// The instant asked for.
+        time: f64,
+        /// T of the solution.
+        final_time: f64,
+    },
+    /// The costate is zero there.
+    #[error(
+        "{costate} vanishes at t = {time} (estimate {estimate:.3e}): it cannot be normalised there"
+    )]
+    Vanishes {
+        /// The costate's name.
+        costate: String,
+        /// The instant.
+        time: f64,
+        /// Its estimate there.
+        estimate: f64,
+    },
+    /// Only a negative factor would give the value: λ0 would become positive.
+    #[error("{costate}({time}) = {estimate:.6} has the opposite sign of {value}: rescaling by a negative factor would make λ0 positive")]
+    OppositeSign {
+        /// The costate's name.
+        costate: String,
+        /// The instant.
+        time: f64,
+        /// Its estimate there.
+        estimate: f64,
+        /// The value asked for.
+        value: f64,
+    },
+}
+
 /// Costates on the mesh, in the paper's convention.
 #[derive(Clone, Debug)]
 pub struct CostateEstimate {
@@ -112,16 +160,17 @@ impl CostateEstimate {
     /// `normalization` has the given value at the given time. The factor must be positive:
     /// a negative one would flip the sign of λ0 and turn the maximum principle into a minimum
     /// principle.
-    pub fn normalise(&mut self, normalization: &Normalization) -> Result<(), String> {
+    pub fn normalise(&mut self, normalization: &Normalization) -> Result<(), NormalizationError> {
         let t_final = *self.node_times.last().unwrap_or(&0.0);
         // The structure is read from the junction-refined re-solve, whose T is a little
         // shorter than the uniform T the user is shown: a time up to 1 % past this T is
         // taken at T.
         if normalization.time > 1.01 * t_final {
-            return Err(format!(
-                "{}({}) is outside the solution's time interval [0, {t_final:.6}]",
-                normalization.name, normalization.time
-            ));
+            return Err(NormalizationError::OutsideHorizon {
+                costate: normalization.name.clone(),
+                time: normalization.time,
+                final_time: t_final,
+            });
         }
         let current = self.at(normalization.costate, normalization.time.min(t_final));
         let magnitude = self
@@ -130,17 +179,20 @@ impl CostateEstimate {
             .flatten()
             .fold(0.0f64, |m, v| m.max(v.abs()));
         if current.abs() <= 1e-12 * magnitude.max(1e-300) {
-            return Err(format!(
-                "{} vanishes at t = {} (estimate {current:.3e}): it cannot be normalised there",
-                normalization.name, normalization.time
-            ));
+            return Err(NormalizationError::Vanishes {
+                costate: normalization.name.clone(),
+                time: normalization.time,
+                estimate: current,
+            });
         }
         let factor = normalization.value / current;
         if factor <= 0.0 {
-            return Err(format!(
-                "{}({}) = {current:.6} has the opposite sign of {}: rescaling by a negative factor would make λ0 positive",
-                normalization.name, normalization.time, normalization.value
-            ));
+            return Err(NormalizationError::OppositeSign {
+                costate: normalization.name.clone(),
+                time: normalization.time,
+                estimate: current,
+                value: normalization.value,
+            });
         }
         for row in self.midpoints.iter_mut().chain(self.nodes.iter_mut()) {
             row.iter_mut().for_each(|v| *v *= factor);

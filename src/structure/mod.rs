@@ -18,7 +18,7 @@ mod table;
 
 pub use arcs::{arc_label, arc_sequence, classify, Arc, ArcKind, ArcSettings, ControlSeries};
 pub use checks::{Check, CheckKind};
-pub use costates::CostateEstimate;
+pub use costates::{CostateEstimate, NormalizationError};
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};
 pub use subsystems::{restrict, solve_subsystems, SubsystemTime};
@@ -118,7 +118,7 @@ impl StructureAnalysis {
         solution: &DirectSolution,
         subsystems: Vec<SubsystemTime>,
         settings: &StructureSettings,
-    ) -> Result<StructureAnalysis, String> {
+    ) -> Result<StructureAnalysis, NormalizationError> {
         let mut costates = CostateEstimate::from_direct(model, solution);
         if let Some(n) = &settings.normalization {
             // The costates of a non-critical subsystem are not determined (its controls are
@@ -130,11 +130,10 @@ impl StructureAnalysis {
                     .iter()
                     .map(|&i| problem.states[i].name.as_str())
                     .collect();
-                return Err(format!(
-                    "{} belongs to the non-critical subsystem {{{}}}, whose costates are not determined: normalise with a costate of the critical subsystem",
-                    n.name,
-                    names.join(", ")
-                ));
+                return Err(NormalizationError::NonCritical {
+                    costate: n.name.clone(),
+                    states: names.join(", "),
+                });
             }
             costates.normalise(n)?;
         }
@@ -152,73 +151,21 @@ impl StructureAnalysis {
                 )
             })
             .collect();
-        let mut mid_h = Vec::with_capacity(nodes - 1);
-        let mut mid_s = vec![Vec::with_capacity(nodes - 1); m];
-        let mut mid_l = vec![Vec::with_capacity(nodes - 1); m];
-        let mut mid_law = vec![Vec::with_capacity(nodes - 1); m];
-        for k in 0..nodes - 1 {
-            let lam = &costates.midpoints[k];
-            let a = signals.evaluate(&traj.states[k], &traj.controls[k], lam, costates.lambda0);
-            let b = signals.evaluate(
-                &traj.states[k + 1],
-                &traj.controls[k + 1],
-                lam,
-                costates.lambda0,
-            );
-            mid_h.push(0.5 * (a.hamiltonian + b.hamiltonian));
-            for j in 0..m {
-                mid_s[j].push(0.5 * (a.switching[j] + b.switching[j]));
-                mid_l[j].push(0.5 * (a.kelley[j] + b.kelley[j]));
-                mid_law[j].push(0.5 * (a.singular_law[j] + b.singular_law[j]));
-            }
-        }
+        let (mid_h, mid_s, mid_l, mid_law) = midpoint_signals(&mut signals, traj, &costates, m);
         let node_times = &costates.node_times;
         let hamiltonian_integral: f64 = (0..nodes - 1)
             .map(|k| (node_times[k + 1] - node_times[k]) * mid_h[k])
             .sum();
         let max_abs_hamiltonian = mid_h.iter().fold(0.0f64, |a, h| a.max(h.abs()));
-        // Free: a control of a subsystem that is not critical (ties are all critical).
-        let critical_controls: Vec<usize> = subsystems
-            .iter()
-            .filter(|s| s.critical)
-            .flat_map(|s| s.controls.iter().copied())
-            .collect();
-        let any_critical = subsystems.iter().any(|s| s.critical);
-        let t_final = traj.final_time;
-        let controls: Vec<ControlStructure> = (0..m)
-            .map(|j| {
-                let c = &problem.controls[j];
-                let free = any_critical && !critical_controls.contains(&j);
-                let arcs = if free {
-                    vec![Arc {
-                        kind: ArcKind::Free,
-                        bound: None,
-                        start: 0.0,
-                        end: t_final,
-                        intervals: (0, nodes - 2),
-                    }]
-                } else {
-                    let series = ControlSeries {
-                        node_times: node_times.clone(),
-                        midpoint_times: costates.midpoint_times.clone(),
-                        averages: (0..nodes - 1)
-                            .map(|k| 0.5 * (traj.controls[k][j] + traj.controls[k + 1][j]))
-                            .collect(),
-                        switching: mid_s[j].clone(),
-                        lower: c.min,
-                        upper: c.max,
-                        entry: system.control_entry[j],
-                    };
-                    classify(&series, &settings.arcs)
-                };
-                let switching_times = arcs.iter().skip(1).map(|a| a.start).collect();
-                ControlStructure {
-                    name: c.name.clone(),
-                    arcs,
-                    switching_times,
-                }
-            })
-            .collect();
+        let controls = control_structures(
+            problem,
+            system,
+            traj,
+            &costates,
+            &mid_s,
+            &subsystems,
+            settings,
+        );
         let mut analysis = StructureAnalysis {
             controls,
             hamiltonian: at_nodes.iter().map(|v| v.hamiltonian).collect(),
@@ -243,4 +190,94 @@ impl StructureAnalysis {
     pub fn all_passed(&self) -> bool {
         self.checks.iter().all(|c| c.passed)
     }
+}
+
+/// H, νᵏ, Kelley's L and the singular law at every interval midpoint: the average of the
+/// interval's two nodes evaluated with the midpoint costate (docs/numerics.md §3).
+#[allow(clippy::type_complexity)]
+fn midpoint_signals(
+    signals: &mut Signals,
+    traj: &crate::scp::Trajectory,
+    costates: &CostateEstimate,
+    m: usize,
+) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let nodes = traj.s.len();
+    let mut mid_h = Vec::with_capacity(nodes - 1);
+    let mut mid_s = vec![Vec::with_capacity(nodes - 1); m];
+    let mut mid_l = vec![Vec::with_capacity(nodes - 1); m];
+    let mut mid_law = vec![Vec::with_capacity(nodes - 1); m];
+    for k in 0..nodes - 1 {
+        let lam = &costates.midpoints[k];
+        let a = signals.evaluate(&traj.states[k], &traj.controls[k], lam, costates.lambda0);
+        let b = signals.evaluate(
+            &traj.states[k + 1],
+            &traj.controls[k + 1],
+            lam,
+            costates.lambda0,
+        );
+        mid_h.push(0.5 * (a.hamiltonian + b.hamiltonian));
+        for j in 0..m {
+            mid_s[j].push(0.5 * (a.switching[j] + b.switching[j]));
+            mid_l[j].push(0.5 * (a.kelley[j] + b.kelley[j]));
+            mid_law[j].push(0.5 * (a.singular_law[j] + b.singular_law[j]));
+        }
+    }
+    (mid_h, mid_s, mid_l, mid_law)
+}
+
+/// The arcs of every control: `free` for a control of a subsystem that is not critical,
+/// else classified from its interval averages and midpoint switching function.
+fn control_structures(
+    problem: &Problem,
+    system: &PontryaginSystem,
+    traj: &crate::scp::Trajectory,
+    costates: &CostateEstimate,
+    mid_s: &[Vec<f64>],
+    subsystems: &[SubsystemTime],
+    settings: &StructureSettings,
+) -> Vec<ControlStructure> {
+    let (m, nodes) = (problem.controls.len(), traj.s.len());
+    let node_times = &costates.node_times;
+    // Free: a control of a subsystem that is not critical (ties are all critical).
+    let critical_controls: Vec<usize> = subsystems
+        .iter()
+        .filter(|s| s.critical)
+        .flat_map(|s| s.controls.iter().copied())
+        .collect();
+    let any_critical = subsystems.iter().any(|s| s.critical);
+    let t_final = traj.final_time;
+    (0..m)
+        .map(|j| {
+            let c = &problem.controls[j];
+            let free = any_critical && !critical_controls.contains(&j);
+            let arcs = if free {
+                vec![Arc {
+                    kind: ArcKind::Free,
+                    bound: None,
+                    start: 0.0,
+                    end: t_final,
+                    intervals: (0, nodes - 2),
+                }]
+            } else {
+                let series = ControlSeries {
+                    node_times: node_times.clone(),
+                    midpoint_times: costates.midpoint_times.clone(),
+                    averages: (0..nodes - 1)
+                        .map(|k| 0.5 * (traj.controls[k][j] + traj.controls[k + 1][j]))
+                        .collect(),
+                    switching: mid_s[j].clone(),
+                    lower: c.min,
+                    upper: c.max,
+                    entry: system.control_entry[j],
+                };
+                classify(&series, &settings.arcs)
+            };
+            let switching_times = arcs.iter().skip(1).map(|a| a.start).collect();
+            ControlStructure {
+                name: c.name.clone(),
+                arcs,
+                switching_times,
+            }
+        })
+        .collect()
 }

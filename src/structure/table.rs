@@ -190,7 +190,7 @@ impl<'a> DirectSource<'a> {
             analysis,
             prepared,
             fine,
-            failure: failure.into_inner(),
+            failure: failure.into_inner().map(|e| e.to_string()),
         }
     }
 }
