@@ -108,164 +108,42 @@ pub fn certify(
     continuity: f64,
     tolerances: &CertificateTolerances,
 ) -> Result<Vec<CertificateCheck>, String> {
-    let m = flow.variables.m();
-    let mut out = Vec::new();
-    let mut max_h = 0.0f64;
-    let mut max_nu = vec![0.0f64; m];
-    // First pass: H and the scale of every switching function.
-    let restart = |flow: &mut Flow, j: usize| {
-        if let Some(u) = warm_starts.get(j) {
-            flow.set_warm_start(u);
-        }
-    };
-    for (j, phase) in samples.iter().enumerate() {
-        let modes = &sequence.phases[j];
-        restart(flow, j);
-        for z in &phase.values {
-            let (h, _) = flow.function(Function::Hamiltonian, z, modes)?;
-            max_h = max_h.max(h[0].abs());
-            let (nu, _) = flow.function(Function::Switching, z, modes)?;
-            for k in 0..m {
-                max_nu[k] = max_nu[k].max(nu[k].abs());
-            }
-        }
-    }
-    out.push(Check::at_most(
-        CheckKind::Hamiltonian,
-        "max |H| on the grid (λ0 = -1)".into(),
-        max_h,
-        tolerances.hamiltonian,
-    ));
-    out.push(Check {
-        kind: CheckKind::Lambda0,
-        check: "λ0 < 0 (λ0 = -1, the paper's normalisation)".into(),
-        value: flow.lambda0,
-        tolerance: 0.0,
-        passed: flow.lambda0 < 0.0,
-        note: String::new(),
-    });
-    for k in 0..m {
-        let name = flow.control_names[k].clone();
-        let (lo, hi) = flow.bounds[k];
-        let scale = max_nu[k].max(1e-300);
+    let (max_h, max_nu) = grid_maxima(flow, sequence, samples, warm_starts)?;
+    let mut out = vec![
+        Check::at_most(
+            CheckKind::Hamiltonian,
+            "max |H| on the grid (λ0 = -1)".into(),
+            max_h,
+            tolerances.hamiltonian,
+        ),
+        Check {
+            kind: CheckKind::Lambda0,
+            check: "λ0 < 0 (λ0 = -1, the paper's normalisation)".into(),
+            value: flow.lambda0,
+            tolerance: 0.0,
+            passed: flow.lambda0 < 0.0,
+            note: String::new(),
+        },
+    ];
+    for k in 0..flow.variables.m() {
         for (mode, start, end) in sequence.control_arcs(k) {
-            let span = format!("[{start:.6}, {end:.6}]");
-            // Samples strictly inside the arc, away from its ends by 1e-6 of the horizon,
-            // where ν must vanish at a switch.
-            let margin = 1e-6 * sequence.final_time;
-            let mut inside = Vec::new();
-            for (j, phase) in samples.iter().enumerate() {
-                if sequence.phases[j][k] != mode
-                    || sequence.end(j) <= start
-                    || sequence.starts[j] >= end
-                {
-                    continue;
-                }
-                for (t, z) in phase.times.iter().zip(&phase.values) {
-                    if *t > start + margin && *t < end - margin {
-                        inside.push((j, z.clone()));
-                    }
-                }
-            }
+            let arc = ArcSamples {
+                control: k,
+                name: flow.control_names[k].clone(),
+                bounds: flow.bounds[k],
+                scale: max_nu[k].max(1e-300),
+                span: format!("[{start:.6}, {end:.6}]"),
+                inside: inside(sequence, samples, k, mode, (start, end)),
+            };
+            let mut visitor = Visitor {
+                flow: &mut *flow,
+                sequence,
+                warm_starts,
+            };
             match mode {
-                ControlMode::Fixed(bound) => {
-                    let upper = crate::problem::at_upper_bound(bound, (lo, hi));
-                    let sign = if upper { 1.0 } else { -1.0 };
-                    let mut wrong = 0.0f64;
-                    visit(flow, &inside, warm_starts, &mut |flow, j, z| {
-                        let (nu, _) = flow.function(Function::Switching, z, &sequence.phases[j])?;
-                        wrong = wrong.max(-sign * nu[k] / scale);
-                        Ok(())
-                    })?;
-                    out.push(Check::at_most(
-                        CheckKind::BangSign {
-                            control: name.clone(),
-                        },
-                        format!(
-                            "sign of ν({name}) on bang({}) {span}: largest wrong-sign ν/max|ν|",
-                            crate::expr::format_number(bound)
-                        ),
-                        wrong.max(0.0),
-                        tolerances.sign,
-                    ));
-                }
-                ControlMode::Singular => {
-                    let (mut nu_max, mut dnu_max, mut kelley_max) = (0.0f64, 0.0f64, f64::MIN);
-                    let mut outside = 0.0f64;
-                    visit(flow, &inside, warm_starts, &mut |flow, j, z| {
-                        let modes = &sequence.phases[j];
-                        let (e, _) = flow.function(Function::Entry(k), z, modes)?;
-                        nu_max = nu_max.max(e[0].abs());
-                        if e.len() > 1 {
-                            dnu_max = dnu_max.max(e[1].abs());
-                        }
-                        let (l, _) = flow.function(Function::Kelley(k), z, modes)?;
-                        kelley_max = kelley_max.max(l[0]);
-                        let u = flow.controls(z, modes)?;
-                        outside = outside.max(lo - u[k]).max(u[k] - hi);
-                        Ok(())
-                    })?;
-                    out.push(Check::at_most(
-                        CheckKind::SingularSwitching {
-                            control: name.clone(),
-                        },
-                        format!("|ν({name})| on singular {span} (relative to max|ν|)"),
-                        nu_max / scale,
-                        tolerances.singular,
-                    ));
-                    out.push(Check::at_most(
-                        CheckKind::SingularSwitchingRate {
-                            control: name.clone(),
-                        },
-                        format!("|dν({name})/dt| on singular {span} (relative to max|ν|)"),
-                        dnu_max / scale,
-                        tolerances.singular,
-                    ));
-                    out.push(Check::at_most(
-                        CheckKind::SingularBounds {
-                            control: name.clone(),
-                        },
-                        format!("singular {name} within [{lo}, {hi}] on {span}: largest excess"),
-                        outside.max(0.0),
-                        0.0,
-                    ));
-                    out.push(Check::at_most(
-                        CheckKind::Kelley {
-                            control: name.clone(),
-                        },
-                        format!("Kelley's L ≤ 0 for {name} on {span}: max L"),
-                        kelley_max,
-                        0.0,
-                    ));
-                }
-                ControlMode::Interior => {
-                    let mut outside = 0.0f64;
-                    let mut curvature = f64::MIN;
-                    visit(flow, &inside, warm_starts, &mut |flow, j, z| {
-                        let u = flow.controls(z, &sequence.phases[j])?;
-                        outside = outside.max(lo - u[k]).max(u[k] - hi);
-                        curvature = curvature.max(flow.switching_curvature(z, &u, k));
-                        Ok(())
-                    })?;
-                    out.push(Check::at_most(
-                        CheckKind::InteriorBounds {
-                            control: name.clone(),
-                        },
-                        format!("interior {name} within [{lo}, {hi}] on {span}: largest excess"),
-                        outside.max(0.0),
-                        0.0,
-                    ));
-                    out.push(Check {
-                        kind: CheckKind::InteriorCurvature {
-                            control: name.clone(),
-                        },
-                        check: format!("∂²H/∂{name}² < 0 on interior {span}: max"),
-                        value: curvature,
-                        tolerance: 0.0,
-                        passed: curvature < 0.0,
-                        note: String::new(),
-                    });
-                }
+                ControlMode::Fixed(bound) => out.push(visitor.bang(&arc, bound, tolerances)?),
+                ControlMode::Singular => out.extend(visitor.singular(&arc, tolerances)?),
+                ControlMode::Interior => out.extend(visitor.interior(&arc)?),
             }
         }
     }
@@ -283,4 +161,195 @@ pub fn certify(
     ));
     out.sort_by_key(|c| c.passed);
     Ok(out)
+}
+
+/// `max |H|` and `max |νᵏ|` per control over the whole grid.
+fn grid_maxima(
+    flow: &mut Flow,
+    sequence: &PhaseSequence,
+    samples: &[PhaseSamples],
+    warm_starts: &[Vec<f64>],
+) -> Result<(f64, Vec<f64>), String> {
+    let m = flow.variables.m();
+    let mut max_h = 0.0f64;
+    let mut max_nu = vec![0.0f64; m];
+    for (j, phase) in samples.iter().enumerate() {
+        let modes = &sequence.phases[j];
+        if let Some(u) = warm_starts.get(j) {
+            flow.set_warm_start(u);
+        }
+        for z in &phase.values {
+            let (h, _) = flow.function(Function::Hamiltonian, z, modes)?;
+            max_h = max_h.max(h[0].abs());
+            let (nu, _) = flow.function(Function::Switching, z, modes)?;
+            for k in 0..m {
+                max_nu[k] = max_nu[k].max(nu[k].abs());
+            }
+        }
+    }
+    Ok((max_h, max_nu))
+}
+
+/// The grid samples strictly inside one arc of control `k`, away from its ends by 1e-6 of
+/// the horizon (where ν must vanish at a switch), with their phases.
+fn inside(
+    sequence: &PhaseSequence,
+    samples: &[PhaseSamples],
+    k: usize,
+    mode: ControlMode,
+    (start, end): (f64, f64),
+) -> Vec<(usize, Vec<f64>)> {
+    let margin = 1e-6 * sequence.final_time;
+    let mut inside = Vec::new();
+    for (j, phase) in samples.iter().enumerate() {
+        if sequence.phases[j][k] != mode || sequence.end(j) <= start || sequence.starts[j] >= end {
+            continue;
+        }
+        for (t, z) in phase.times.iter().zip(&phase.values) {
+            if *t > start + margin && *t < end - margin {
+                inside.push((j, z.clone()));
+            }
+        }
+    }
+    inside
+}
+
+/// One arc of one control and its samples.
+struct ArcSamples {
+    control: usize,
+    name: String,
+    bounds: (f64, f64),
+    /// `max |νᵏ|` over the horizon.
+    scale: f64,
+    span: String,
+    inside: Vec<(usize, Vec<f64>)>,
+}
+
+/// Evaluates functions of the flow along the samples of one arc.
+struct Visitor<'a> {
+    flow: &'a mut Flow,
+    sequence: &'a PhaseSequence,
+    warm_starts: &'a [Vec<f64>],
+}
+
+impl Visitor<'_> {
+    fn visit(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), String> {
+        visit(self.flow, &arc.inside, self.warm_starts, f)
+    }
+
+    /// A bang arc: the switching function has the sign of the bound.
+    fn bang(
+        &mut self,
+        arc: &ArcSamples,
+        bound: f64,
+        tolerances: &CertificateTolerances,
+    ) -> Result<Check, String> {
+        let (k, phases) = (arc.control, &self.sequence.phases);
+        let upper = crate::problem::at_upper_bound(bound, arc.bounds);
+        let sign = if upper { 1.0 } else { -1.0 };
+        let mut wrong = 0.0f64;
+        self.visit(arc, &mut |flow, j, z| {
+            let (nu, _) = flow.function(Function::Switching, z, &phases[j])?;
+            wrong = wrong.max(-sign * nu[k] / arc.scale);
+            Ok(())
+        })?;
+        let (name, span) = (&arc.name, &arc.span);
+        Ok(Check::at_most(
+            CheckKind::BangSign {
+                control: name.clone(),
+            },
+            format!(
+                "sign of ν({name}) on bang({}) {span}: largest wrong-sign ν/max|ν|",
+                crate::expr::format_number(bound)
+            ),
+            wrong.max(0.0),
+            tolerances.sign,
+        ))
+    }
+
+    /// A singular arc: `νᵏ = ν̇ᵏ = 0`, the control within its bounds, Kelley's `L ≤ 0`.
+    fn singular(
+        &mut self,
+        arc: &ArcSamples,
+        tolerances: &CertificateTolerances,
+    ) -> Result<Vec<Check>, String> {
+        let (k, phases, (lo, hi)) = (arc.control, &self.sequence.phases, arc.bounds);
+        let (mut nu_max, mut dnu_max, mut kelley_max) = (0.0f64, 0.0f64, f64::MIN);
+        let mut outside = 0.0f64;
+        self.visit(arc, &mut |flow, j, z| {
+            let modes = &phases[j];
+            let (e, _) = flow.function(Function::Entry(k), z, modes)?;
+            nu_max = nu_max.max(e[0].abs());
+            if e.len() > 1 {
+                dnu_max = dnu_max.max(e[1].abs());
+            }
+            let (l, _) = flow.function(Function::Kelley(k), z, modes)?;
+            kelley_max = kelley_max.max(l[0]);
+            let u = flow.controls(z, modes)?;
+            outside = outside.max(lo - u[k]).max(u[k] - hi);
+            Ok(())
+        })?;
+        let (name, span) = (&arc.name, &arc.span);
+        let control = || name.clone();
+        Ok(vec![
+            Check::at_most(
+                CheckKind::SingularSwitching { control: control() },
+                format!("|ν({name})| on singular {span} (relative to max|ν|)"),
+                nu_max / arc.scale,
+                tolerances.singular,
+            ),
+            Check::at_most(
+                CheckKind::SingularSwitchingRate { control: control() },
+                format!("|dν({name})/dt| on singular {span} (relative to max|ν|)"),
+                dnu_max / arc.scale,
+                tolerances.singular,
+            ),
+            Check::at_most(
+                CheckKind::SingularBounds { control: control() },
+                format!("singular {name} within [{lo}, {hi}] on {span}: largest excess"),
+                outside.max(0.0),
+                0.0,
+            ),
+            Check::at_most(
+                CheckKind::Kelley { control: control() },
+                format!("Kelley's L ≤ 0 for {name} on {span}: max L"),
+                kelley_max,
+                0.0,
+            ),
+        ])
+    }
+
+    /// An interior arc: the control within its bounds and `∂²H/∂u² < 0`.
+    fn interior(&mut self, arc: &ArcSamples) -> Result<Vec<Check>, String> {
+        let (k, phases, (lo, hi)) = (arc.control, &self.sequence.phases, arc.bounds);
+        let mut outside = 0.0f64;
+        let mut curvature = f64::MIN;
+        self.visit(arc, &mut |flow, j, z| {
+            let u = flow.controls(z, &phases[j])?;
+            outside = outside.max(lo - u[k]).max(u[k] - hi);
+            curvature = curvature.max(flow.switching_curvature(z, &u, k));
+            Ok(())
+        })?;
+        let (name, span) = (&arc.name, &arc.span);
+        Ok(vec![
+            Check::at_most(
+                CheckKind::InteriorBounds {
+                    control: name.clone(),
+                },
+                format!("interior {name} within [{lo}, {hi}] on {span}: largest excess"),
+                outside.max(0.0),
+                0.0,
+            ),
+            Check {
+                kind: CheckKind::InteriorCurvature {
+                    control: name.clone(),
+                },
+                check: format!("∂²H/∂{name}² < 0 on interior {span}: max"),
+                value: curvature,
+                tolerance: 0.0,
+                passed: curvature < 0.0,
+                note: String::new(),
+            },
+        ])
+    }
 }
