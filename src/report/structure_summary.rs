@@ -75,6 +75,17 @@ pub fn summary(
     reference: Option<&ReferenceComparison>,
 ) -> String {
     let mut s = String::new();
+    mesh_line(&mut s, report);
+    arc_lines(&mut s, report);
+    subsystem_lines(&mut s, report);
+    check_lines(&mut s, report, analysis);
+    refinement_lines(&mut s, refinement, refinement_failure);
+    reference_lines(&mut s, reference);
+    s
+}
+
+/// The mesh the structure was read from.
+fn mesh_line(s: &mut String, report: &StructureReport) {
     let mesh = &report.mesh;
     match (mesh.refined, &mesh.failure) {
         (Some(n), _) => {
@@ -95,6 +106,10 @@ pub fn summary(
             let _ = writeln!(s, "structure (N = {}):", mesh.uniform);
         }
     }
+}
+
+/// One line per control: its arcs and switching times.
+fn arc_lines(s: &mut String, report: &StructureReport) {
     for (name, arcs) in &report.controls {
         let text: Vec<String> = arcs
             .iter()
@@ -110,6 +125,10 @@ pub fn summary(
         }
         s.push('\n');
     }
+}
+
+/// The independent subsystems' own minimum times.
+fn subsystem_lines(s: &mut String, report: &StructureReport) {
     if report.subsystems.len() > 1 {
         for g in &report.subsystems {
             let time = g
@@ -127,6 +146,10 @@ pub fn summary(
             );
         }
     }
+}
+
+/// The checks and H.
+fn check_lines(s: &mut String, report: &StructureReport, analysis: &StructureAnalysis) {
     let failed: Vec<&str> = analysis
         .checks
         .iter()
@@ -149,6 +172,14 @@ pub fn summary(
         "  max |H| {:.3e}, λ0 = {} ({})",
         report.max_abs_hamiltonian, report.lambda0, report.normalization
     );
+}
+
+/// The refinement check on 2N.
+fn refinement_lines(
+    s: &mut String,
+    refinement: Option<&RefinementCheck>,
+    refinement_failure: Option<String>,
+) {
     if let Some(r) = refinement {
         let largest = r
             .controls
@@ -168,6 +199,10 @@ pub fn summary(
     if let Some(why) = refinement_failure {
         let _ = writeln!(s, "  refinement on 2N did not converge: {why}");
     }
+}
+
+/// `[reference]` against the direct solution.
+fn reference_lines(s: &mut String, reference: Option<&ReferenceComparison>) {
     if let Some(r) = reference.filter(|r| r.values.iter().all(|v| v.tolerance == 0.0)) {
         let list: Vec<String> = r
             .values
@@ -205,5 +240,4 @@ pub fn summary(
             );
         }
     }
-    s
 }
