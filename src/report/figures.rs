@@ -234,7 +234,7 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                 .map(|(k, v)| {
                     let list: Vec<(String, Option<f64>, f64, f64)> = v
                         .iter()
-                        .map(|a| (a.kind.clone(), a.bound, a.start, a.end))
+                        .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end))
                         .collect();
                     (k.clone(), list)
                 })
@@ -247,7 +247,7 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                     .map(|(k, v)| {
                         let list: Vec<(String, Option<f64>, f64, f64)> = v
                             .iter()
-                            .map(|a| (a.kind.clone(), a.bound, a.start, a.end))
+                            .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end))
                             .collect();
                         (k.clone(), list)
                     })

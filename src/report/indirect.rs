@@ -8,7 +8,7 @@ use crate::shooting::certificate::CertificateCheck;
 use crate::shooting::newton::NewtonRecord;
 use crate::shooting::reference::ReferenceStructureCheck;
 use crate::shooting::{IndirectSolution, LmStop};
-use crate::structure::ReferenceComparison;
+use crate::structure::{ArcKind, ReferenceComparison};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
@@ -34,7 +34,7 @@ pub struct IndirectTrajectory {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IndirectArc {
     /// `bang`, `singular`, `interior` or `free`.
-    pub kind: String,
+    pub kind: ArcKind,
     /// The bound of a bang arc.
     pub bound: Option<f64>,
     /// Start time.
@@ -135,7 +135,7 @@ impl IndirectReport {
                         .control_arcs(local)
                         .into_iter()
                         .map(|(mode, start, end)| IndirectArc {
-                            kind: mode.kind().into(),
+                            kind: mode.arc_kind(),
                             bound: mode.bound(),
                             start,
                             end,
@@ -149,7 +149,7 @@ impl IndirectReport {
                     arcs.insert(
                         control.name.clone(),
                         vec![IndirectArc {
-                            kind: "free".into(),
+                            kind: ArcKind::Free,
                             bound: None,
                             start: 0.0,
                             end: t_final,
@@ -312,7 +312,7 @@ pub fn to_markdown(
         let text: Vec<String> = arcs
             .iter()
             .map(|a| {
-                let label = crate::structure::arc_label(&a.kind, a.bound);
+                let label = crate::structure::arc_label(a.kind.name(), a.bound);
                 format!("{label} [{:.10}, {:.10}]", a.start, a.end)
             })
             .collect();
@@ -459,7 +459,7 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
     for (name, arcs) in &report.arcs {
         let text: Vec<String> = arcs
             .iter()
-            .map(|a| crate::structure::arc_label(&a.kind, a.bound))
+            .map(|a| crate::structure::arc_label(a.kind.name(), a.bound))
             .collect();
         let times: Vec<String> = report.switching_times[name]
             .iter()

@@ -16,7 +16,7 @@ use std::fmt::Write;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArcReport {
     /// `bang`, `singular`, `interior` or `free`.
-    pub kind: String,
+    pub kind: crate::structure::ArcKind,
     /// The bound of a bang arc.
     pub bound: Option<f64>,
     /// Start time.
@@ -159,7 +159,7 @@ impl StructureReport {
                         .arcs
                         .iter()
                         .map(|a| ArcReport {
-                            kind: a.kind.name().into(),
+                            kind: a.kind,
                             bound: a.bound,
                             start: a.start,
                             end: a.end,
@@ -239,7 +239,7 @@ impl StructureReport {
 }
 
 fn arc_text(a: &ArcReport) -> String {
-    crate::structure::arc_label(&a.kind, a.bound)
+    crate::structure::arc_label(a.kind.name(), a.bound)
 }
 
 fn number(v: Option<f64>) -> String {

@@ -113,7 +113,7 @@ fn arc_lines(s: &mut String, report: &StructureReport) {
     for (name, arcs) in &report.controls {
         let text: Vec<String> = arcs
             .iter()
-            .map(|a| crate::structure::arc_label(&a.kind, a.bound))
+            .map(|a| crate::structure::arc_label(a.kind.name(), a.bound))
             .collect();
         let times: Vec<String> = report.switching_times[name]
             .iter()

@@ -29,10 +29,15 @@ pub enum ControlMode {
 impl ControlMode {
     /// The arc kind in the reports' words: `bang`, `singular` or `interior`.
     pub fn kind(self) -> &'static str {
+        self.arc_kind().name()
+    }
+
+    /// The arc kind of the mode.
+    pub fn arc_kind(self) -> crate::structure::ArcKind {
         match self {
-            ControlMode::Fixed(_) => "bang",
-            ControlMode::Singular => "singular",
-            ControlMode::Interior => "interior",
+            ControlMode::Fixed(_) => crate::structure::ArcKind::Bang,
+            ControlMode::Singular => crate::structure::ArcKind::Singular,
+            ControlMode::Interior => crate::structure::ArcKind::Interior,
         }
     }
 

@@ -20,10 +20,10 @@
 
 use crate::fit::line_fit;
 use crate::pmp::ControlEntry;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What a control does on an arc.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ArcKind {
     /// At a bound.
