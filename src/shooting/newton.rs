@@ -119,6 +119,38 @@ impl std::fmt::Display for LmStop {
     }
 }
 
+/// The Levenberg–Marquardt step: the least-squares solution of `[J; √μ D] δ = [-r; 0]`
+/// with `D` the column norms of J (Marquardt's scaling), by QR.
+fn damped_step(jac: &DMatrix<f64>, r: &[f64], mu: f64) -> Result<DVector<f64>, ShootingError> {
+    let (rows, cols) = jac.shape();
+    let mut stacked = DMatrix::<f64>::zeros(rows + cols, cols);
+    stacked.view_mut((0, 0), (rows, cols)).copy_from(jac);
+    for c in 0..cols {
+        stacked[(rows + c, c)] = mu.sqrt() * jac.column(c).norm().max(1e-300);
+    }
+    let mut rhs = DVector::<f64>::zeros(rows + cols);
+    for i in 0..rows {
+        rhs[i] = -r[i];
+    }
+    let qr = stacked.qr();
+    let qtb = qr.q().transpose() * &rhs;
+    qr.r()
+        .solve_upper_triangular(&qtb.rows(0, cols).into_owned())
+        .ok_or(ShootingError::RankDeficient)
+}
+
+/// The fraction of the step `delta` that keeps the unknowns in `positive` (the durations)
+/// positive: at most 90 % of the way to zero.
+fn positive_fraction(w: &[f64], delta: &DVector<f64>, positive: std::ops::Range<usize>) -> f64 {
+    let mut alpha = 1.0f64;
+    for i in positive {
+        if delta[i] < 0.0 {
+            alpha = alpha.min(0.9 * w[i] / -delta[i]);
+        }
+    }
+    alpha
+}
+
 /// What the iteration needs from the equations.
 pub trait Equations {
     /// The residual and, with `jacobian`, its Jacobian.
@@ -146,123 +178,53 @@ pub fn solve(
     settings: &NewtonSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
 ) -> Result<NewtonOutcome, ShootingError> {
-    let mut w = w0.to_vec();
-    let (mut r, jac) = equations.evaluate(&w, true)?;
-    let mut jac = jac.expect("requested");
-    let mut mu: f64 = settings.initial_damping;
-    let mut growth = 2.0;
+    let (r, jac) = equations.evaluate(w0, true)?;
+    let mut it = Iterate {
+        w: w0.to_vec(),
+        r,
+        jac: jac.expect("requested"),
+        mu: settings.initial_damping,
+        growth: 2.0,
+        stalled: 0,
+    };
     let mut records = Vec::new();
     let positive = equations.positive();
-    let final_time = |w: &[f64]| w[positive.clone()].iter().sum::<f64>();
     let mut reason = LmStop::IterationLimit;
-    let mut converged = max_abs(&r) <= settings.tolerance;
-    let mut stalled = 0;
-    let mut iteration = 0;
-    let mut extra = 0;
+    let mut converged = max_abs(&it.r) <= settings.tolerance;
+    let (mut iteration, mut extra) = (0, 0);
     while (!converged || extra < settings.extra_steps) && iteration < settings.max_iterations {
         iteration += 1;
-        let before = max_abs(&r);
+        let before = max_abs(&it.r);
         if converged {
             extra += 1;
         }
         let started = Instant::now();
-        let (rows, cols) = jac.shape();
-        let scale: Vec<f64> = (0..cols)
-            .map(|c| jac.column(c).norm().max(1e-300))
-            .collect();
-        let mut stacked = DMatrix::<f64>::zeros(rows + cols, cols);
-        stacked.view_mut((0, 0), (rows, cols)).copy_from(&jac);
-        for c in 0..cols {
-            stacked[(rows + c, c)] = mu.sqrt() * scale[c];
-        }
-        let mut rhs = DVector::<f64>::zeros(rows + cols);
-        for i in 0..rows {
-            rhs[i] = -r[i];
-        }
-        let qr = stacked.qr();
-        let qtb = qr.q().transpose() * &rhs;
-        let upper = qr.r();
-        let delta = upper
-            .solve_upper_triangular(&qtb.rows(0, cols).into_owned())
-            .ok_or(ShootingError::RankDeficient)?;
-        // Keep durations positive: shorten the step to 90 % of the way to zero.
-        let mut alpha = 1.0f64;
-        for i in positive.clone() {
-            if delta[i] < 0.0 {
-                alpha = alpha.min(0.9 * w[i] / -delta[i]);
-            }
-        }
-        let trial: Vec<f64> = w
-            .iter()
-            .zip(delta.iter())
-            .map(|(a, b)| a + alpha * b)
-            .collect();
-        let predicted = {
-            let jd = &jac * (&delta * alpha);
-            norm2(&r) - (0..rows).map(|i| (r[i] + jd[i]).powi(2)).sum::<f64>()
-        };
-        let outcome = equations.evaluate(&trial, true);
-        let (accepted, step_size) = match outcome {
-            Ok((r_trial, j_trial)) => {
-                let actual = norm2(&r) - norm2(&r_trial);
-                let rho = if predicted > 0.0 {
-                    actual / predicted
-                } else {
-                    -1.0
-                };
-                if rho > settings.acceptance_ratio && r_trial.iter().all(|v| v.is_finite()) {
-                    let step = alpha * max_abs(delta.as_slice());
-                    let relative = actual / norm2(&r).max(1e-300);
-                    w = trial;
-                    r = r_trial;
-                    jac = j_trial.expect("requested");
-                    mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                    mu = mu.max(settings.minimum_damping);
-                    growth = 2.0;
-                    stalled = if relative < settings.stall_decrease {
-                        stalled + 1
-                    } else {
-                        0
-                    };
-                    (true, step)
-                } else {
-                    mu *= growth;
-                    growth *= 2.0;
-                    (false, 0.0)
-                }
-            }
-            Err(_) => {
-                // The trial left the domain (an integration failed): damp harder.
-                mu *= growth;
-                growth *= 2.0;
-                (false, 0.0)
-            }
-        };
+        let (accepted, step) = it.step(equations, settings)?;
         let record = NewtonRecord {
             iteration,
-            residual: max_abs(&r),
-            step: step_size,
-            damping: mu,
+            residual: max_abs(&it.r),
+            step,
+            damping: it.mu,
             accepted,
-            final_time: final_time(&w),
+            final_time: it.w[positive.clone()].iter().sum::<f64>(),
             wall_time: started.elapsed().as_secs_f64(),
         };
         observer(&record);
         records.push(record);
         let was_converged = converged;
-        converged = max_abs(&r) <= settings.tolerance;
-        if was_converged && (!accepted || max_abs(&r) > 0.1 * before) {
+        converged = max_abs(&it.r) <= settings.tolerance;
+        if was_converged && (!accepted || max_abs(&it.r) > 0.1 * before) {
             break;
         }
         if converged {
             reason = LmStop::Converged;
             continue;
         }
-        if stalled >= settings.stall_iterations {
+        if it.stalled >= settings.stall_iterations {
             reason = LmStop::Stalled;
             break;
         }
-        if mu > settings.maximum_damping {
+        if it.mu > settings.maximum_damping {
             reason = LmStop::DampingExhausted;
             break;
         }
@@ -271,13 +233,79 @@ pub fn solve(
         reason = LmStop::Converged;
     }
     Ok(NewtonOutcome {
-        unknowns: w,
-        residual: r,
+        unknowns: it.w,
+        residual: it.r,
         converged,
         iterations: iteration,
         reason,
         records,
     })
+}
+
+/// The iterate of the Levenberg–Marquardt method with its damping state.
+struct Iterate {
+    w: Vec<f64>,
+    r: Vec<f64>,
+    jac: DMatrix<f64>,
+    mu: f64,
+    /// The factor of μ after the next rejection (doubles while steps are rejected).
+    growth: f64,
+    /// Accepted steps in a row that hardly lowered the residual.
+    stalled: usize,
+}
+
+impl Iterate {
+    /// One trial step: accepted (the iterate moves, μ shrinks by Nielsen's rule) when the
+    /// ratio of actual to predicted decrease of ‖r‖² exceeds the acceptance ratio, else
+    /// rejected (μ grows). A trial whose integration fails is a rejected step. Returns
+    /// whether it was accepted and its size.
+    fn step(
+        &mut self,
+        equations: &mut dyn Equations,
+        settings: &NewtonSettings,
+    ) -> Result<(bool, f64), ShootingError> {
+        let delta = damped_step(&self.jac, &self.r, self.mu)?;
+        let alpha = positive_fraction(&self.w, &delta, equations.positive());
+        let trial: Vec<f64> = self
+            .w
+            .iter()
+            .zip(delta.iter())
+            .map(|(a, b)| a + alpha * b)
+            .collect();
+        let predicted = {
+            let jd = &self.jac * (&delta * alpha);
+            let rows = self.jac.nrows();
+            norm2(&self.r) - (0..rows).map(|i| (self.r[i] + jd[i]).powi(2)).sum::<f64>()
+        };
+        if let Ok((r_trial, j_trial)) = equations.evaluate(&trial, true) {
+            let actual = norm2(&self.r) - norm2(&r_trial);
+            let rho = if predicted > 0.0 {
+                actual / predicted
+            } else {
+                -1.0
+            };
+            if rho > settings.acceptance_ratio && r_trial.iter().all(|v| v.is_finite()) {
+                let step = alpha * max_abs(delta.as_slice());
+                let relative = actual / norm2(&self.r).max(1e-300);
+                self.w = trial;
+                self.r = r_trial;
+                self.jac = j_trial.expect("requested");
+                self.mu *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                self.mu = self.mu.max(settings.minimum_damping);
+                self.growth = 2.0;
+                self.stalled = if relative < settings.stall_decrease {
+                    self.stalled + 1
+                } else {
+                    0
+                };
+                return Ok((true, step));
+            }
+        }
+        // Rejected, or the trial left the domain (an integration failed): damp harder.
+        self.mu *= self.growth;
+        self.growth *= 2.0;
+        Ok((false, 0.0))
+    }
 }
 
 #[cfg(test)]
