@@ -3,30 +3,39 @@
 //! or an independent shooting at rtol 1e-13 recorded in the file), which is within the
 //! published value's precision.
 
-#[path = "support/cli.rs"]
-mod cli;
+use rigid_tmin::pipeline::{Pipeline, PipelineSettings, Start};
+use rigid_tmin::problem::Problem;
+use rigid_tmin::scp::DirectStatus;
 
-use cli::{certified, transcribe_json};
-
-/// Runs `problems/NAME.toml`; checks the certificate, T to `tolerance` relative and the
-/// switching times of each control (listed as `(control, times)`) to `tolerance` absolute.
+/// Runs `problems/NAME.toml` through the library's pipeline at its file's mesh (no 2N
+/// check); checks the certificate, T to `tolerance` relative and the switching times of each
+/// control (listed as `(control, times)`) to `tolerance` absolute, and the file's reference.
 fn check(name: &str, t_star: f64, switches: &[(&str, &[f64])], tolerance: f64) {
-    let file = format!("problems/{name}.toml");
-    let v = transcribe_json(&file, &["--no-refine"]);
-    assert_eq!(v["direct"]["stop"]["kind"], "converged", "{name}");
-    assert!(certified(&v), "{name}: {}", v["certificate"]);
-    let t = v["indirect"]["final_time"].as_f64().unwrap();
+    let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let problem = Problem::load(&path).unwrap();
+    let settings = PipelineSettings {
+        refinement_check: false,
+        ..PipelineSettings::default()
+    };
+    let pipeline = Pipeline::new(&problem, settings).unwrap();
+    let solution = pipeline.solve(&Start::intervals(problem.intervals.unwrap_or(100)), &mut ());
+    assert_eq!(solution.direct.status, DirectStatus::Converged, "{name}");
+    let extremal = solution
+        .extremal()
+        .unwrap_or_else(|| panic!("{name}: not certified"));
+    let t = extremal.final_time;
     assert!(
         ((t - t_star) / t_star).abs() <= tolerance,
         "{name}: T = {t}, want {t_star}"
     );
     for (control, want) in switches {
-        let got: Vec<f64> = v["indirect"]["switching_times"][*control]
-            .as_array()
-            .unwrap_or_else(|| panic!("{name}: no switching times of {control}"))
+        let k = problem.control_index(control).unwrap();
+        let got = extremal
+            .shot
+            .controls
             .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+            .position(|&j| j == k)
+            .map_or(Vec::new(), |local| extremal.switching_times(local));
         assert_eq!(got.len(), want.len(), "{name} {control}: {got:?}");
         for (g, w) in got.iter().zip(want.iter()) {
             assert!(
@@ -36,8 +45,18 @@ fn check(name: &str, t_star: f64, switches: &[(&str, &[f64])], tolerance: f64) {
         }
     }
     // The file's published reference is met too.
-    let reference = &v["indirect"]["reference"];
-    assert!(!reference.is_null(), "{name}: no reference comparison");
+    let Some(Ok(polish)) = &solution.polish else {
+        panic!("{name}: no polish")
+    };
+    let reference = polish
+        .reference
+        .as_ref()
+        .unwrap_or_else(|| panic!("{name}: no reference comparison"));
+    assert!(
+        reference.values.iter().all(|v| v.within),
+        "{name}: {:?}",
+        reference.values
+    );
 }
 
 #[test]

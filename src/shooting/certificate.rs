@@ -9,7 +9,7 @@
 //! of the shooting solution. Each check has a value, a tolerance and a verdict.
 
 use super::dop853::DenseOutput;
-use super::flow::{ControlMode, Flow, Function};
+use super::flow::{ControlMode, Flow, FlowError, Function};
 use super::sequence::PhaseSequence;
 use crate::structure::{Check, CheckKind};
 
@@ -71,7 +71,7 @@ impl Default for CertificateTolerances {
 }
 
 /// What [`visit`] calls per sample: the flow, the phase, `z`.
-type SampleVisitor<'a> = dyn FnMut(&mut Flow, usize, &[f64]) -> Result<(), String> + 'a;
+type SampleVisitor<'a> = dyn FnMut(&mut Flow, usize, &[f64]) -> Result<(), FlowError> + 'a;
 
 /// Calls `f` on the samples `(phase, z)` in order, restarting the interior-arc controls from
 /// `warm_starts` at each new phase (the continuation must start on the branch of the maximum).
@@ -80,7 +80,7 @@ fn visit(
     samples: &[(usize, Vec<f64>)],
     warm_starts: &[Vec<f64>],
     f: &mut SampleVisitor,
-) -> Result<(), String> {
+) -> Result<(), FlowError> {
     let mut current = usize::MAX;
     for (j, z) in samples {
         if *j != current {
@@ -107,7 +107,7 @@ pub fn certify(
     boundary: f64,
     continuity: f64,
     tolerances: &CertificateTolerances,
-) -> Result<Vec<CertificateCheck>, String> {
+) -> Result<Vec<CertificateCheck>, FlowError> {
     let (max_h, max_nu) = grid_maxima(flow, sequence, samples, warm_starts)?;
     let mut out = vec![
         Check::at_most(
@@ -169,7 +169,7 @@ fn grid_maxima(
     sequence: &PhaseSequence,
     samples: &[PhaseSamples],
     warm_starts: &[Vec<f64>],
-) -> Result<(f64, Vec<f64>), String> {
+) -> Result<(f64, Vec<f64>), FlowError> {
     let m = flow.variables.m();
     let mut max_h = 0.0f64;
     let mut max_nu = vec![0.0f64; m];
@@ -233,7 +233,7 @@ struct Visitor<'a> {
 }
 
 impl Visitor<'_> {
-    fn visit(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), String> {
+    fn visit(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), FlowError> {
         visit(self.flow, &arc.inside, self.warm_starts, f)
     }
 
@@ -243,7 +243,7 @@ impl Visitor<'_> {
         arc: &ArcSamples,
         bound: f64,
         tolerances: &CertificateTolerances,
-    ) -> Result<Check, String> {
+    ) -> Result<Check, FlowError> {
         let (k, phases) = (arc.control, &self.sequence.phases);
         let upper = crate::problem::at_upper_bound(bound, arc.bounds);
         let sign = if upper { 1.0 } else { -1.0 };
@@ -272,7 +272,7 @@ impl Visitor<'_> {
         &mut self,
         arc: &ArcSamples,
         tolerances: &CertificateTolerances,
-    ) -> Result<Vec<Check>, String> {
+    ) -> Result<Vec<Check>, FlowError> {
         let (k, phases, (lo, hi)) = (arc.control, &self.sequence.phases, arc.bounds);
         let (mut nu_max, mut dnu_max, mut kelley_max) = (0.0f64, 0.0f64, f64::MIN);
         let mut outside = 0.0f64;
@@ -320,7 +320,7 @@ impl Visitor<'_> {
     }
 
     /// An interior arc: the control within its bounds and `∂²H/∂u² < 0`.
-    fn interior(&mut self, arc: &ArcSamples) -> Result<Vec<Check>, String> {
+    fn interior(&mut self, arc: &ArcSamples) -> Result<Vec<Check>, FlowError> {
         let (k, phases, (lo, hi)) = (arc.control, &self.sequence.phases, arc.bounds);
         let mut outside = 0.0f64;
         let mut curvature = f64::MIN;

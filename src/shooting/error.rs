@@ -25,6 +25,9 @@ pub enum ShootingError {
         /// Its duration.
         duration: f64,
     },
+    /// The canonical system could not be evaluated.
+    #[error(transparent)]
+    Flow(#[from] super::flow::FlowError),
     /// The Levenberg–Marquardt system could not be solved.
     #[error("the shooting Jacobian is rank deficient")]
     RankDeficient,

@@ -98,6 +98,41 @@ pub struct Flow {
     scratch_grad: Vec<f64>,
 }
 
+/// Why the canonical system cannot be evaluated at a point.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FlowError {
+    /// `∂²H/∂u²` is singular on an interior arc: the control is not determined there.
+    #[error("∂²H/∂u² is singular on an interior arc")]
+    SingularCurvature,
+    /// Newton's method on `∂H/∂u = 0` found no root near the previous value.
+    #[error("∂H/∂u = 0 has no root near the previous value of {controls} (interior arc)")]
+    NoInteriorRoot {
+        /// The interior controls.
+        controls: String,
+    },
+    /// The structure has a singular arc of a control without a singular law.
+    #[error("the structure has a singular arc of {control}, but the analysis finds no singular arc of finite order for it (a mesh too coarse to resolve its switches, or an active state bound, which the indirect polish does not handle)")]
+    NoSingularLaw {
+        /// The control.
+        control: String,
+    },
+    /// The singular law is not finite (its coefficient B vanishes).
+    #[error("the singular law of {control} is not finite (its coefficient B vanishes)")]
+    SingularLawNotFinite {
+        /// The control.
+        control: String,
+    },
+    /// A function of a singular arc asked of a control that has none.
+    #[error("{control} has no singular arc")]
+    NoSingularArc {
+        /// The control.
+        control: String,
+    },
+    /// The canonical system is not finite at the point.
+    #[error("the canonical system is not finite")]
+    NotFinite,
+}
+
 impl Flow {
     /// Compiles the functions of the subsystem `variables` of `system`; `control_names` and
     /// `bounds` are those of the shot controls.
@@ -218,7 +253,7 @@ impl Flow {
 
     /// Resolves the controls at `z` on a phase into `self.u` and `self.du` (row-major
     /// `m × 2n`).
-    fn resolve(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<(), String> {
+    fn resolve(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<(), FlowError> {
         let m = self.variables.m();
         let dz = self.dimension();
         let width = self.variables.width();
@@ -243,10 +278,7 @@ impl Flow {
                     grad[interior[a] * width + dz + interior[b]]
                 });
                 let rhs = nalgebra::DVector::from_fn(r, |a, _| nu[interior[a]]);
-                let step = jac
-                    .lu()
-                    .solve(&rhs)
-                    .ok_or_else(|| "∂²H/∂u² is singular on an interior arc".to_string())?;
+                let step = jac.lu().solve(&rhs).ok_or(FlowError::SingularCurvature)?;
                 let mut largest = 0.0f64;
                 for (a, &k) in interior.iter().enumerate() {
                     self.u[k] -= step[a];
@@ -265,10 +297,9 @@ impl Flow {
                     .iter()
                     .map(|&k| self.control_names[k].as_str())
                     .collect();
-                return Err(format!(
-                    "∂H/∂u = 0 has no root near the previous value of {} (interior arc)",
-                    names.join(", ")
-                ));
+                return Err(FlowError::NoInteriorRoot {
+                    controls: names.join(", "),
+                });
             }
             // ∂u_I/∂z = -H_{u_I u_I}⁻¹ H_{u_I z} at the root.
             self.switching
@@ -277,10 +308,7 @@ impl Flow {
                 grad[interior[a] * width + dz + interior[b]]
             });
             let juz = nalgebra::DMatrix::from_fn(r, dz, |a, c| grad[interior[a] * width + c]);
-            let sensitivity = juu
-                .lu()
-                .solve(&juz)
-                .ok_or_else(|| "∂²H/∂u² is singular on an interior arc".to_string())?;
+            let sensitivity = juu.lu().solve(&juz).ok_or(FlowError::SingularCurvature)?;
             for (a, &k) in interior.iter().enumerate() {
                 self.warm[k] = self.u[k];
                 for c in 0..dz {
@@ -292,20 +320,18 @@ impl Flow {
             if modes[k] != ControlMode::Singular {
                 continue;
             }
-            let tape = self.laws[k].as_mut().ok_or_else(|| {
-                format!(
-                    "the structure has a singular arc of {}, but the analysis finds no singular arc of finite order for it (a mesh too coarse to resolve its switches, or an active state bound, which the indirect polish does not handle)",
-                    self.control_names[k]
-                )
-            })?;
+            let tape = self.laws[k]
+                .as_mut()
+                .ok_or_else(|| FlowError::NoSingularLaw {
+                    control: self.control_names[k].clone(),
+                })?;
             let mut value = [0.0];
             let grad = &mut self.scratch_grad[..width];
             tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut value, grad);
             if !value[0].is_finite() {
-                return Err(format!(
-                    "the singular law of {} is not finite (its coefficient B vanishes)",
-                    self.control_names[k]
-                ));
+                return Err(FlowError::SingularLawNotFinite {
+                    control: self.control_names[k].clone(),
+                });
             }
             self.u[k] = value[0];
             for c in 0..dz {
@@ -322,7 +348,7 @@ impl Flow {
     }
 
     /// The controls at `z` on a phase.
-    pub fn controls(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<Vec<f64>, String> {
+    pub fn controls(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<Vec<f64>, FlowError> {
         self.resolve(z, modes)?;
         Ok(self.u.clone())
     }
@@ -344,7 +370,7 @@ impl Flow {
         modes: &[ControlMode],
         dz_out: &mut [f64],
         jacobian: Option<&mut [f64]>,
-    ) -> Result<(), String> {
+    ) -> Result<(), FlowError> {
         self.resolve(z, modes)?;
         match jacobian {
             None => self.field.evaluate(z, &self.u, self.lambda0, dz_out),
@@ -367,7 +393,7 @@ impl Flow {
             }
         }
         if dz_out.iter().any(|v| !v.is_finite()) {
-            return Err("the canonical system is not finite".into());
+            return Err(FlowError::NotFinite);
         }
         Ok(())
     }
@@ -378,7 +404,7 @@ impl Flow {
         which: Function,
         z: &[f64],
         modes: &[ControlMode],
-    ) -> Result<(Vec<f64>, Vec<f64>), String> {
+    ) -> Result<(Vec<f64>, Vec<f64>), FlowError> {
         self.resolve(z, modes)?;
         let (dz, m, width) = (self.dimension(), self.variables.m(), self.variables.width());
         let name = |k: usize| self.control_names[k].clone();
@@ -387,10 +413,10 @@ impl Flow {
             Function::Switching => &mut self.switching,
             Function::Entry(k) => self.entry[k]
                 .as_mut()
-                .ok_or_else(|| format!("{} has no singular arc", name(k)))?,
+                .ok_or_else(|| FlowError::NoSingularArc { control: name(k) })?,
             Function::Kelley(k) => self.kelley[k]
                 .as_mut()
-                .ok_or_else(|| format!("{} has no singular arc", name(k)))?,
+                .ok_or_else(|| FlowError::NoSingularArc { control: name(k) })?,
         };
         let r = tape.outputs();
         let mut values = vec![0.0; r];
@@ -462,10 +488,14 @@ impl VectorField for PhaseField<'_> {
         let (z, phi) = y.split_at(d);
         let (dz, dphi) = dy.split_at_mut(d);
         if !self.variational {
-            return self.flow.field(z, self.modes, dz, None);
+            return self
+                .flow
+                .field(z, self.modes, dz, None)
+                .map_err(|e| e.to_string());
         }
         self.flow
-            .field(z, self.modes, dz, Some(&mut self.jacobian))?;
+            .field(z, self.modes, dz, Some(&mut self.jacobian))
+            .map_err(|e| e.to_string())?;
         for c in 0..d {
             let column = &phi[c * d..(c + 1) * d];
             for r in 0..d {
