@@ -94,7 +94,7 @@ fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSe
                 .and_then(|text| {
                     serde_json::from_str::<SolutionReport>(&text).map_err(|e| e.to_string())
                 })
-                .and_then(|report| report.to_trajectory(problem));
+                .and_then(|report| report.to_trajectory(problem).map_err(|e| e.to_string()));
             Some(parsed.map_err(|e| {
                 invalid(format!("{}: cannot use it as a guess: {e}", path.display()))
             })?)

@@ -103,6 +103,20 @@ pub struct SolutionReport {
     pub control_bounds: Option<IndexMap<String, (f64, f64)>>,
 }
 
+/// Why a `solution.json` cannot start another solve.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum GuessError {
+    /// Fewer than two nodes, or a final time that is not positive.
+    #[error("the guess has fewer than two nodes or a non-positive final time")]
+    TooShort,
+    /// A state or control of the problem has a column of another length.
+    #[error("`{0}` in the guess has the wrong number of values")]
+    WrongLength(String),
+    /// A state or control of the problem is not in the guess.
+    #[error("the guess has no values for `{0}`")]
+    Missing(String),
+}
+
 impl SolutionReport {
     /// Collects the report of a solve.
     pub fn new(problem: &Problem, s: &DirectSolution) -> SolutionReport {
@@ -168,21 +182,20 @@ impl SolutionReport {
     }
 
     /// The trajectory as a starting guess for another solve.
-    pub fn to_trajectory(&self, problem: &Problem) -> Result<Trajectory, String> {
+    pub fn to_trajectory(&self, problem: &Problem) -> Result<Trajectory, GuessError> {
         let t = &self.trajectory.t;
         let tf = self.direct.final_time;
         if t.len() < 2 || tf.is_nan() || tf <= 0.0 {
-            return Err("the guess has fewer than two nodes or a non-positive final time".into());
+            return Err(GuessError::TooShort);
         }
-        let get = |table: &IndexMap<String, Vec<f64>>, name: &str| -> Result<Vec<f64>, String> {
-            match table.get(name) {
-                Some(v) if v.len() == t.len() => Ok(v.clone()),
-                Some(_) => Err(format!(
-                    "`{name}` in the guess has the wrong number of values"
-                )),
-                None => Err(format!("the guess has no values for `{name}`")),
-            }
-        };
+        let get =
+            |table: &IndexMap<String, Vec<f64>>, name: &str| -> Result<Vec<f64>, GuessError> {
+                match table.get(name) {
+                    Some(v) if v.len() == t.len() => Ok(v.clone()),
+                    Some(_) => Err(GuessError::WrongLength(name.to_string())),
+                    None => Err(GuessError::Missing(name.to_string())),
+                }
+            };
         let mut states = vec![vec![0.0; problem.states.len()]; t.len()];
         for (i, st) in problem.states.iter().enumerate() {
             for (k, v) in get(&self.trajectory.states, &st.name)?
