@@ -309,9 +309,9 @@ pub fn subproblem_at(
     tr: &crate::transcription::Transcription,
     settings: &ScpSettings,
     y: &[f64],
-) -> Result<crate::conic::QuadraticProgram, String> {
+) -> Result<crate::conic::QuadraticProgram, crate::transcription::NonFiniteDynamics> {
     let mut ws = tr.model.workspace();
-    let eval = tr.evaluate(y, &mut ws).map_err(|e| format!("{e:?}"))?;
+    let eval = tr.evaluate(y, &mut ws)?;
     let multipliers = vec![0.0; tr.layout.defects()];
     let hessian = tr.lagrangian_hessian(y, &multipliers, &eval, &mut ws);
     let mut sub = subproblem::Subproblem::new(tr);

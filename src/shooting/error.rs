@@ -2,6 +2,36 @@
 
 use super::dop853::IntegrationError;
 
+/// Why a shooting problem cannot be set up from an arc structure.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SetupError {
+    /// A symbol of another subsystem appears in the shot subsystem's functions.
+    #[error("`{0}` appears in the shot subsystem's functions but belongs to another subsystem")]
+    ForeignSymbol(String),
+    /// A control without arcs.
+    #[error("{0} has no arcs")]
+    NoArcs(String),
+    /// A free control cannot be shot.
+    #[error("{0} is free: it belongs to no critical subsystem and is not shot")]
+    FreeControl(String),
+    /// A published structure to shoot without a `[reference]` T.
+    #[error("[reference] has no final_time")]
+    NoReferenceTime,
+    /// `[reference.structure]` does not give a shot control.
+    #[error("[reference.structure] does not give {0}")]
+    MissingReferenceArcs(String),
+    /// The published arcs and switching times do not match in number.
+    #[error("{control}: {arcs} arcs need {needed} switching times")]
+    SwitchCount {
+        /// The control.
+        control: String,
+        /// Its published arcs.
+        arcs: usize,
+        /// The switching times they need.
+        needed: usize,
+    },
+}
+
 /// A failure of the polish (not a shooting problem that was solved without converging: that
 /// is an [`super::IndirectSolution`] with `converged: false` and its
 /// [`super::newton::LmStop`]).
@@ -28,23 +58,10 @@ pub enum ShootingError {
     /// The canonical system could not be evaluated.
     #[error(transparent)]
     Flow(#[from] super::flow::FlowError),
+    /// The shooting problem could not be set up.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
     /// The Levenberg–Marquardt system could not be solved.
     #[error("the shooting Jacobian is rank deficient")]
     RankDeficient,
-    /// The canonical system or a function of it could not be evaluated or compiled, or the
-    /// arc structure cannot be shot (the message says which).
-    #[error("{0}")]
-    Evaluation(String),
-}
-
-impl From<String> for ShootingError {
-    fn from(message: String) -> ShootingError {
-        ShootingError::Evaluation(message)
-    }
-}
-
-impl From<&str> for ShootingError {
-    fn from(message: &str) -> ShootingError {
-        ShootingError::Evaluation(message.to_string())
-    }
 }

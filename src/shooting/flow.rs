@@ -11,6 +11,7 @@
 //! `Φ̇ = (∂F/∂z) Φ`, `Φ(0) = I`, alongside.
 
 use super::dop853::VectorField;
+use super::error::SetupError;
 use super::functions::{GradientTape, ShotVariables};
 use crate::expr::ExprId;
 use crate::pmp::PontryaginSystem;
@@ -141,7 +142,7 @@ impl Flow {
         variables: ShotVariables,
         control_names: Vec<String>,
         bounds: Vec<(f64, f64)>,
-    ) -> Result<Flow, String> {
+    ) -> Result<Flow, SetupError> {
         let mut context = system.context.clone();
         let n = variables.n();
         // H of the subsystem alone: λ0 + Σ_{i in S} λᵢ fᵢ (the other groups' terms involve

@@ -9,6 +9,7 @@
 //! subsystem alone: a symbol of another subsystem is a compile error, which is the proof that
 //! the subsystem is independent.
 
+use super::error::SetupError;
 use crate::expr::{Context, ExprId, Tape, TapeInput};
 use crate::pmp::PontryaginSystem;
 use std::collections::HashMap;
@@ -60,7 +61,7 @@ impl GradientTape {
         system: &PontryaginSystem,
         variables: &ShotVariables,
         expressions: &[ExprId],
-    ) -> Result<GradientTape, String> {
+    ) -> Result<GradientTape, SetupError> {
         let n = variables.n();
         let m = variables.m();
         let symbols: Vec<_> = variables
@@ -86,12 +87,7 @@ impl GradientTape {
             }
         }
         let bind = |s| bindings.get(&s).copied();
-        let unbound = |s| {
-            format!(
-                "`{}` appears in the shot subsystem's functions but belongs to another subsystem",
-                context.symbol_name(s)
-            )
-        };
+        let unbound = |s| SetupError::ForeignSymbol(context.symbol_name(s).to_string());
         let values = context
             .compile(expressions, 2 * n + m + 1, &bind)
             .map_err(unbound)?;

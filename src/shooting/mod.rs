@@ -30,7 +30,7 @@ pub mod sequence;
 pub mod source;
 
 pub use attempt::{DirectGuess, ShootingSettings};
-pub use error::ShootingError;
+pub use error::{SetupError, ShootingError};
 pub use newton::LmStop;
 
 use crate::pmp::PontryaginSystem;

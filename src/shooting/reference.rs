@@ -12,7 +12,7 @@
 
 use super::attempt::{shoot_with, DirectGuess, ShootOptions, ShootingSettings};
 use super::equations::{Condition, ShootingProblem};
-use super::error::ShootingError;
+use super::error::{SetupError, ShootingError};
 use super::flow::Flow;
 use super::sequence::PhaseSequence;
 use crate::problem::{Problem, ReferenceArc};
@@ -68,23 +68,30 @@ fn reference_sequence(
     problem: &Problem,
     flow: &Flow,
     collapse: f64,
-) -> Result<PhaseSequence, String> {
-    let r = problem.reference.as_ref().ok_or("no [reference]")?;
-    let final_time = r.final_time.ok_or("[reference] has no final_time")?;
+) -> Result<PhaseSequence, SetupError> {
+    let final_time = problem
+        .reference
+        .as_ref()
+        .and_then(|r| r.final_time)
+        .ok_or(SetupError::NoReferenceTime)?;
+    let r = problem
+        .reference
+        .as_ref()
+        .ok_or(SetupError::NoReferenceTime)?;
     let mut structures = Vec::new();
     for &k in &flow.variables.controls {
         let name = &problem.controls[k].name;
         let arcs = r
             .structure
             .get(name)
-            .ok_or_else(|| format!("[reference.structure] does not give {name}"))?;
+            .ok_or_else(|| SetupError::MissingReferenceArcs(name.clone()))?;
         let times = r.switching_times.get(name).cloned().unwrap_or_default();
         if times.len() + 1 != arcs.len() {
-            return Err(format!(
-                "{name}: {} arcs need {} switching times",
-                arcs.len(),
-                arcs.len() - 1
-            ));
+            return Err(SetupError::SwitchCount {
+                control: name.clone(),
+                arcs: arcs.len(),
+                needed: arcs.len() - 1,
+            });
         }
         let mut edges = vec![0.0];
         edges.extend(&times);
@@ -139,7 +146,10 @@ fn run(
     settings: &ShootingSettings,
 ) -> Result<ReferenceStructureCheck, ShootingError> {
     let sequence = reference_sequence(problem, flow, settings.collapse)?;
-    let r = problem.reference.as_ref().ok_or("no [reference]")?;
+    let r = problem
+        .reference
+        .as_ref()
+        .ok_or(SetupError::NoReferenceTime)?;
     let structure: IndexMap<String, Vec<String>> = flow
         .variables
         .controls

@@ -6,6 +6,7 @@
 //! inserts a short bang arc before a singular arc that cannot start where the state is, and
 //! removes arcs whose duration collapses.
 
+use super::error::SetupError;
 use super::flow::ControlMode;
 use crate::structure::{ArcKind, ControlStructure};
 
@@ -39,7 +40,7 @@ impl PhaseSequence {
         controls: &[&ControlStructure],
         final_time: f64,
         merge: f64,
-    ) -> Result<PhaseSequence, String> {
+    ) -> Result<PhaseSequence, SetupError> {
         let mut times: Vec<f64> = controls
             .iter()
             .flat_map(|c| c.switching_times.iter().copied())
@@ -60,17 +61,12 @@ impl PhaseSequence {
                     .iter()
                     .find(|a| a.start <= mid && mid <= a.end)
                     .or(c.arcs.last())
-                    .ok_or_else(|| format!("{} has no arcs", c.name))?;
+                    .ok_or_else(|| SetupError::NoArcs(c.name.clone()))?;
                 modes.push(match arc.kind {
                     ArcKind::Bang => ControlMode::Fixed(arc.bound.unwrap_or(0.0)),
                     ArcKind::Singular => ControlMode::Singular,
                     ArcKind::Interior => ControlMode::Interior,
-                    ArcKind::Free => {
-                        return Err(format!(
-                            "{} is free: it belongs to no critical subsystem and is not shot",
-                            c.name
-                        ))
-                    }
+                    ArcKind::Free => return Err(SetupError::FreeControl(c.name.clone())),
                 });
             }
             phases.push(modes);
