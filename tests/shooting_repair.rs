@@ -35,6 +35,7 @@ fn a_missing_final_bang_arc_of_the_pendulum_is_inserted() {
         &system.subsystems,
         &options,
         t,
+        (1e-6, 1e-3),
         &mut |_, _| {},
     );
     let analysis = StructureAnalysis::new(

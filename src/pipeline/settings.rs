@@ -49,6 +49,8 @@ impl PipelineSettings {
         let s = &self.structure;
         positive("structure.switching_tolerance", s.switching_tolerance)?;
         positive("structure.hamiltonian_tolerance", s.hamiltonian_tolerance)?;
+        positive("structure.critical_tie", s.critical_tie)?;
+        positive("structure.critical_consistency", s.critical_consistency)?;
         positive("structure.arcs.bound_tolerance", s.arcs.bound_tolerance)?;
         positive(
             "structure.arcs.transition_fraction",

@@ -88,6 +88,7 @@ pub(super) fn run(
         &system.subsystems,
         options,
         t_final,
+        (settings.critical_tie, settings.critical_consistency),
         &mut |index, record| observer.direct_iteration(Stage::Subsystem(index), record),
     );
     let analyse = |s: &DirectSolution| {

@@ -52,6 +52,12 @@ pub struct StructureSettings {
     pub junction_refinement: usize,
     /// See `junction_refinement`.
     pub junction_reach: usize,
+    /// Subsystems whose own minimum times are within this relative distance of the largest
+    /// are all critical (ties: their controls are all determined).
+    pub critical_tie: f64,
+    /// The largest own time must equal the whole problem's T to this relative tolerance, or
+    /// no subsystem is called non-critical.
+    pub critical_consistency: f64,
 }
 
 impl Default for StructureSettings {
@@ -63,6 +69,8 @@ impl Default for StructureSettings {
             normalization: None,
             junction_refinement: 8,
             junction_reach: 2,
+            critical_tie: 1e-6,
+            critical_consistency: 1e-3,
         }
     }
 }

@@ -94,13 +94,15 @@ impl ScpObserver for Forward<'_> {
 
 /// Solves every group on its own (when there is more than one) and marks the critical one:
 /// the group whose own time is largest. `full_time` is the T of the whole problem, which the
-/// critical group's time should equal. With a single group it is critical with `full_time`.
+/// critical group's time should equal (to the relative `consistency`); groups within `tie` of the
+/// largest time are all critical. With a single group it is critical with `full_time`.
 pub fn solve_subsystems(
     problem: &Problem,
     model: &Model,
     groups: &[Subsystem],
     options: &DirectOptions,
     full_time: f64,
+    (tie, consistency): (f64, f64),
     observer: &mut dyn FnMut(usize, &IterationRecord),
 ) -> Vec<SubsystemTime> {
     if groups.len() <= 1 {
@@ -160,7 +162,7 @@ pub fn solve_subsystems(
             out
         })
         .collect();
-    // Critical: the groups whose own time is the largest (ties within 1e-6 relative are all
+    // Critical: the groups whose own time is the largest (ties within `tie` relative are all
     // critical: their controls are all determined). When a group could not be solved, or the
     // largest own time is not the whole problem's T, nothing can be called free: every group
     // is marked critical.
@@ -169,12 +171,12 @@ pub fn solve_subsystems(
         .filter_map(|t| t.final_time)
         .fold(f64::NEG_INFINITY, f64::max);
     let unsolved = times.iter().any(|t| t.final_time.is_none());
-    let consistent = (largest - full_time).abs() <= 1e-3 * full_time.abs().max(1e-12);
+    let consistent = (largest - full_time).abs() <= consistency * full_time.abs().max(1e-12);
     for t in &mut times {
         t.critical = unsolved
             || !consistent
             || t.final_time
-                .is_some_and(|f| f >= largest - 1e-6 * largest.abs());
+                .is_some_and(|f| f >= largest - tie * largest.abs());
     }
     times
 }
