@@ -122,3 +122,31 @@ fn invalid_settings_are_refused_before_anything_runs() {
     let e = Pipeline::new(&problem, settings).err().expect("refused");
     assert_eq!(e.name, "shooting.newton.tolerance");
 }
+
+#[test]
+fn a_repair_candidate_whose_integration_fails_is_rejected_not_the_end_of_the_polish() {
+    // The seed with q1(τ) = 1.5: the bang arcs the repair tries before the singular arc
+    // cannot be integrated from their first guess. That rejects those candidates; the
+    // polish still returns its shooting point (here not yet an extremal).
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/manipulator3.toml"
+    ))
+    .unwrap();
+    let (head, tail) = text.split_once("[final]").unwrap();
+    let tail = tail.replacen("q1 = 2.0", "q1 = 1.5", 1);
+    let problem = Problem::parse("q1_1.5.toml", &format!("{head}[final]{tail}")).unwrap();
+    let settings = PipelineSettings {
+        refinement_check: false,
+        ..PipelineSettings::default()
+    };
+    let solution = Pipeline::new(&problem, settings)
+        .unwrap()
+        .solve(&Start::intervals(200), &mut ());
+    assert_eq!(solution.direct.status, DirectStatus::Converged);
+    assert!(
+        matches!(solution.polish, Some(Ok(_))),
+        "{:?}",
+        solution.polish.as_ref().map(|p| p.as_ref().err())
+    );
+}

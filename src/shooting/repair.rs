@@ -200,7 +200,11 @@ pub(super) fn repair(
             return Ok(None);
         };
         let candidate = sequence.with_arc(v.control, v.mode, v.start, v.end);
-        let next = solve(flow, &candidate, totals)?;
+        // A candidate whose shooting cannot even be evaluated (an integration that fails from
+        // its first guess) is a rejected candidate, not the end of the polish.
+        let Ok(next) = solve(flow, &candidate, totals) else {
+            return Ok(None);
+        };
         if !(next.converged || (!attempt.converged && next.residual < 0.5 * attempt.residual)) {
             return Ok(None);
         }
@@ -226,10 +230,9 @@ pub(super) fn repair(
                 .filter(|_| durations.len() > 1)
             {
                 let shorter = attempt.sequence.without_phase(j);
-                let next = solve(flow, &shorter, totals)?;
-                if !next.converged {
+                let Some(next) = solve(flow, &shorter, totals).ok().filter(|n| n.converged) else {
                     break;
-                }
+                };
                 repairs.push(Repair::RemovedPhase {
                     phase: j + 1,
                     duration: durations[j],
@@ -249,7 +252,9 @@ pub(super) fn repair(
             for bound in [lo, hi] {
                 let tau = settings.inserted_arc * t_final;
                 let candidate = attempt.sequence.with_initial_bang(k, bound, tau);
-                let next = solve(flow, &candidate, totals)?;
+                let Ok(next) = solve(flow, &candidate, totals) else {
+                    continue;
+                };
                 let first = next.sequence.durations()[0];
                 let keeps = first > settings.collapse * next.sequence.final_time;
                 if next.converged
