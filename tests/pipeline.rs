@@ -1,7 +1,7 @@
 //! The library's entry point on the whole catalogue: `Pipeline::solve` on every problem in
 //! `problems/`, two pipelines at a time on threads, each certified at its `[reference]`
-//! minimum time; the same numbers as a run on one thread; and every stage's outcome typed in
-//! the result.
+//! minimum time; the same numbers as a run on one thread; every stage's outcome typed in the
+//! result; and members of the seed's parameter family that the polish used to lose.
 
 use rigid_tmin::pipeline::{
     JunctionRefinement, Pipeline, PipelineSettings, RefinementOutcome, Start,
@@ -124,29 +124,36 @@ fn invalid_settings_are_refused_before_anything_runs() {
 }
 
 #[test]
-fn a_repair_candidate_whose_integration_fails_is_rejected_not_the_end_of_the_polish() {
-    // The seed with q1(τ) = 1.5: the bang arcs the repair tries before the singular arc
-    // cannot be integrated from their first guess. That rejects those candidates; the
-    // polish still returns its shooting point (here not yet an extremal).
+fn the_seed_family_at_q1_1_5_and_q2_0_2_is_certified() {
+    // Two members of the paper's parameter family that the polish used to lose: the bang arc
+    // before the singular arc is tried from the structure the direct solution gave, not from
+    // a least-squares point that has drifted. T is checked against the direct T of the same
+    // file (second order in h: within 1e-3 at N = 200).
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/problems/manipulator3.toml"
     ))
     .unwrap();
     let (head, tail) = text.split_once("[final]").unwrap();
-    let tail = tail.replacen("q1 = 2.0", "q1 = 1.5", 1);
-    let problem = Problem::parse("q1_1.5.toml", &format!("{head}[final]{tail}")).unwrap();
-    let settings = PipelineSettings {
-        refinement_check: false,
-        ..PipelineSettings::default()
-    };
-    let solution = Pipeline::new(&problem, settings)
-        .unwrap()
-        .solve(&Start::intervals(200), &mut ());
-    assert_eq!(solution.direct.status, DirectStatus::Converged);
-    assert!(
-        matches!(solution.polish, Some(Ok(_))),
-        "{:?}",
-        solution.polish.as_ref().map(|p| p.as_ref().err())
-    );
+    for (from, to) in [("q1 = 2.0", "q1 = 1.5"), ("q2 = 0.363", "q2 = 0.2")] {
+        let tail = tail.replacen(from, to, 1);
+        assert_ne!(tail, text.split_once("[final]").unwrap().1);
+        let problem = Problem::parse("family.toml", &format!("{head}[final]{tail}")).unwrap();
+        let settings = PipelineSettings {
+            refinement_check: false,
+            ..PipelineSettings::default()
+        };
+        let solution = Pipeline::new(&problem, settings)
+            .unwrap()
+            .solve(&Start::intervals(200), &mut ());
+        let extremal = solution
+            .extremal()
+            .unwrap_or_else(|| panic!("{to}: not certified"));
+        let direct = solution.direct.trajectory.final_time;
+        assert!(
+            (extremal.final_time - direct).abs() < 1e-3 && extremal.final_time < direct,
+            "{to}: T = {} against the direct {direct}",
+            extremal.final_time
+        );
+    }
 }

@@ -4,8 +4,8 @@
 //! After each solve, in this order:
 //! - a phase whose duration collapsed to zero is removed;
 //! - when the equations could not be solved and a singular arc starts at t = 0, the initial
-//!   state is not on the singular surface: a short bang arc goes first (both bounds are
-//!   tried; of those that converge with a first phase longer than the collapse tolerance, the
+//!   state is not on the singular surface: a short bang arc goes first, inserted into the
+//!   structure as given (both bounds are tried; of those that converge with a first phase longer than the collapse tolerance, the
 //!   one with the smaller T is kept);
 //! - only when no such bang arc converges, the solution (or, when the equations could not be
 //!   solved, their least-squares point) is sampled densely: where νᵏ has the wrong sign inside
@@ -251,7 +251,10 @@ pub(super) fn repair(
             let (lo, hi) = flow.bounds[k];
             for bound in [lo, hi] {
                 let tau = settings.inserted_arc * t_final;
-                let candidate = attempt.sequence.with_initial_bang(k, bound, tau);
+                // From the structure as the direct solution gave it: an unsolved least-squares
+                // point can have drifted far (T and the junctions), where the singular law need
+                // not even integrate.
+                let candidate = attempt.given.with_initial_bang(k, bound, tau);
                 let Ok(next) = solve(flow, &candidate, totals) else {
                     continue;
                 };
