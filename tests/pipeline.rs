@@ -124,18 +124,26 @@ fn invalid_settings_are_refused_before_anything_runs() {
 }
 
 #[test]
-fn the_seed_family_at_q1_1_5_and_q2_0_2_is_certified() {
-    // Two members of the paper's parameter family that the polish used to lose: the bang arc
-    // before the singular arc is tried from the structure the direct solution gave, not from
-    // a least-squares point that has drifted. T is checked against the direct T of the same
-    // file (second order in h: within 1e-3 at N = 200).
+fn the_seed_family_is_certified_where_the_polish_used_to_lose_it() {
+    // Members of the paper's parameter family that the polish used to lose: the bang arc
+    // before the singular arc is tried from the structure the direct solution gave (not from
+    // a least-squares point that has drifted) and from several first lengths (at q1(τ) = 2.5
+    // it is 0.017 long, below the resolution of N = 200). T is checked against the direct T
+    // of the same file (second order in h: within 2e-3 at N = 200, from above).
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/problems/manipulator3.toml"
     ))
     .unwrap();
     let (head, tail) = text.split_once("[final]").unwrap();
-    for (from, to) in [("q1 = 2.0", "q1 = 1.5"), ("q2 = 0.363", "q2 = 0.2")] {
+    for (from, to) in [
+        ("q1 = 2.0", "q1 = 1.5"),
+        ("q1 = 2.0", "q1 = 1.8"),
+        ("q1 = 2.0", "q1 = 2.5"),
+        ("q2 = 0.363", "q2 = 0.1"),
+        ("q2 = 0.363", "q2 = 0.2"),
+        ("q2 = 0.363", "q2 = 0.6"),
+    ] {
         let tail = tail.replacen(from, to, 1);
         assert_ne!(tail, text.split_once("[final]").unwrap().1);
         let problem = Problem::parse("family.toml", &format!("{head}[final]{tail}")).unwrap();
@@ -151,7 +159,7 @@ fn the_seed_family_at_q1_1_5_and_q2_0_2_is_certified() {
             .unwrap_or_else(|| panic!("{to}: not certified"));
         let direct = solution.direct.trajectory.final_time;
         assert!(
-            (extremal.final_time - direct).abs() < 1e-3 && extremal.final_time < direct,
+            (extremal.final_time - direct).abs() < 2e-3 && extremal.final_time < direct,
             "{to}: T = {} against the direct {direct}",
             extremal.final_time
         );

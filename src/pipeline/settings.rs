@@ -78,7 +78,18 @@ impl PipelineSettings {
             "shooting.newton.stall_iterations",
             p.newton.stall_iterations,
         )?;
-        positive("shooting.inserted_arc", p.inserted_arc)?;
+        if p.inserted_arc_lengths.is_empty()
+            || !p
+                .inserted_arc_lengths
+                .iter()
+                .all(|&l| l.is_finite() && l > 0.0 && l < 1.0)
+        {
+            return Err(InvalidSetting {
+                name: "shooting.inserted_arc_lengths",
+                value: format!("{:?}", p.inserted_arc_lengths),
+                requirement: "a non-empty list of lengths between 0 and 1 (relative to T)",
+            });
+        }
         positive("shooting.collapse", p.collapse)?;
         at_least_one("shooting.grid_points", p.grid_points)?;
         at_least_one("shooting.repair_grid_points", p.repair_grid_points)?;

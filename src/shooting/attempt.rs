@@ -25,8 +25,9 @@ pub struct ShootingSettings {
     pub newton: NewtonSettings,
     /// At most this many structure changes.
     pub repair_rounds: usize,
-    /// Length of an inserted bang arc's first guess, relative to T.
-    pub inserted_arc: f64,
+    /// First lengths (relative to T) tried for a bang arc inserted before a singular arc from
+    /// t = 0; the converged candidate with the smallest T is kept.
+    pub inserted_arc_lengths: Vec<f64>,
     /// A phase shorter than this (relative to T) has collapsed.
     pub collapse: f64,
     /// Grid points of the certificate and of the fine output.
@@ -50,7 +51,7 @@ impl Default for ShootingSettings {
             },
             newton: NewtonSettings::default(),
             repair_rounds: 4,
-            inserted_arc: 1e-4,
+            inserted_arc_lengths: vec![1e-4, 1e-3, 1e-2],
             collapse: 1e-9,
             grid_points: 2000,
             repair_grid_points: 400,

@@ -249,8 +249,15 @@ pub(super) fn repair(
         let mut best: Option<(Attempt, usize, f64)> = None;
         for &k in &singular_at_start {
             let (lo, hi) = flow.bounds[k];
-            for bound in [lo, hi] {
-                let tau = settings.inserted_arc * t_final;
+            // Each bound, from each first length: the arc can be below the mesh's resolution
+            // (then the shortest start is right) or a few intervals long, which a start
+            // 1e-4 T long does not reach.
+            let lengths = settings.inserted_arc_lengths.iter();
+            for (bound, &length) in [lo, hi]
+                .into_iter()
+                .flat_map(|b| lengths.clone().map(move |l| (b, l)))
+            {
+                let tau = length * t_final;
                 // From the structure as the direct solution gave it: an unsolved least-squares
                 // point can have drifted far (T and the junctions), where the singular law need
                 // not even integrate.
