@@ -137,6 +137,7 @@ fn the_seed_family_is_certified_where_the_polish_used_to_lose_it() {
     .unwrap();
     let (head, tail) = text.split_once("[final]").unwrap();
     for (from, to) in [
+        ("q1 = 2.0", "q1 = 1.2"),
         ("q1 = 2.0", "q1 = 1.5"),
         ("q1 = 2.0", "q1 = 1.8"),
         ("q1 = 2.0", "q1 = 2.5"),

@@ -298,7 +298,24 @@ pub(super) fn shoot_with(
         Some(w) => w.to_vec(),
         None => shooting.pack(&starts, &sequence.durations()),
     };
-    let outcome = newton::solve(&mut shooting, &w0, &settings.newton, observer)?;
+    let outcome = match newton::solve(&mut shooting, &w0, &settings.newton, observer) {
+        Ok(outcome) => outcome,
+        // The direct guess of this structure does not integrate: an unsolved attempt (its
+        // residual infinite), which the repair may still mend, not yet the end of the polish.
+        Err(ShootingError::Integration { .. } | ShootingError::Flow(_))
+            if options.start.is_none() =>
+        {
+            newton::NewtonOutcome {
+                unknowns: w0.clone(),
+                residual: vec![f64::INFINITY; shooting.conditions.len()],
+                converged: false,
+                iterations: 0,
+                reason: LmStop::StartNotEvaluable,
+                records: Vec::new(),
+            }
+        }
+        Err(e) => return Err(e),
+    };
     let initial_unknowns = w0;
     let (_, durations) = shooting.unpack(&outcome.unknowns);
     let mut starts_out = vec![0.0];

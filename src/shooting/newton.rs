@@ -106,6 +106,9 @@ pub enum LmStop {
     Stalled,
     /// The damping grew past `maximum_damping` without a step that lowers the residual.
     DampingExhausted,
+    /// The equations could not be evaluated at the first guess (an integration failed): no
+    /// iteration was made.
+    StartNotEvaluable,
 }
 
 impl std::fmt::Display for LmStop {
@@ -115,6 +118,9 @@ impl std::fmt::Display for LmStop {
             LmStop::IterationLimit => "iteration limit",
             LmStop::Stalled => "the residual stopped decreasing (least-squares point)",
             LmStop::DampingExhausted => "no step reduces the residual (damping exhausted)",
+            LmStop::StartNotEvaluable => {
+                "the shooting equations cannot be evaluated at the first guess"
+            }
         })
     }
 }

@@ -85,8 +85,9 @@ pub enum Repair {
         bound: f64,
         /// Its duration in the solution.
         duration: f64,
-        /// The largest residual of the structure without it.
-        missed_by: f64,
+        /// The largest residual of the structure without it (`None`: that structure could not
+        /// even be integrated from the direct guess).
+        missed_by: Option<f64>,
     },
     /// An arc inserted where the solution violates the maximum principle.
     InsertedArc {
@@ -113,19 +114,28 @@ impl std::fmt::Display for Repair {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Repair::RemovedPhase { phase, duration } => {
-                write!(f, "removed phase {phase} of duration {duration:.3e}, which collapsed")
+                write!(
+                    f,
+                    "removed phase {phase} of duration {duration:.3e}, which collapsed"
+                )
             }
             Repair::InitialBang {
                 control,
                 bound,
                 duration,
                 missed_by,
-            } => write!(
-                f,
-                "inserted bang({}) of {control} on [0, {duration:.6e}] before its singular arc: the initial state is \
-                 not on the singular surface (the structure without it misses its conditions by {missed_by:.3e})",
-                crate::expr::format_number(*bound)
-            ),
+            } => {
+                write!(
+                    f,
+                    "inserted bang({}) of {control} on [0, {duration:.6e}] before its singular arc: the initial state is \
+                     not on the singular surface (the structure without it ",
+                    crate::expr::format_number(*bound)
+                )?;
+                match missed_by {
+                    Some(m) => write!(f, "misses its conditions by {m:.3e})"),
+                    None => write!(f, "cannot be integrated from the direct guess)"),
+                }
+            }
             Repair::InsertedArc {
                 arc,
                 control,
@@ -292,7 +302,7 @@ pub(super) fn repair(
             control: flow.control_names[k].clone(),
             bound,
             duration: next.sequence.durations()[0],
-            missed_by: attempt.residual,
+            missed_by: attempt.residual.is_finite().then_some(attempt.residual),
         });
         attempt = next;
     }
