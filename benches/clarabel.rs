@@ -11,7 +11,7 @@ use rigid_tmin::conic::ConicBackend;
 use rigid_tmin::model::Model;
 use rigid_tmin::problem::Problem;
 use rigid_tmin::scp::{
-    solve_direct, ControlGuess, DirectOptions, IterationRecord, Phase, ScpObserver, ScpSettings,
+    solve_direct, DirectOptions, IterationRecord, Phase, ScpObserver, ScpSettings,
 };
 
 struct Collect(Vec<IterationRecord>);
@@ -33,13 +33,7 @@ fn scp_phase(
 ) -> (usize, u64, f64, f64) {
     let mut best = (0, 0, f64::INFINITY, f64::NAN);
     for _ in 0..3 {
-        let options = DirectOptions {
-            intervals: n,
-            settings: settings.clone(),
-            guess: None,
-            final_time: None,
-            controls: ControlGuess::Zero,
-        };
+        let options = DirectOptions::straight_line(n, settings.clone());
         let mut records = Collect(Vec::new());
         let s = solve_direct(problem, model, &options, &mut records);
         let time: f64 = records.0.iter().map(|r| r.conic_time).sum();

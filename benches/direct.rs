@@ -25,13 +25,7 @@ fn bench_full_solve(c: &mut Criterion) {
     let mut group = c.benchmark_group("manipulator3 direct solve");
     group.sample_size(10);
     for n in [100usize, 400, 1600] {
-        let options = DirectOptions {
-            intervals: n,
-            settings: ScpSettings::default(),
-            guess: None,
-            final_time: None,
-            controls: ControlGuess::Zero,
-        };
+        let options = DirectOptions::straight_line(n, ScpSettings::default());
         group.bench_function(format!("N = {n}"), |b| {
             b.iter(|| {
                 black_box(

@@ -14,7 +14,7 @@ use rigid_tmin::benchmark::{memory_peak_mib, reset_memory_peak};
 use rigid_tmin::model::Model;
 use rigid_tmin::problem::Problem;
 use rigid_tmin::scp::{
-    solve_direct, ControlGuess, DirectOptions, IterationRecord, Phase, ScpObserver, ScpSettings,
+    solve_direct, DirectOptions, IterationRecord, Phase, ScpObserver, ScpSettings,
 };
 use std::time::Instant;
 
@@ -42,13 +42,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn options(n: usize, settings: ScpSettings) -> DirectOptions {
-    DirectOptions {
-        intervals: n,
-        settings,
-        guess: None,
-        final_time: None,
-        controls: ControlGuess::Zero,
-    }
+    DirectOptions::straight_line(n, settings)
 }
 
 fn scp_iterations(problem: &Problem, model: &Model) {

@@ -5,9 +5,7 @@
 
 use rigid_tmin::model::Model;
 use rigid_tmin::problem::Problem;
-use rigid_tmin::scp::{
-    solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent,
-};
+use rigid_tmin::scp::{solve_direct, DirectOptions, DirectStatus, ScpSettings, Silent};
 
 const MESHES: [usize; 10] = [10, 25, 50, 100, 200, 400, 800, 1600, 3200, 6400];
 
@@ -17,13 +15,7 @@ fn sweep(path: &str) -> Vec<String> {
     let mut failures = Vec::new();
     let mut times = Vec::new();
     for n in MESHES {
-        let options = DirectOptions {
-            intervals: n,
-            settings: ScpSettings::default(),
-            guess: None,
-            final_time: None,
-            controls: ControlGuess::Zero,
-        };
+        let options = DirectOptions::straight_line(n, ScpSettings::default());
         let s = solve_direct(&problem, &model, &options, &mut Silent);
         if s.status != DirectStatus::Converged || s.kkt_residual.is_nan() || s.kkt_residual > 1e-11
         {

@@ -6,9 +6,7 @@
 
 use rigid_tmin::model::Model;
 use rigid_tmin::problem::Problem;
-use rigid_tmin::scp::{
-    solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent,
-};
+use rigid_tmin::scp::{solve_direct, DirectOptions, DirectStatus, ScpSettings, Silent};
 use std::collections::BTreeMap;
 
 const SNAPSHOT: &str = concat!(
@@ -19,13 +17,7 @@ const MESHES: [usize; 2] = [100, 400];
 
 /// (SCP iterations, Clarabel iterations, Newton steps) of one solve.
 fn counts(problem: &Problem, model: &Model, n: usize) -> [u64; 3] {
-    let options = DirectOptions {
-        intervals: n,
-        settings: ScpSettings::default(),
-        guess: None,
-        final_time: None,
-        controls: ControlGuess::Zero,
-    };
+    let options = DirectOptions::straight_line(n, ScpSettings::default());
     let s = solve_direct(problem, model, &options, &mut Silent);
     assert_eq!(
         s.status,

@@ -6,9 +6,7 @@
 use rigid_tmin::model::Model;
 use rigid_tmin::pmp::PontryaginSystem;
 use rigid_tmin::problem::Problem;
-use rigid_tmin::scp::{
-    solve_direct, ControlGuess, DirectOptions, DirectStatus, ScpSettings, Silent,
-};
+use rigid_tmin::scp::{solve_direct, DirectOptions, DirectStatus, ScpSettings, Silent};
 use rigid_tmin::shooting::repair::{Repair, ViolationKind};
 use rigid_tmin::shooting::{polish, DirectGuess, ShootingSettings};
 use rigid_tmin::structure::{solve_subsystems, StructureAnalysis, StructureSettings};
@@ -18,13 +16,7 @@ fn a_missing_final_bang_arc_of_the_pendulum_is_inserted() {
     let path = format!("{}/problems/pendulum.toml", env!("CARGO_MANIFEST_DIR"));
     let problem = Problem::load(&path).expect("loads");
     let model = Model::new(&problem);
-    let options = DirectOptions {
-        intervals: 100,
-        settings: ScpSettings::default(),
-        guess: None,
-        final_time: None,
-        controls: ControlGuess::Zero,
-    };
+    let options = DirectOptions::straight_line(100, ScpSettings::default());
     let direct = solve_direct(&problem, &model, &options, &mut Silent);
     assert_eq!(direct.status, DirectStatus::Converged);
     let system = PontryaginSystem::derive(&problem, &model);

@@ -63,8 +63,6 @@ pub struct StructureStage {
     pub analysis: StructureAnalysis,
     /// The direct solution `analysis` was read from.
     pub trajectory: Trajectory,
-    /// T of that solution.
-    pub final_time: f64,
     /// The refinement check on 2N.
     pub refinement: RefinementOutcome,
     /// `[reference]` against the direct solution (None without a reference).
@@ -142,7 +140,6 @@ pub(super) fn run(
         system,
         subsystems,
         trajectory: used.trajectory.clone(),
-        final_time: used.trajectory.final_time,
         uniform,
         uniform_intervals: solution.intervals,
         junction,

@@ -457,19 +457,13 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
     }
     let _ = writeln!(s, "  final time T      {:.12}", report.final_time);
     for (name, arcs) in &report.arcs {
-        let text: Vec<String> = arcs
-            .iter()
-            .map(|a| crate::structure::arc_label(a.kind.name(), a.bound))
-            .collect();
-        let times: Vec<String> = report.switching_times[name]
-            .iter()
-            .map(|t| format!("{t:.12}"))
-            .collect();
-        let _ = write!(s, "  {name:<6} {}", text.join(" → "));
-        if !times.is_empty() {
-            let _ = write!(s, "   switches at {}", times.join(", "));
-        }
-        s.push('\n');
+        let kinds = arcs.iter().map(|a| (a.kind, a.bound));
+        s.push_str(&super::control_line(
+            name,
+            kinds,
+            &report.switching_times[name],
+            12,
+        ));
     }
     for r in &report.repairs {
         let _ = writeln!(s, "  repair: {r}");

@@ -11,6 +11,24 @@ pub mod structure;
 pub mod structure_summary;
 pub mod svg;
 
+/// One summary line of a control: its arcs and, when it switches, the switching times with
+/// `digits` decimals.
+pub fn control_line<I>(name: &str, arcs: I, times: &[f64], digits: usize) -> String
+where
+    I: IntoIterator<Item = (crate::structure::ArcKind, Option<f64>)>,
+{
+    let labels = arcs
+        .into_iter()
+        .map(|(kind, bound)| crate::structure::arc_label(kind.name(), bound));
+    let mut line = format!("  {name:<6} {}", crate::structure::arc_sequence(labels));
+    if !times.is_empty() {
+        let times: Vec<String> = times.iter().map(|t| format!("{t:.digits$}")).collect();
+        line.push_str(&format!("   switches at {}", times.join(", ")));
+    }
+    line.push('\n');
+    line
+}
+
 /// Text for a Markdown table cell: `|` would end the cell, so it is escaped.
 pub fn markdown_cell(text: &str) -> String {
     text.replace('|', "\\|")

@@ -51,7 +51,7 @@ impl StructureOutputs {
             JunctionMesh {
                 uniform: stage.uniform_intervals,
                 refined,
-                final_time: stage.final_time,
+                final_time: stage.trajectory.final_time,
                 failure,
             },
         );
@@ -111,19 +111,13 @@ fn mesh_line(s: &mut String, report: &StructureReport) {
 /// One line per control: its arcs and switching times.
 fn arc_lines(s: &mut String, report: &StructureReport) {
     for (name, arcs) in &report.controls {
-        let text: Vec<String> = arcs
-            .iter()
-            .map(|a| crate::structure::arc_label(a.kind.name(), a.bound))
-            .collect();
-        let times: Vec<String> = report.switching_times[name]
-            .iter()
-            .map(|t| format!("{t:.6}"))
-            .collect();
-        let _ = write!(s, "  {name:<6} {}", text.join(" → "));
-        if !times.is_empty() {
-            let _ = write!(s, "   switches at {}", times.join(", "));
-        }
-        s.push('\n');
+        let kinds = arcs.iter().map(|a| (a.kind, a.bound));
+        s.push_str(&super::control_line(
+            name,
+            kinds,
+            &report.switching_times[name],
+            6,
+        ));
     }
 }
 

@@ -149,6 +149,20 @@ pub struct DirectOptions {
     pub controls: ControlGuess,
 }
 
+impl DirectOptions {
+    /// From the straight line with zero controls and the default final-time guess, to a
+    /// uniform mesh of `intervals` intervals.
+    pub fn straight_line(intervals: usize, settings: ScpSettings) -> DirectOptions {
+        DirectOptions {
+            intervals,
+            settings,
+            guess: None,
+            final_time: None,
+            controls: ControlGuess::Zero,
+        }
+    }
+}
+
 /// How a direct solve ended.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
