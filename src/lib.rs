@@ -45,4 +45,5 @@ pub mod scp;
 pub mod shooting;
 pub mod sparse;
 pub mod structure;
+pub mod sweep;
 pub mod transcription;

@@ -5,6 +5,7 @@ mod analyze;
 mod bench;
 mod plot;
 mod progress;
+mod sweep;
 mod transcribe;
 
 use crate::problem::Problem;
@@ -58,6 +59,10 @@ enum Command {
     /// Redraw the figures (states, costates, controls, switching functions, H) of a saved
     /// solution.json without solving again.
     Plot(plot::PlotArgs),
+    /// Solve a problem over a grid of values of some of its numbers (parameters, boundary
+    /// values, control bounds) with continuation, locate every change of the arc structure,
+    /// and write the table and the structure diagram; `sweep merge DIR` assembles shards.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Runs the command line; returns the process exit code.
@@ -67,6 +72,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Transcribe(args) => transcribe::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Plot(args) => plot::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
     }
 }
 

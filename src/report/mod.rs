@@ -10,6 +10,8 @@ pub mod reference_check;
 pub mod structure;
 pub mod structure_summary;
 pub mod svg;
+pub mod sweep;
+pub mod sweep_svg;
 
 /// One summary line of a control: its arcs and, when it switches, the switching times with
 /// `digits` decimals.

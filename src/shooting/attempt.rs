@@ -316,7 +316,19 @@ pub(super) fn shoot_with(
         }
         Err(e) => return Err(e),
     };
-    let initial_unknowns = w0;
+    Ok(attempt_from(outcome, &shooting, sequence, scale, warm, w0))
+}
+
+/// The attempt of a finished Newton solve of `shooting` on the phase order of `sequence`,
+/// started from `w0`.
+pub(super) fn attempt_from(
+    outcome: newton::NewtonOutcome,
+    shooting: &ShootingProblem,
+    sequence: &PhaseSequence,
+    scale: Vec<f64>,
+    warm: Vec<Vec<f64>>,
+    w0: Vec<f64>,
+) -> Attempt {
     let (_, durations) = shooting.unpack(&outcome.unknowns);
     let mut starts_out = vec![0.0];
     for d in &durations[..durations.len() - 1] {
@@ -327,7 +339,7 @@ pub(super) fn shoot_with(
         starts: starts_out,
         final_time: durations.iter().sum(),
     };
-    Ok(Attempt {
+    Attempt {
         sequence: solved,
         residual: outcome.residual.iter().fold(0.0f64, |m, v| m.max(v.abs())),
         residuals: outcome.residual.clone(),
@@ -341,6 +353,6 @@ pub(super) fn shoot_with(
         component_scale: scale,
         warm_starts: warm,
         given: sequence.clone(),
-        initial_unknowns,
-    })
+        initial_unknowns: w0,
+    }
 }

@@ -17,6 +17,7 @@
 
 mod attempt;
 pub mod certificate;
+mod continuation;
 pub mod dop853;
 mod dop853_tableau;
 pub mod equations;
@@ -30,6 +31,7 @@ pub mod sequence;
 pub mod source;
 
 pub use attempt::{DirectGuess, ShootingSettings};
+pub use continuation::{continue_extremal, ExtremalStart};
 pub use error::{SetupError, ShootingError};
 pub use newton::LmStop;
 
@@ -98,6 +100,11 @@ pub struct IndirectSolution {
     /// The published structure of `[reference.structure]`, shot as it stands (None without
     /// one; Err when it could not be set up).
     pub reference_structure: Option<Result<reference::ReferenceStructureCheck, ShootingError>>,
+    /// The typical magnitude of every component of `z` (the integrator's and the conditions'
+    /// scale), kept so that a neighbouring problem can be shot on the same scale.
+    pub component_scale: Vec<f64>,
+    /// Interior-arc starting values of the controls per phase.
+    pub warm_starts: Vec<Vec<f64>>,
     /// Wall time in seconds.
     pub wall_time: f64,
 }
@@ -161,17 +168,7 @@ pub fn polish(
         states: critical.0,
         controls: critical.1,
     };
-    let names: Vec<String> = shot
-        .controls
-        .iter()
-        .map(|&k| problem.controls[k].name.clone())
-        .collect();
-    let bounds = shot
-        .controls
-        .iter()
-        .map(|&k| (problem.controls[k].min, problem.controls[k].max))
-        .collect();
-    let mut flow = Flow::new(system, shot.clone(), names, bounds)?;
+    let mut flow = shot_flow(problem, system, &shot)?;
     let structures: Vec<_> = shot
         .controls
         .iter()
@@ -206,6 +203,26 @@ pub fn polish(
     solution.reference_structure = reference_structure;
     solution.wall_time = started.elapsed().as_secs_f64();
     Ok(solution)
+}
+
+/// The flow of the maximum principle on the shot subsystem, with the controls' names and
+/// bounds of `problem`.
+fn shot_flow(
+    problem: &Problem,
+    system: &PontryaginSystem,
+    shot: &ShotVariables,
+) -> Result<Flow, SetupError> {
+    let names: Vec<String> = shot
+        .controls
+        .iter()
+        .map(|&k| problem.controls[k].name.clone())
+        .collect();
+    let bounds = shot
+        .controls
+        .iter()
+        .map(|&k| (problem.controls[k].min, problem.controls[k].max))
+        .collect();
+    Flow::new(system, shot.clone(), names, bounds)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -315,6 +332,8 @@ fn finish(
         sample_switching,
         sample_hamiltonian,
         reference_structure: None,
+        component_scale: attempt.component_scale,
+        warm_starts: attempt.warm_starts,
         wall_time: started.elapsed().as_secs_f64(),
     })
 }

@@ -1,0 +1,273 @@
+//! `rigid-tmin sweep`: a problem over a grid of values of some of its numbers, with
+//! continuation and structure tracking; `sweep merge DIR`: the shards of a sweep assembled.
+
+use super::{emit, load, run_settings, write_atomically, EXIT_FAILED, EXIT_INVALID_INPUT};
+use crate::report::{sweep as tables, sweep_svg};
+use crate::sweep::shard::{merge, parse_shard, shard_chunks, shard_from_slurm, shard_lines};
+use crate::sweep::{Axis, PointRecord, Sweep, SweepResult, SweepSettings, Verdict};
+use clap::{Args, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Arguments of `sweep`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    command: Option<SweepCommand>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Debug, Subcommand)]
+enum SweepCommand {
+    /// Assemble the shard files (shard-*.jsonl) of DIR into the outputs of the unsharded run.
+    Merge {
+        /// The directory holding the shard files.
+        dir: PathBuf,
+        /// Write sweep.json, sweep.csv, sweep.md and sweep.svg here (default: DIR).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print sweep.json instead of the Markdown table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// The problem file (TOML).
+    #[arg(required = true)]
+    file: Option<String>,
+    /// KEY=START:STOP:COUNT or KEY=a,b,c, KEY one of parameters.NAME, initial.NAME,
+    /// final.NAME, controls.NAME.min, controls.NAME.max; twice for a 2-D grid.
+    #[arg(long, required = true, value_name = "KEY=VALUES")]
+    vary: Vec<String>,
+    /// Intervals N of every direct solve (default: the file's, else 100).
+    #[arg(long)]
+    intervals: Option<usize>,
+    /// Print sweep.json instead of the Markdown table.
+    #[arg(long)]
+    json: bool,
+    /// Write sweep.json, sweep.csv, sweep.md and sweep.svg (with --shard: the shard file)
+    /// into this directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Threads (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Solve only shard I of N (1-based) and write DIR/shard-I-of-N.jsonl; default from
+    /// SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT inside a Slurm job array.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Points per continuation chunk (each chunk starts with a direct solve).
+    #[arg(long, default_value_t = 8)]
+    chunk: usize,
+    /// Pipeline settings (TOML: [direct], [structure], [shooting], stage switches).
+    #[arg(long)]
+    settings: Option<PathBuf>,
+}
+
+fn invalid(message: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(EXIT_INVALID_INPUT)
+}
+
+pub(super) fn run(args: &SweepArgs) -> ExitCode {
+    match &args.command {
+        Some(SweepCommand::Merge { dir, out, json }) => run_merge(dir, out.as_deref(), *json),
+        None => run_sweep(&args.run),
+    }
+}
+
+fn set_up(args: &RunArgs) -> Result<Sweep, ExitCode> {
+    let file = args.file.as_deref().unwrap_or_default();
+    let problem = load(file)?;
+    let text = std::fs::read_to_string(file).map_err(|e| invalid(format!("{file}: {e}")))?;
+    let pipeline = run_settings(&problem, args.settings.as_deref())?;
+    let intervals = args.intervals.or(problem.intervals).unwrap_or(100);
+    if !(2..=super::MAX_INTERVALS).contains(&intervals) {
+        return Err(invalid(format!(
+            "--intervals must be from 2 to {}, found {intervals}",
+            super::MAX_INTERVALS
+        )));
+    }
+    let axes = args
+        .vary
+        .iter()
+        .map(|v| Axis::parse(v))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(invalid)?;
+    let mut settings = SweepSettings::new(intervals, pipeline);
+    settings.chunk = args.chunk;
+    Sweep::new(file, &text, axes, settings).map_err(invalid)
+}
+
+fn run_sweep(args: &RunArgs) -> ExitCode {
+    let sweep = match set_up(args) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let shard = match args.shard.as_deref() {
+        Some(s) => Some(parse_shard(s)),
+        None => shard_from_slurm(|k| std::env::var(k).ok()),
+    };
+    let shard = match shard.transpose() {
+        Ok(s) => s,
+        Err(e) => return invalid(e),
+    };
+    let jobs = match args.jobs {
+        Some(0) => return invalid("--jobs must be at least 1"),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if let Some(dir) = &args.out {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            return invalid(format!("--out {}: {e}", dir.display()));
+        }
+    }
+    let total = match shard {
+        Some(s) => shard_chunks(sweep.chunks().len(), s)
+            .iter()
+            .map(|&c| sweep.chunks()[c].points.len())
+            .sum(),
+        None => sweep.grid.len(),
+    };
+    let done = AtomicUsize::new(0);
+    let progress = |p: &PointRecord| {
+        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+        eprintln!("{}", progress_line(&sweep, p, k, total));
+    };
+    match shard {
+        Some(s) => run_shard(&sweep, s, jobs, args.out.as_deref(), &progress),
+        None => {
+            let result = sweep.run_all(jobs, &progress);
+            finish(&result, args.out.as_deref(), args.json)
+        }
+    }
+}
+
+fn progress_line(sweep: &Sweep, p: &PointRecord, k: usize, total: usize) -> String {
+    let t = p
+        .final_time
+        .map_or_else(|| "T —".into(), |t| format!("T = {t:.10}"));
+    format!(
+        "[{k}/{total}] {}: {} {t} ({:?}, {:.3} s){}",
+        sweep.assignment(&p.values),
+        p.verdict.word(),
+        p.start,
+        p.wall_time,
+        p.reason
+            .as_ref()
+            .map(|r| format!(": {r}"))
+            .unwrap_or_default()
+    )
+}
+
+fn run_shard(
+    sweep: &Sweep,
+    shard: (usize, usize),
+    jobs: usize,
+    out: Option<&Path>,
+    progress: &(dyn Fn(&PointRecord) + Sync),
+) -> ExitCode {
+    let Some(dir) = out else {
+        return invalid("--shard needs --out DIR for its shard file");
+    };
+    let started = std::time::Instant::now();
+    let which = shard_chunks(sweep.chunks().len(), shard);
+    let outcomes = sweep.run(&which, jobs, progress);
+    let text = shard_lines(
+        &sweep.spec,
+        shard,
+        &which,
+        &outcomes,
+        started.elapsed().as_secs_f64(),
+    );
+    let name = format!("shard-{}-of-{}.jsonl", shard.0, shard.1);
+    if let Err(e) = write_atomically(dir, &name, &text) {
+        eprintln!("error: {}: {e}", dir.display());
+        return ExitCode::from(EXIT_FAILED);
+    }
+    let points: Vec<&PointRecord> = outcomes.iter().flat_map(|o| &o.points).collect();
+    let certified = points
+        .iter()
+        .filter(|p| p.verdict == Verdict::Certified)
+        .count();
+    emit(&format!(
+        "shard {}/{}: {} chunks, {} points, {certified} certified → {}\n",
+        shard.0,
+        shard.1,
+        which.len(),
+        points.len(),
+        dir.join(&name).display()
+    ));
+    if certified == points.len() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_FAILED)
+    }
+}
+
+fn finish(result: &SweepResult, out: Option<&Path>, json: bool) -> ExitCode {
+    let text = match serde_json::to_string_pretty(result) {
+        Ok(t) => t + "\n",
+        Err(e) => {
+            eprintln!("error: the sweep cannot be written as JSON: {e}");
+            return ExitCode::from(EXIT_FAILED);
+        }
+    };
+    let markdown = tables::markdown(result);
+    if let Some(dir) = out {
+        let written = write_atomically(dir, "sweep.json", &text)
+            .and_then(|_| write_atomically(dir, "sweep.csv", &tables::csv(result)))
+            .and_then(|_| write_atomically(dir, "sweep.md", &markdown))
+            .and_then(|_| write_atomically(dir, "sweep.svg", &sweep_svg::svg(result)));
+        if let Err(e) = written {
+            eprintln!("error: {}: {e}", dir.display());
+            return ExitCode::from(EXIT_FAILED);
+        }
+    }
+    emit(if json { &text } else { &markdown });
+    if result.all_certified() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_FAILED)
+    }
+}
+
+fn run_merge(dir: &Path, out: Option<&Path>, json: bool) -> ExitCode {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) => return invalid(format!("{}: {e}", dir.display())),
+    };
+    let mut names: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("shard-") && n.ends_with(".jsonl"))
+        })
+        .collect();
+    names.sort();
+    let mut files = Vec::new();
+    for path in &names {
+        match std::fs::read_to_string(path) {
+            Ok(text) => files.push((path.display().to_string(), text)),
+            Err(e) => return invalid(format!("{}: {e}", path.display())),
+        }
+    }
+    if files.is_empty() {
+        return invalid(format!("{}: no shard-*.jsonl files", dir.display()));
+    }
+    let result = match merge(&files) {
+        Ok(r) => r,
+        Err(e) => return invalid(e),
+    };
+    let out = out.unwrap_or(dir);
+    if let Err(e) = std::fs::create_dir_all(out) {
+        return invalid(format!("--out {}: {e}", out.display()));
+    }
+    finish(&result, Some(out), json)
+}

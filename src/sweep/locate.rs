@@ -1,0 +1,137 @@
+//! Locating a structure change between two neighbouring points by bisection on the last key.
+//!
+//! Below the change structure A is extremal, above it B. At the bracket's midpoint the
+//! continuation from A's side is tried first, then from B's: the side whose structure is
+//! certified there moves to the midpoint. When neither continuation is accepted the whole
+//! pipeline decides; a third structure there ends the bisection with a note (the bracket
+//! holds more than one change). Each step halves the bracket, so a change is located to the
+//! tolerance `τ` in `log2(h / τ)` steps from a grid spacing `h`.
+
+use super::point::{solve_continued, solve_direct_point, Branch, Solved};
+use super::record::{arc_changes, same_arcs, PointStart, Structure, StructureChange};
+use super::Sweep;
+
+/// One side of the bracket: the key's value and the certified branch there.
+struct Side {
+    value: f64,
+    branch: Branch,
+    structure: Structure,
+}
+
+impl Sweep {
+    /// The change between two neighbours of a line, located; `None` when they have the same
+    /// structure or either is not certified (nothing to locate from).
+    pub(super) fn change_between(&self, a: &Solved, b: &Solved) -> Option<StructureChange> {
+        let (ba, bb) = (a.branch.as_ref()?, b.branch.as_ref()?);
+        if same_arcs(&a.record.structure, &b.record.structure) {
+            return None;
+        }
+        let last = self.grid.axes.len() - 1;
+        let line_values: Vec<f64> = a.record.values[..last].to_vec();
+        let mut sa = Side {
+            value: a.record.values[last],
+            branch: ba.clone(),
+            structure: a.record.structure.clone(),
+        };
+        let mut sb = Side {
+            value: b.record.values[last],
+            branch: bb.clone(),
+            structure: b.record.structure.clone(),
+        };
+        let tolerance = self.settings.bisection_tolerance;
+        let (mut steps, mut note) = (0, None);
+        while (sb.value - sa.value).abs() > tolerance && steps < self.settings.bisection_steps {
+            steps += 1;
+            match self.bisection_step(&line_values, [&sa, &sb]) {
+                Ok((side, value, branch)) => {
+                    let s = if side == 0 { &mut sa } else { &mut sb };
+                    s.value = value;
+                    s.branch = branch;
+                }
+                Err(why) => {
+                    note = Some(why);
+                    break;
+                }
+            }
+        }
+        if note.is_none() && (sb.value - sa.value).abs() > tolerance {
+            note = Some(format!("stopped after {steps} bisection steps"));
+        }
+        let (below, above) = if sa.value <= sb.value {
+            (&sa, &sb)
+        } else {
+            (&sb, &sa)
+        };
+        Some(StructureChange {
+            between: (a.record.index, b.record.index),
+            key: self.spec.keys[last].clone(),
+            line_values,
+            located: 0.5 * (sa.value + sb.value),
+            bracket: (below.value, above.value),
+            resolved: note.is_none(),
+            note,
+            arcs: arc_changes(&below.structure, &above.structure),
+            below: below.structure.clone(),
+            above: above.structure.clone(),
+            steps,
+        })
+    }
+
+    /// One step: the side whose structure holds at the bracket's midpoint, with that value and
+    /// its new branch. Exactly at a change the arc that differs has no length and neither
+    /// structure can be shot there, so when the midpoint decides nothing the quarter points
+    /// are tried (the bracket then shrinks to a quarter or three quarters).
+    fn bisection_step(
+        &self,
+        line: &[f64],
+        sides: [&Side; 2],
+    ) -> Result<(usize, f64, Branch), String> {
+        let mut why = String::new();
+        for fraction in [0.5, 0.25, 0.75] {
+            let value = sides[0].value + fraction * (sides[1].value - sides[0].value);
+            if value == sides[0].value || value == sides[1].value {
+                return Err("the bracket reached the spacing of floating-point numbers".into());
+            }
+            let mut values = line.to_vec();
+            values.push(value);
+            match self.side_at(&values, sides) {
+                Ok((side, branch)) => return Ok((side, value, branch)),
+                Err(e) => why = e,
+            }
+        }
+        Err(why)
+    }
+
+    /// Which side's structure holds at `values`: its index (0 or 1) and the new branch, or
+    /// why neither could be decided.
+    fn side_at(&self, values: &[f64], sides: [&Side; 2]) -> Result<(usize, Branch), String> {
+        let problem = self.problem_at(values).map_err(|e| e.to_string())?;
+        let (s, n) = (&self.settings.pipeline, self.settings.intervals);
+        for (k, side) in sides.iter().enumerate() {
+            if let Some(solved) =
+                solve_continued(&problem, s, n, (usize::MAX, values), &side.branch)
+            {
+                if let Some(branch) = solved.branch {
+                    return Ok((k, branch));
+                }
+            }
+        }
+        let solved = solve_direct_point(&problem, s, n, (usize::MAX, values), PointStart::Direct);
+        let at = self.assignment(values);
+        let Some(branch) = solved.branch else {
+            return Err(format!(
+                "at {at} neither structure continues and the pipeline is not certified ({})",
+                solved.record.reason.unwrap_or_default()
+            ));
+        };
+        for (k, side) in sides.iter().enumerate() {
+            if same_arcs(&solved.record.structure, &side.structure) {
+                return Ok((k, branch));
+            }
+        }
+        Err(format!(
+            "a third structure at {at}: {}",
+            super::structure_text(&solved.record.structure)
+        ))
+    }
+}

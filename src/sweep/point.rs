@@ -1,0 +1,276 @@
+//! One point of a sweep: the whole pipeline from the straight line, or the indirect
+//! continuation from a neighbour's extremal, turned into a [`PointRecord`].
+
+use super::record::{ControlArcs, PointRecord, PointStart, Structure, Verdict};
+use crate::model::Model;
+use crate::pipeline::{Pipeline, PipelineSettings, Solution, Start};
+use crate::pmp::subsystems::Subsystem;
+use crate::pmp::PontryaginSystem;
+use crate::problem::Problem;
+use crate::scp::{solve_direct, DirectOptions, DirectStatus, Silent};
+use crate::shooting::{continue_extremal, ExtremalStart, IndirectSolution};
+use crate::structure::{arc_label, restrict, Check, StructureAnalysis};
+use std::time::Instant;
+
+/// A certified extremal and what its neighbours need: the continuation start and the groups
+/// of states whose controls are free (not shot), with the critical time they must stay below.
+#[derive(Clone, Debug)]
+pub struct Branch {
+    /// The continuation start.
+    pub start: ExtremalStart,
+    /// The independent subsystems that are not shot.
+    pub free: Vec<Subsystem>,
+}
+
+/// A solved point: its record and, when certified, the branch it continues.
+pub struct Solved {
+    /// The row.
+    pub record: PointRecord,
+    /// The branch to continue (certified points only).
+    pub branch: Option<Branch>,
+}
+
+impl Solved {
+    /// A point whose problem is invalid.
+    pub fn invalid(index: usize, values: &[f64], reason: String) -> Solved {
+        let mut record = empty_record(index, values, PointStart::Direct);
+        record.reason = Some(reason);
+        Solved {
+            record,
+            branch: None,
+        }
+    }
+}
+
+/// The arcs of every control of the polished extremal; `free` for a control not shot.
+pub fn indirect_structure(problem: &Problem, indirect: &IndirectSolution) -> Structure {
+    (0..problem.controls.len())
+        .map(|k| {
+            let name = problem.controls[k].name.clone();
+            match indirect.shot.controls.iter().position(|&c| c == k) {
+                Some(j) => ControlArcs {
+                    control: name,
+                    arcs: indirect
+                        .sequence
+                        .control_arcs(j)
+                        .iter()
+                        .map(|(mode, _, _)| arc_label(mode.arc_kind().name(), mode.bound()))
+                        .collect(),
+                    switching_times: indirect.switching_times(j),
+                },
+                None => ControlArcs {
+                    control: name,
+                    arcs: vec!["free".into()],
+                    switching_times: Vec::new(),
+                },
+            }
+        })
+        .collect()
+}
+
+/// The arcs of every control read from the direct solution.
+fn direct_structure(analysis: &StructureAnalysis) -> Structure {
+    analysis
+        .controls
+        .iter()
+        .map(|c| ControlArcs {
+            control: c.name.clone(),
+            arcs: c
+                .arcs
+                .iter()
+                .map(|a| arc_label(a.kind.name(), a.bound))
+                .collect(),
+            switching_times: c.switching_times.clone(),
+        })
+        .collect()
+}
+
+fn failed_checks(checks: &[Check]) -> String {
+    let failed: Vec<&str> = checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.check.as_str())
+        .collect();
+    format!("failed: {}", failed.join("; "))
+}
+
+/// A record with everything unknown; the callers fill in what they have.
+fn empty_record(index: usize, values: &[f64], start: PointStart) -> PointRecord {
+    PointRecord {
+        index,
+        values: values.to_vec(),
+        verdict: Verdict::Invalid,
+        reason: None,
+        start,
+        final_time: None,
+        direct_final_time: None,
+        structure: Vec::new(),
+        shooting_residual: None,
+        checks: (0, 0),
+        shooting_iterations: 0,
+        direct_iterations: (0, 0),
+        wall_time: 0.0,
+    }
+}
+
+/// Fills the polish part of a record from an indirect solution; its branch when certified.
+fn polished(record: &mut PointRecord, problem: &Problem, indirect: &IndirectSolution) -> bool {
+    record.final_time = Some(indirect.final_time);
+    record.structure = indirect_structure(problem, indirect);
+    record.shooting_residual = Some(indirect.residual);
+    record.shooting_iterations += indirect.newton_iterations;
+    let passed = indirect.certificate.iter().filter(|c| c.passed).count();
+    record.checks = (passed, indirect.certificate.len());
+    if !indirect.converged {
+        record.verdict = Verdict::PolishFailed;
+        record.reason = Some(format!(
+            "the shooting did not converge ({}; residual {:.2e})",
+            indirect.reason, indirect.residual
+        ));
+        false
+    } else if !indirect.certified() {
+        record.verdict = Verdict::CertificateFailed;
+        record.reason = Some(failed_checks(&indirect.certificate));
+        false
+    } else {
+        record.verdict = Verdict::Certified;
+        record.reason = None;
+        true
+    }
+}
+
+/// The whole pipeline at one point.
+pub fn solve_direct_point(
+    problem: &Problem,
+    settings: &PipelineSettings,
+    intervals: usize,
+    (index, values): (usize, &[f64]),
+    start: PointStart,
+) -> Solved {
+    let started = Instant::now();
+    let mut record = empty_record(index, values, start);
+    let solution = match Pipeline::new(problem, settings.clone()) {
+        Ok(p) => p.solve(&Start::intervals(intervals), &mut ()),
+        Err(e) => {
+            record.reason = Some(e.to_string());
+            return Solved {
+                record,
+                branch: None,
+            };
+        }
+    };
+    let branch = fill_from_solution(&mut record, problem, &solution);
+    record.wall_time = started.elapsed().as_secs_f64();
+    Solved { record, branch }
+}
+
+fn fill_from_solution(
+    record: &mut PointRecord,
+    problem: &Problem,
+    solution: &Solution,
+) -> Option<Branch> {
+    let direct = &solution.direct;
+    record.direct_final_time = Some(direct.trajectory.final_time);
+    record.final_time = Some(direct.trajectory.final_time);
+    record.direct_iterations = (direct.scp_iterations, direct.newton_iterations);
+    if direct.status != DirectStatus::Converged {
+        record.verdict = Verdict::DirectFailed;
+        record.reason = Some(direct.status.describe());
+        return None;
+    }
+    let stage = match &solution.structure {
+        Some(Ok(stage)) => stage,
+        Some(Err(e)) => {
+            record.verdict = Verdict::StructureFailed;
+            record.reason = Some(e.to_string());
+            return None;
+        }
+        None => {
+            record.verdict = Verdict::StructureFailed;
+            record.reason = Some("the structure stage did not run".into());
+            return None;
+        }
+    };
+    record.structure = direct_structure(&stage.analysis);
+    let indirect = match &solution.polish {
+        Some(Ok(p)) => &p.indirect,
+        Some(Err(e)) => {
+            record.verdict = Verdict::PolishFailed;
+            record.reason = Some(e.to_string());
+            return None;
+        }
+        None => {
+            record.verdict = Verdict::StructureFailed;
+            record.reason = Some(failed_checks(&stage.analysis.checks));
+            return None;
+        }
+    };
+    if !polished(record, problem, indirect) {
+        return None;
+    }
+    let shot = &indirect.shot.states;
+    Some(Branch {
+        start: indirect.continuation_start(),
+        free: stage
+            .analysis
+            .subsystems
+            .iter()
+            .filter(|s| !s.states.iter().any(|i| shot.contains(i)))
+            .map(|s| Subsystem {
+                states: s.states.clone(),
+                controls: s.controls.clone(),
+            })
+            .collect(),
+    })
+}
+
+/// The indirect continuation at one point from a neighbour's branch: `None` unless it gives
+/// a certified extremal of the same structure whose free subsystems stay clearly faster than
+/// it (their own minimum times, solved directly on `intervals`, below `T (1 - tie)`).
+pub fn solve_continued(
+    problem: &Problem,
+    settings: &PipelineSettings,
+    intervals: usize,
+    (index, values): (usize, &[f64]),
+    from: &Branch,
+) -> Option<Solved> {
+    let started = Instant::now();
+    let model = Model::new(problem);
+    let system = PontryaginSystem::derive(problem, &model);
+    let indirect = continue_extremal(
+        problem,
+        &system,
+        &from.start,
+        &settings.shooting,
+        &mut |_| {},
+    )
+    .ok()?;
+    // A phase that collapsed is an arc that died: not the same structure.
+    let collapse = settings.shooting.collapse * indirect.final_time;
+    if indirect.sequence.durations().iter().any(|&d| d <= collapse) {
+        return None;
+    }
+    let mut record = empty_record(index, values, PointStart::Continuation);
+    if !polished(&mut record, problem, &indirect) {
+        return None;
+    }
+    let limit = indirect.final_time * (1.0 - settings.structure.critical_tie);
+    for group in &from.free {
+        let sub = restrict(problem, &model, group);
+        let options = DirectOptions::straight_line(intervals, settings.direct.clone());
+        let own = solve_direct(&sub, &Model::new(&sub), &options, &mut Silent);
+        record.direct_iterations.0 += own.scp_iterations;
+        record.direct_iterations.1 += own.newton_iterations;
+        if own.status != DirectStatus::Converged || own.trajectory.final_time >= limit {
+            return None;
+        }
+    }
+    record.wall_time = started.elapsed().as_secs_f64();
+    Some(Solved {
+        record,
+        branch: Some(Branch {
+            start: indirect.continuation_start(),
+            free: from.free.clone(),
+        }),
+    })
+}
