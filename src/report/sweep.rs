@@ -158,12 +158,18 @@ pub fn markdown(result: &SweepResult) -> String {
         let _ =
             writeln!(
             out,
-            "- {} = {:.7}{line}, bracket [{:.7}, {:.7}] after {} bisection steps{}: {}; {} → {}",
+            "- {} = {:.7}{line}, bracket [{:.7}, {:.7}] after {} bisection steps{}{}: {}; {} → {}",
             c.key,
             c.located,
             c.bracket.0,
             c.bracket.1,
             c.steps,
+            match c.method {
+                crate::sweep::Location::Bisection => "",
+                crate::sweep::Location::ArcDuration => {
+                    ", where the differing arcs' durations reach zero"
+                }
+            },
             c.note.as_ref().map(|n| format!(" (not resolved: {n})")).unwrap_or_default(),
             c.describe_arcs(),
             structure_label(&distinct, &c.below),

@@ -13,12 +13,13 @@
 
 use super::attempt::{attempt_from, condition_scale, shot_boundary};
 use super::equations::ShootingProblem;
+use super::flow::ControlMode;
 use super::functions::ShotVariables;
 use super::newton::{self, NewtonRecord};
 use super::sequence::PhaseSequence;
 use super::{finish, shot_flow, IndirectSolution, ShootingError, ShootingSettings};
 use crate::pmp::PontryaginSystem;
-use crate::problem::Problem;
+use crate::problem::{at_upper_bound, Problem};
 use std::time::Instant;
 
 /// What a polished extremal hands to its neighbour: the shot subsystem, the phases with their
@@ -35,12 +36,21 @@ pub struct ExtremalStart {
     pub component_scale: Vec<f64>,
     /// Interior-arc starting values of the controls per phase.
     pub warm_starts: Vec<Vec<f64>>,
+    /// The bounds `(min, max)` of every shot control: a bang arc keeps its side of the box
+    /// when the neighbour's bounds differ.
+    pub bounds: Vec<(f64, f64)>,
 }
 
 impl IndirectSolution {
-    /// The start of a neighbouring problem's continuation from this extremal.
-    pub fn continuation_start(&self) -> ExtremalStart {
+    /// The start of a neighbouring problem's continuation from this extremal of `problem`.
+    pub fn continuation_start(&self, problem: &Problem) -> ExtremalStart {
         ExtremalStart {
+            bounds: self
+                .shot
+                .controls
+                .iter()
+                .map(|&k| (problem.controls[k].min, problem.controls[k].max))
+                .collect(),
             shot: self.shot.clone(),
             sequence: self.sequence.clone(),
             start_values: self.start_values.clone(),
@@ -48,6 +58,68 @@ impl IndirectSolution {
             warm_starts: self.warm_starts.clone(),
         }
     }
+}
+
+impl ExtremalStart {
+    /// The secant prediction `self + ratio (self - previous)` of the phase start values and
+    /// durations (the phases and scales of `self`); `None` when the two have different phases
+    /// or a predicted duration is not positive (the arc would die before the new value).
+    pub fn extrapolated(&self, previous: &ExtremalStart, ratio: f64) -> Option<ExtremalStart> {
+        if previous.sequence.phases.len() != self.sequence.phases.len()
+            || previous.start_values.len() != self.start_values.len()
+            || !ratio.is_finite()
+        {
+            return None;
+        }
+        let line = |a: f64, b: f64| a + ratio * (a - b);
+        let start_values = self
+            .start_values
+            .iter()
+            .zip(&previous.start_values)
+            .map(|(z, y)| z.iter().zip(y).map(|(&a, &b)| line(a, b)).collect())
+            .collect();
+        let durations: Vec<f64> = self
+            .sequence
+            .durations()
+            .iter()
+            .zip(previous.sequence.durations())
+            .map(|(&a, b)| line(a, b))
+            .collect();
+        if durations.iter().any(|&d| !(d > 0.0)) {
+            return None;
+        }
+        let mut starts = vec![0.0];
+        for d in &durations[..durations.len() - 1] {
+            starts.push(starts.last().copied().unwrap_or(0.0) + d);
+        }
+        Some(ExtremalStart {
+            sequence: PhaseSequence {
+                phases: self.sequence.phases.clone(),
+                starts,
+                final_time: durations.iter().sum(),
+            },
+            start_values,
+            ..self.clone()
+        })
+    }
+}
+
+/// The phases of `start` with every bang arc on the same side of `problem`'s box.
+fn on_bounds(start: &ExtremalStart, problem: &Problem) -> PhaseSequence {
+    let mut sequence = start.sequence.clone();
+    for modes in &mut sequence.phases {
+        for (j, mode) in modes.iter_mut().enumerate() {
+            if let (ControlMode::Fixed(v), Some(&old)) = (*mode, start.bounds.get(j)) {
+                let control = &problem.controls[start.shot.controls[j]];
+                *mode = ControlMode::Fixed(if at_upper_bound(v, old) {
+                    control.max
+                } else {
+                    control.min
+                });
+            }
+        }
+    }
+    sequence
 }
 
 /// Shoots `problem` on the structure of `start` from its unknowns and certifies the result
@@ -63,7 +135,7 @@ pub fn continue_extremal(
     let started = Instant::now();
     let mut flow = shot_flow(problem, system, &start.shot)?;
     let (x0, xf) = shot_boundary(problem, &start.shot);
-    let sequence = &start.sequence;
+    let sequence = &on_bounds(start, problem);
     let mut integrator = settings.integrator.clone();
     integrator.scale = start.component_scale.clone();
     let mut shooting = ShootingProblem::new(&mut flow, sequence.phases.clone(), x0, xf, integrator);

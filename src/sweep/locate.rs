@@ -8,8 +8,11 @@
 //! tolerance `τ` in `log2(h / τ)` steps from a grid spacing `h`.
 
 use super::point::{solve_continued, solve_direct_point, Branch, Solved};
-use super::record::{arc_changes, same_arcs, PointStart, Structure, StructureChange};
+use super::record::{
+    arc_changes, same_arcs, ArcChange, ArcEvent, Location, PointStart, Structure, StructureChange,
+};
 use super::Sweep;
+use crate::shooting::ExtremalStart;
 
 /// One side of the bracket: the key's value and the certified branch there.
 struct Side {
@@ -62,19 +65,78 @@ impl Sweep {
         } else {
             (&sb, &sa)
         };
+        let arcs = arc_changes(&below.structure, &above.structure);
+        let mut located = 0.5 * (sa.value + sb.value);
+        let mut method = Location::Bisection;
+        if note.is_some() {
+            if let Some(z) = self.duration_root(below, above, &arcs) {
+                located = z;
+                method = Location::ArcDuration;
+                note = None;
+            }
+        }
         Some(StructureChange {
             between: (a.record.index, b.record.index),
             key: self.spec.keys[last].clone(),
             line_values,
-            located: 0.5 * (sa.value + sb.value),
+            located,
+            method,
             bracket: (below.value, above.value),
             resolved: note.is_none(),
             note,
-            arcs: arc_changes(&below.structure, &above.structure),
+            arcs,
             below: below.structure.clone(),
             above: above.structure.clone(),
             steps,
         })
+    }
+
+    /// Where the arcs that differ reach zero length, when the bisection cannot close the
+    /// bracket because neither structure can be shot near the change (their differing arcs
+    /// are then shorter than the shooting resolves): the durations of the arcs that die
+    /// (below) and are born (above) are smooth in the key and vanish at the change, so their
+    /// linear interpolation across the bracket and the secants through each side's last two
+    /// extremals each estimate it. Accepted when at least two estimates agree to the
+    /// tolerance inside the bracket.
+    fn duration_root(&self, below: &Side, above: &Side, arcs: &[ArcChange]) -> Option<f64> {
+        let duration = |start: &ExtremalStart, event: ArcEvent| -> Option<f64> {
+            let mut total = None;
+            for a in arcs.iter().filter(|a| a.event == event) {
+                let k = self.spec.controls.iter().position(|c| *c == a.control)?;
+                let j = start.shot.controls.iter().position(|&c| c == k)?;
+                let (_, t0, t1) = *start.sequence.control_arcs(j).get(a.position)?;
+                total = Some(total.unwrap_or(0.0) + (t1 - t0));
+            }
+            total
+        };
+        let mut estimates = Vec::new();
+        let sides = [(below, ArcEvent::Dies), (above, ArcEvent::Born)];
+        let now: Vec<Option<f64>> = sides
+            .iter()
+            .map(|(s, e)| duration(&s.branch.start, *e))
+            .collect();
+        if let (Some(d0), Some(d1)) = (now[0], now[1]) {
+            let (v0, v1) = (below.value, above.value);
+            estimates.push(v0 + (v1 - v0) * d0 / (d0 + d1));
+        }
+        for ((side, event), d1) in sides.iter().zip(&now) {
+            let (Some(d1), Some((v0, prev))) = (d1, side.branch.previous.as_ref()) else {
+                continue;
+            };
+            if let Some(d0) = duration(prev, *event) {
+                if d1 != &d0 {
+                    estimates.push(side.branch.value - d1 * (side.branch.value - v0) / (d1 - d0));
+                }
+            }
+        }
+        let (lo, hi) = (below.value, above.value);
+        let inside: Vec<f64> = estimates
+            .into_iter()
+            .filter(|z| z.is_finite() && *z >= lo && *z <= hi)
+            .collect();
+        let spread = inside.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - inside.iter().copied().fold(f64::INFINITY, f64::min);
+        (inside.len() >= 2 && spread <= self.settings.bisection_tolerance).then(|| inside[0])
     }
 
     /// One step: the side whose structure holds at the bracket's midpoint, with that value and

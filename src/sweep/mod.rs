@@ -31,8 +31,8 @@ pub mod shard;
 pub use grid::{Axis, Chunk, Grid, SweepKey, MAX_POINTS};
 pub use point::{indirect_structure, Branch, Solved};
 pub use record::{
-    arc_changes, same_arcs, structure_text, ArcChange, ArcEvent, ControlArcs, PointRecord,
-    PointStart, Structure, StructureChange, Verdict,
+    arc_changes, same_arcs, structure_text, ArcChange, ArcEvent, ControlArcs, Location,
+    PointRecord, PointStart, Structure, StructureChange, Verdict,
 };
 
 use crate::pipeline::PipelineSettings;

@@ -6,10 +6,11 @@ use crate::model::Model;
 use crate::pipeline::{Pipeline, PipelineSettings, Solution, Start};
 use crate::pmp::subsystems::Subsystem;
 use crate::pmp::PontryaginSystem;
+use crate::problem::at_upper_bound;
 use crate::problem::Problem;
 use crate::scp::{solve_direct, DirectOptions, DirectStatus, Silent};
 use crate::shooting::{continue_extremal, ExtremalStart, IndirectSolution};
-use crate::structure::{arc_label, restrict, Check, StructureAnalysis};
+use crate::structure::{arc_label, restrict, ArcKind, Check, StructureAnalysis};
 use std::time::Instant;
 
 /// A certified extremal and what its neighbours need: the continuation start and the groups
@@ -20,6 +21,11 @@ pub struct Branch {
     pub start: ExtremalStart,
     /// The independent subsystems that are not shot.
     pub free: Vec<Subsystem>,
+    /// The value of the continuation key (the last key) at this extremal.
+    pub value: f64,
+    /// The extremal before it on the same branch and its key value: with it the next start
+    /// is predicted by the secant through both.
+    pub previous: Option<(f64, ExtremalStart)>,
 }
 
 /// A solved point: its record and, when certified, the branch it continues.
@@ -45,42 +51,57 @@ impl Solved {
 /// The arcs of every control of the polished extremal; `free` for a control not shot.
 pub fn indirect_structure(problem: &Problem, indirect: &IndirectSolution) -> Structure {
     (0..problem.controls.len())
-        .map(|k| {
-            let name = problem.controls[k].name.clone();
-            match indirect.shot.controls.iter().position(|&c| c == k) {
-                Some(j) => ControlArcs {
-                    control: name,
-                    arcs: indirect
+        .map(
+            |k| match indirect.shot.controls.iter().position(|&c| c == k) {
+                Some(j) => {
+                    let arcs: Vec<(ArcKind, Option<f64>)> = indirect
                         .sequence
                         .control_arcs(j)
                         .iter()
-                        .map(|(mode, _, _)| arc_label(mode.arc_kind().name(), mode.bound()))
-                        .collect(),
-                    switching_times: indirect.switching_times(j),
-                },
-                None => ControlArcs {
-                    control: name,
-                    arcs: vec!["free".into()],
-                    switching_times: Vec::new(),
-                },
-            }
-        })
+                        .map(|(mode, _, _)| (mode.arc_kind(), mode.bound()))
+                        .collect();
+                    control_arcs(problem, k, &arcs, indirect.switching_times(j))
+                }
+                None => control_arcs(problem, k, &[(ArcKind::Free, None)], Vec::new()),
+            },
+        )
         .collect()
 }
 
+/// The arcs of control `k` (kind and bound of each), labelled by value and by side.
+fn control_arcs(
+    problem: &Problem,
+    k: usize,
+    arcs: &[(ArcKind, Option<f64>)],
+    switching_times: Vec<f64>,
+) -> ControlArcs {
+    let c = &problem.controls[k];
+    let side = |kind: ArcKind, bound: Option<f64>| match bound {
+        Some(b) if at_upper_bound(b, (c.min, c.max)) => format!("{}(max)", kind.name()),
+        Some(_) => format!("{}(min)", kind.name()),
+        None => kind.name().to_string(),
+    };
+    ControlArcs {
+        control: c.name.clone(),
+        arcs: arcs
+            .iter()
+            .map(|&(kind, b)| arc_label(kind.name(), b))
+            .collect(),
+        pattern: arcs.iter().map(|&(kind, b)| side(kind, b)).collect(),
+        switching_times,
+    }
+}
+
 /// The arcs of every control read from the direct solution.
-fn direct_structure(analysis: &StructureAnalysis) -> Structure {
+fn direct_structure(problem: &Problem, analysis: &StructureAnalysis) -> Structure {
     analysis
         .controls
         .iter()
-        .map(|c| ControlArcs {
-            control: c.name.clone(),
-            arcs: c
-                .arcs
-                .iter()
-                .map(|a| arc_label(a.kind.name(), a.bound))
-                .collect(),
-            switching_times: c.switching_times.clone(),
+        .enumerate()
+        .map(|(k, c)| {
+            let arcs: Vec<(ArcKind, Option<f64>)> =
+                c.arcs.iter().map(|a| (a.kind, a.bound)).collect();
+            control_arcs(problem, k, &arcs, c.switching_times.clone())
         })
         .collect()
 }
@@ -191,7 +212,7 @@ fn fill_from_solution(
             return None;
         }
     };
-    record.structure = direct_structure(&stage.analysis);
+    record.structure = direct_structure(problem, &stage.analysis);
     let indirect = match &solution.polish {
         Some(Ok(p)) => &p.indirect,
         Some(Err(e)) => {
@@ -210,7 +231,9 @@ fn fill_from_solution(
     }
     let shot = &indirect.shot.states;
     Some(Branch {
-        start: indirect.continuation_start(),
+        start: indirect.continuation_start(problem),
+        value: record.values.last().copied().unwrap_or(0.0),
+        previous: None,
         free: stage
             .analysis
             .subsystems
@@ -237,14 +260,21 @@ pub fn solve_continued(
     let started = Instant::now();
     let model = Model::new(problem);
     let system = PontryaginSystem::derive(problem, &model);
-    let indirect = continue_extremal(
-        problem,
-        &system,
-        &from.start,
-        &settings.shooting,
-        &mut |_| {},
-    )
-    .ok()?;
+    // The secant predictor first (when the branch has two points), then the extremal itself.
+    let value = values.last().copied().unwrap_or(0.0);
+    let predicted = from.previous.as_ref().and_then(|(v, prev)| {
+        let ratio = (value - from.value) / (from.value - v);
+        from.start.extrapolated(prev, ratio)
+    });
+    let indirect = predicted
+        .iter()
+        .chain(std::iter::once(&from.start))
+        .find_map(|start| {
+            let shooting = &settings.shooting;
+            continue_extremal(problem, &system, start, shooting, &mut |_| {})
+                .ok()
+                .filter(|s| s.converged)
+        })?;
     // A phase that collapsed is an arc that died: not the same structure.
     let collapse = settings.shooting.collapse * indirect.final_time;
     if indirect.sequence.durations().iter().any(|&d| d <= collapse) {
@@ -269,8 +299,10 @@ pub fn solve_continued(
     Some(Solved {
         record,
         branch: Some(Branch {
-            start: indirect.continuation_start(),
+            start: indirect.continuation_start(problem),
             free: from.free.clone(),
+            value: values.last().copied().unwrap_or(0.0),
+            previous: Some((from.value, from.start.clone())),
         }),
     })
 }

@@ -10,6 +10,9 @@ pub struct ControlArcs {
     pub control: String,
     /// Arc labels (`bang(-1)`, `singular`, `interior`, `free`).
     pub arcs: Vec<String>,
+    /// The same arcs with a bang arc named by its side (`bang(min)`, `bang(max)`): what two
+    /// structures are compared by, so that a varied bound is not a structure change.
+    pub pattern: Vec<String>,
     /// Junction times.
     pub switching_times: Vec<f64>,
 }
@@ -22,7 +25,7 @@ pub fn same_arcs(a: &Structure, b: &Structure) -> bool {
     a.len() == b.len()
         && a.iter()
             .zip(b)
-            .all(|(x, y)| x.control == y.control && x.arcs == y.arcs)
+            .all(|(x, y)| x.control == y.control && x.pattern == y.pattern)
 }
 
 /// The structure in one line: `u1: bang(-1) bang(1); u2: singular bang(6)`.
@@ -132,6 +135,17 @@ pub enum ArcEvent {
     Dies,
 }
 
+/// How a change was located.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Location {
+    /// The middle of a bisection bracket narrower than the tolerance.
+    Bisection,
+    /// Where the durations of the arcs that differ go to zero (estimates from both sides that
+    /// agree to the tolerance), inside a bracket that bisection could not close.
+    ArcDuration,
+}
+
 /// A structure change between two neighbouring points of a line.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StructureChange {
@@ -141,8 +155,10 @@ pub struct StructureChange {
     pub key: String,
     /// The values of the other keys on this line.
     pub line_values: Vec<f64>,
-    /// The located value of the key (middle of the final bracket).
+    /// The located value of the key.
     pub located: f64,
+    /// How it was located.
+    pub method: Location,
     /// The final bracket `[lower, upper]` of the key.
     pub bracket: (f64, f64),
     /// Whether the bracket reached the tolerance with both sides certified.
@@ -189,7 +205,7 @@ impl StructureChange {
 pub fn arc_changes(below: &Structure, above: &Structure) -> Vec<ArcChange> {
     let mut out = Vec::new();
     for (b, a) in below.iter().zip(above) {
-        let (keep_b, keep_a) = common_subsequence(&b.arcs, &a.arcs);
+        let (keep_b, keep_a) = common_subsequence(&b.pattern, &a.pattern);
         for (i, arc) in b.arcs.iter().enumerate().filter(|(i, _)| !keep_b[*i]) {
             out.push(ArcChange {
                 control: b.control.clone(),
@@ -248,6 +264,7 @@ mod tests {
         vec![ControlArcs {
             control: "u2".into(),
             arcs: arcs.iter().map(|s| s.to_string()).collect(),
+            pattern: arcs.iter().map(|s| s.to_string()).collect(),
             switching_times: Vec::new(),
         }]
     }

@@ -1,0 +1,118 @@
+//! Sweeps through the library: the seed's family over q2(τ) across the change of its initial
+//! bang arc, every point against a standalone pipeline run of the same problem and the
+//! file's published (re-measured) minimum time; a varied control bound continued on the same
+//! side of its box; invalid points named.
+
+use rigid_tmin::pipeline::{Pipeline, PipelineSettings, Start};
+use rigid_tmin::sweep::{
+    ArcEvent, Axis, Location, PointStart, Sweep, SweepError, SweepSettings, Verdict,
+};
+
+const SEED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/manipulator3.toml");
+
+fn sweep(varies: &[&str]) -> Sweep {
+    let text = std::fs::read_to_string(SEED).unwrap();
+    let axes = varies.iter().map(|v| Axis::parse(v).unwrap()).collect();
+    Sweep::new(
+        SEED,
+        &text,
+        axes,
+        SweepSettings::new(100, PipelineSettings::default()),
+    )
+    .unwrap()
+}
+
+/// T of the certified extremal of the sweep's problem at `values`, solved on its own.
+fn standalone(sweep: &Sweep, values: &[f64]) -> f64 {
+    let problem = sweep.problem_at(values).unwrap();
+    let pipeline = Pipeline::new(&problem, sweep.settings.pipeline.clone()).unwrap();
+    let solution = pipeline.solve(&Start::intervals(100), &mut ());
+    solution
+        .extremal()
+        .expect("certified on its own")
+        .final_time
+}
+
+#[test]
+fn the_seed_family_over_q2_is_continued_and_its_initial_arc_change_located() {
+    let sweep = sweep(&["final.q2=0.3,0.363,0.4,0.45"]);
+    let result = sweep.run_all(2, &|_| {});
+    assert!(result.all_certified(), "{:#?}", result.points);
+    // The chunk starts once by the direct stage; the rest are continued (or re-detected where
+    // the structure changed).
+    assert_eq!(result.points[0].start, PointStart::Direct);
+    assert!(result.points[1..]
+        .iter()
+        .all(|p| p.start != PointStart::Direct));
+    assert_eq!(result.points[3].start, PointStart::Continuation);
+    // The file's own values: T = 3.9009407500 (nine conditions in nine unknowns, see its note).
+    let seed = result.points[1].final_time.unwrap();
+    assert!((seed - 3.90094075).abs() < 1e-9, "{seed}");
+    for p in &result.points {
+        let t = standalone(&sweep, &p.values);
+        let diff = (p.final_time.unwrap() - t).abs();
+        assert!(
+            diff < 1e-10,
+            "q2 = {}: sweep {} vs standalone {t}",
+            p.values[0],
+            p.final_time.unwrap()
+        );
+    }
+    // Between 0.363 and 0.4 the initial bang of u2 changes side: at 0.363 it lasts 7.2e-5,
+    // so it vanishes just above the file's value.
+    assert_eq!(result.changes.len(), 1, "{:#?}", result.changes);
+    let c = &result.changes[0];
+    assert_eq!(c.between, (1, 2));
+    assert!(c.resolved, "{c:#?}");
+    // To 1e-6: a bracket that narrow, or (where no structure can be shot that close to the
+    // change) the vanishing arc durations' estimates agreeing to 1e-6 inside the bracket.
+    match c.method {
+        Location::Bisection => assert!(c.bracket.1 - c.bracket.0 <= 1e-6, "{c:#?}"),
+        Location::ArcDuration => assert!(c.bracket.0 <= c.located && c.located <= c.bracket.1),
+    }
+    assert!((0.364..0.3641).contains(&c.located), "{}", c.located);
+    let dies = c.arcs.iter().find(|a| a.event == ArcEvent::Dies).unwrap();
+    let born = c.arcs.iter().find(|a| a.event == ArcEvent::Born).unwrap();
+    assert_eq!((dies.arc.as_str(), dies.position), ("bang(-6)", 0));
+    assert_eq!((born.arc.as_str(), born.position), ("bang(6)", 0));
+    assert_eq!(dies.control, "u2");
+}
+
+#[test]
+fn a_varied_bound_keeps_each_bang_arc_on_its_side_of_the_box() {
+    // c2 is the bound of u2: continued from c2 = 6, the bang arcs move to ±6.5.
+    let sweep = sweep(&["parameters.c2=6,6.5"]);
+    let result = sweep.run_all(1, &|_| {});
+    assert!(result.all_certified());
+    let p = &result.points[1];
+    assert_eq!(p.start, PointStart::Continuation);
+    assert_eq!(
+        p.structure[1].arcs,
+        ["bang(-6.5)", "singular", "bang(6.5)", "bang(-6.5)"]
+    );
+    let t = standalone(&sweep, &p.values);
+    assert!((p.final_time.unwrap() - t).abs() < 1e-10);
+    assert!(
+        t < result.points[0].final_time.unwrap(),
+        "a larger bound is faster"
+    );
+}
+
+#[test]
+fn a_point_outside_a_bound_is_named_before_anything_is_solved() {
+    let text = std::fs::read_to_string(SEED).unwrap();
+    let axes = vec![Axis::parse("controls.u1.min=-1,3").unwrap()];
+    let settings = SweepSettings::new(100, PipelineSettings::default());
+    match Sweep::new(SEED, &text, axes, settings) {
+        Err(e @ SweepError::InvalidPoint { .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("controls.u1.min = 3") && m.contains("greater than max"),
+                "{m}"
+            );
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("accepted"),
+    }
+    assert_eq!(Verdict::Certified.word(), "certified");
+}
