@@ -26,8 +26,8 @@ fn a_missing_final_bang_arc_of_the_pendulum_is_inserted() {
         &model,
         &system.subsystems,
         &options,
-        t,
-        (1e-6, 1e-3),
+        &direct.trajectory,
+        &StructureSettings::default(),
         &mut |_, _| {},
     );
     let analysis = StructureAnalysis::new(

@@ -51,6 +51,16 @@ impl PipelineSettings {
         positive("structure.hamiltonian_tolerance", s.hamiltonian_tolerance)?;
         positive("structure.critical_tie", s.critical_tie)?;
         positive("structure.critical_consistency", s.critical_consistency)?;
+        if s.critical_consistency >= 1.0 || s.critical_tie > s.critical_consistency {
+            return Err(InvalidSetting {
+                name: "structure.critical_consistency",
+                value: format!(
+                    "{} (critical_tie {})",
+                    s.critical_consistency, s.critical_tie
+                ),
+                requirement: "below 1 and at least structure.critical_tie",
+            });
+        }
         positive("structure.arcs.bound_tolerance", s.arcs.bound_tolerance)?;
         positive(
             "structure.arcs.transition_fraction",

@@ -85,8 +85,8 @@ pub(super) fn run(
         model,
         &system.subsystems,
         options,
-        t_final,
-        (settings.critical_tie, settings.critical_consistency),
+        &solution.trajectory,
+        settings,
         &mut |index, record| observer.direct_iteration(Stage::Subsystem(index), record),
     );
     let analyse = |s: &DirectSolution| {

@@ -21,7 +21,9 @@ pub use checks::{Check, CheckKind};
 pub use costates::{CostateEstimate, NormalizationError};
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};
-pub use subsystems::{restrict, solve_subsystems, SubsystemTime};
+pub use subsystems::{
+    mark_critical, restrict, restrict_trajectory, solve_subsystems, SubsystemTime,
+};
 pub use table::{
     compare_reference, nearest, subsystem_time, DirectSource, ReferenceComparison, ReferenceSource,
     TableEntry,
@@ -53,10 +55,13 @@ pub struct StructureSettings {
     /// See `junction_refinement`.
     pub junction_reach: usize,
     /// Subsystems whose own minimum times are within this relative distance of the largest
-    /// are all critical (ties: their controls are all determined).
+    /// are all critical (ties: their controls are all determined). At most
+    /// `critical_consistency`.
     pub critical_tie: f64,
-    /// The largest own time must equal the whole problem's T to this relative tolerance, or
-    /// no subsystem is called non-critical.
+    /// Relative margin against the whole problem's T (below 1): a solved subsystem whose own
+    /// time is below `(1 - c) T` is clearly not critical, whatever the other subsystems' solves
+    /// gave; an own time above `(1 + c) T`, or every own time below `(1 - c) T`, contradicts
+    /// the split and makes every subsystem critical ([`mark_critical`]).
     pub critical_consistency: f64,
 }
 
