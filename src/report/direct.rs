@@ -55,6 +55,9 @@ pub struct DirectSummary {
     pub conic_iterations: u64,
     /// Meshes solved, coarse to fine.
     pub meshes: Vec<usize>,
+    /// ε of the perturbed start when the first solve stalled at a saddle (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perturbed_start: Option<f64>,
 }
 
 /// The trajectory on the mesh (the `trajectory` object of the JSON).
@@ -143,6 +146,7 @@ impl SolutionReport {
                 unit_scaled: s.unit_scaled.clone(),
                 conic_iterations: s.conic_iterations,
                 meshes: s.meshes.clone(),
+                perturbed_start: s.perturbed_start,
             },
             trajectory: TrajectoryReport {
                 t: traj.s.iter().map(|x| x * traj.final_time).collect(),
@@ -278,6 +282,12 @@ impl SolutionReport {
                 s,
                 "  inertia           {} negative pivots for {} constraints: {verdict} (δ = {:.0e})",
                 so.negative_pivots, so.constraints, so.regularisation
+            );
+        }
+        if let Some(eps) = d.perturbed_start {
+            let _ = writeln!(
+                s,
+                "  saddle            the solve from the start stalled at a saddle (negative curvature); solved again from it with every control moved by {eps:.0e}·(u_max - u_min)·sin(2πs)"
             );
         }
         if !d.unit_scaled.is_empty() {

@@ -10,6 +10,7 @@ use super::interior::{self, InteriorOutcome, InteriorStart, InteriorStop};
 use super::nlp::Nlp;
 use super::ptr::{solve_on_mesh, MeshStop};
 use super::residual::kkt_residual;
+use super::saddle;
 use super::{
     interpolate, straight_line, DirectOptions, DirectSolution, DirectStatus, MeshStatistics, Phase,
     ScpObserver, ScpSettings, SecondOrder, Trajectory,
@@ -124,6 +125,7 @@ fn run_interior(
         observer,
     );
     stats.newton_iterations += out.iterations;
+    stats.last_regularisation = out.regularisation;
     stats.crossover_steps += out.crossover_steps;
     stats.factorisations = out.factorisations;
     stats.solves = nlp.kkt.solves;
@@ -205,8 +207,47 @@ fn settle(
     failed
 }
 
-/// Solves the discrete minimum-time problem on a uniform mesh of `options.intervals`.
+/// Solves the discrete minimum-time problem on a uniform mesh of `options.intervals`. When
+/// the solve stalls at a saddle (its last Newton systems needed a regularisation of at least
+/// `saddle_regularisation`), it is repeated once from the start with every control perturbed
+/// by `saddle_perturbation` (docs/numerics.md §2c); a solve that stalls there again ends with
+/// [`DirectStatus::Saddle`].
 pub fn solve_direct(
+    problem: &Problem,
+    model: &Model,
+    options: &DirectOptions,
+    observer: &mut dyn ScpObserver,
+) -> DirectSolution {
+    let first = solve_sequence(problem, model, options, observer);
+    let settings = &options.settings;
+    if !saddle::stalled_at_saddle(&first, settings) {
+        return first;
+    }
+    let mut out = if settings.saddle_perturbation > 0.0 {
+        let start = saddle::perturbed_start(
+            problem,
+            &first_trajectory(problem, model, options),
+            settings.saddle_perturbation,
+        );
+        let retry = DirectOptions {
+            guess: Some(start),
+            ..options.clone()
+        };
+        let mut second = solve_sequence(problem, model, &retry, observer);
+        second.perturbed_start = Some(settings.saddle_perturbation);
+        saddle::absorb(&mut second, first);
+        second
+    } else {
+        first
+    };
+    if saddle::stalled_at_saddle(&out, settings) {
+        out.status = saddle::status(&out);
+    }
+    out
+}
+
+/// [`solve_direct`] without the escape from a saddle.
+fn solve_sequence(
     problem: &Problem,
     model: &Model,
     options: &DirectOptions,
@@ -237,16 +278,7 @@ pub fn solve_direct(
             false,
             observer,
         );
-        via.wall_time += direct.wall_time;
-        via.scp_iterations += direct.scp_iterations;
-        via.newton_iterations += direct.newton_iterations;
-        via.conic_iterations += direct.conic_iterations;
-        let mut meshes = direct.meshes;
-        meshes.extend(via.meshes);
-        via.meshes = meshes;
-        let mut stats = direct.mesh_statistics;
-        stats.extend(via.mesh_statistics);
-        via.mesh_statistics = stats;
+        saddle::absorb(&mut via, direct);
         return via;
     }
     let meshes = levels.into_iter().map(Mesh::uniform).collect();
@@ -320,7 +352,7 @@ fn carry(tr: &Transcription, settled: &Settled) -> Carried {
 }
 
 /// The first trajectory: the user's guess, or the straight line in the guessed T.
-fn first_trajectory(problem: &Problem, model: &Model, options: &DirectOptions) -> Trajectory {
+pub(super) fn first_trajectory(problem: &Problem, model: &Model, options: &DirectOptions) -> Trajectory {
     let final_time = options
         .final_time
         .or(problem.guess_final_time)
@@ -487,6 +519,7 @@ fn finish(
         mesh_statistics,
         unit_scaled: tr.scaling.unit_fallbacks(problem),
         wall_time,
+        perturbed_start: None,
     }
 }
 

@@ -69,6 +69,8 @@ pub(super) struct InteriorOutcome {
     pub stop: InteriorStop,
     pub second_order: Option<SecondOrder>,
     pub kkt_residual: f64,
+    /// Primal regularisation δ of the last Newton system (0 without one).
+    pub regularisation: f64,
 }
 
 /// State of the iteration.
@@ -197,6 +199,7 @@ pub(super) fn solve(
         stop: InteriorStop::IterationLimit,
         second_order: None,
         kkt_residual: f64::NAN,
+        regularisation: 0.0,
     };
     let mut progress = Progress::new(settings);
     let mut dual = vec![0.0; nlp.unknowns()];
@@ -251,6 +254,7 @@ pub(super) fn solve(
         }
     }
     out.factorisations = nlp.kkt.factorisations;
+    out.regularisation = progress.last_inertia.map_or(0.0, |s| s.regularisation);
     out
 }
 

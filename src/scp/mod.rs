@@ -28,6 +28,7 @@ mod nlp;
 mod psd;
 mod ptr;
 mod residual;
+mod saddle;
 mod settings;
 mod subproblem;
 
@@ -210,6 +211,15 @@ pub enum DirectStatus {
     },
     /// T went to its lower bound: the problem is degenerate (target = start?).
     TimeCollapsed,
+    /// The interior-point method stalled at a stationary point that is not a local minimum:
+    /// its Newton systems needed a primal regularisation δ to get the inertia of a minimum
+    /// (negative curvature of the reduced Hessian: a saddle), also from a perturbed start.
+    Saddle {
+        /// Intervals of the mesh.
+        intervals: usize,
+        /// The regularisation δ of the last Newton system (relative).
+        regularisation: f64,
+    },
     /// The conic solver rejected the data.
     SolverError {
         /// Clarabel's message.
@@ -236,6 +246,7 @@ impl DirectStatus {
             DirectStatus::NewtonSystemFailed { intervals } => format!("the Newton system could not be factorised with the right inertia on the mesh of {intervals} intervals, even with the largest regularisation"),
             DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),
             DirectStatus::TimeCollapsed => "the final time collapsed to its lower bound with the defects closed: the target equals the start, or is reached in no time".into(),
+            DirectStatus::Saddle { intervals, regularisation } => format!("the iterates settled at a stationary point that is not a minimum on the mesh of {intervals} intervals: its Newton systems need a regularisation δ = {regularisation:.1e} for the inertia of a minimum (negative curvature: a saddle, typically on a symmetry of the problem that the start respects), also from a perturbed straight line; try --guess with a start off the symmetry"),
             DirectStatus::SolverError { message } => format!("the conic solver rejected the subproblem: {message}"),
         }
     }
@@ -256,6 +267,11 @@ pub struct MeshStatistics {
     pub crossover_steps: usize,
     /// Factorisations of the KKT matrix.
     pub factorisations: usize,
+    /// Primal regularisation δ (relative) of the last interior-point Newton system on this
+    /// mesh (0 when none was needed or the method did not run): well above 0 where the
+    /// iterates stalled at a saddle.
+    #[serde(default)]
+    pub last_regularisation: f64,
     /// Whether the KKT matrix was factorised sparse in minimum-degree order (else the
     /// envelope in stage order).
     #[serde(default)]
@@ -314,6 +330,10 @@ pub struct DirectSolution {
     pub unit_scaled: Vec<String>,
     /// Wall time in seconds.
     pub wall_time: f64,
+    /// The relative amplitude ε of the perturbation of the start's controls when the first
+    /// solve stopped at a saddle and this one is the solve from the perturbed start
+    /// (`ScpSettings::saddle_perturbation`); `None` for a solve from the start as given.
+    pub perturbed_start: Option<f64>,
 }
 
 /// The convex subproblem of one SCP iteration at the scaled unknowns `y` of `tr` (trust-region

@@ -105,6 +105,15 @@ pub struct ScpSettings {
     /// Weight γ of the control-variation penalty `γ Σ (û_{k+1} - û_k)²` (scaled controls,
     /// objective T̂ = T / T_ref) that suppresses ringing on singular arcs; 0 turns it off.
     pub control_variation_weight: f64,
+    /// A failed solve whose last interior-point Newton system needed a primal regularisation
+    /// δ of at least this (relative) to get the inertia of a minimum stopped at a stationary
+    /// point with negative curvature, a saddle (see `saddle_perturbation`).
+    pub saddle_regularisation: f64,
+    /// Relative amplitude ε of the perturbation `ε (u_max - u_min) sin(2πs)` added to every
+    /// control of the straight-line start when a solve from it ends at a saddle; the solve is
+    /// then repeated once from the perturbed start (0: no retry). A straight line that respects
+    /// a symmetry of the problem keeps every SCP iterate on it (docs/numerics.md §2c).
+    pub saddle_perturbation: f64,
     /// The interior-point Newton method.
     pub interior: InteriorSettings,
 }
@@ -143,6 +152,8 @@ impl Default for ScpSettings {
             conic_backend: crate::conic::ConicBackend::Qdldl,
             newton_on_refined_meshes: true,
             control_variation_weight: 1e-7,
+            saddle_regularisation: 1e-3,
+            saddle_perturbation: 1e-2,
             interior: InteriorSettings::default(),
         }
     }
@@ -465,6 +476,15 @@ impl ScpSettings {
                 name: "control_variation_weight",
                 value: gamma.to_string(),
                 requirement: "a non-negative number",
+            });
+        }
+        positive("saddle_regularisation", self.saddle_regularisation)?;
+        let eps = self.saddle_perturbation;
+        if !(eps.is_finite() && (0.0..1.0).contains(&eps)) {
+            return Err(InvalidSetting {
+                name: "saddle_perturbation",
+                value: eps.to_string(),
+                requirement: "a number in [0, 1)",
             });
         }
         if self.trust_weight_min > self.trust_weight_max {
