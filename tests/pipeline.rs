@@ -166,3 +166,98 @@ fn the_seed_family_is_certified_where_the_polish_used_to_lose_it() {
         );
     }
 }
+
+/// The seed with `q2 = value` in `[final]`.
+fn seed_with_final_q2(value: &str) -> Problem {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/manipulator3.toml"
+    ))
+    .unwrap();
+    let (head, tail) = text.split_once("[final]").unwrap();
+    let edited = tail.replacen("q2 = 0.363", &format!("q2 = {value}"), 1);
+    assert_ne!(edited, tail);
+    Problem::parse("family.toml", &format!("{head}[final]{edited}")).unwrap()
+}
+
+/// The certified T at N intervals, with u3 (the {q3, p3} subsystem, own time sqrt(8/3))
+/// reported free by both the structure and the polish.
+fn certified_with_u3_free(problem: &Problem, intervals: usize) -> (f64, Option<f64>) {
+    let settings = PipelineSettings {
+        refinement_check: false,
+        ..PipelineSettings::default()
+    };
+    let solution = Pipeline::new(problem, settings)
+        .unwrap()
+        .solve(&Start::intervals(intervals), &mut ());
+    assert_eq!(solution.direct.status, DirectStatus::Converged);
+    let Some(Ok(structure)) = &solution.structure else {
+        panic!("no structure stage")
+    };
+    let groups = &structure.subsystems;
+    assert_eq!(groups.len(), 2);
+    assert!(groups[0].critical && !groups[1].critical, "{groups:?}");
+    let own = groups[1].final_time.expect("{q3, p3} solved");
+    assert!((own - (8.0f64 / 3.0).sqrt()).abs() < 1e-3, "{own}");
+    assert!(structure
+        .analysis
+        .controls
+        .iter()
+        .find(|c| c.name == "u3")
+        .unwrap()
+        .arcs
+        .iter()
+        .all(|a| a.kind == rigid_tmin::structure::ArcKind::Free));
+    let extremal = solution.extremal().expect("certified");
+    assert!(!extremal.shot.controls.contains(&2), "u3 is not shot");
+    (extremal.final_time, solution.direct.perturbed_start)
+}
+
+#[test]
+fn near_q2_of_zero_the_slow_subsystem_sets_t_and_u3_stays_free() {
+    // At q2(τ) = 0.025 and 0.05 the own solve of {q1, q2, p1, p2} from the straight line
+    // stalls at an infeasible point; from the whole solution restricted to it, it converges,
+    // and {q3, p3} (own time 1.633 against T = 3.95) is not critical. The polished T is the
+    // continuous one: independent of the mesh the direct guess came from.
+    for value in ["0.025", "0.05"] {
+        let problem = seed_with_final_q2(value);
+        let (coarse, _) = certified_with_u3_free(&problem, 100);
+        let (fine, _) = certified_with_u3_free(&problem, 200);
+        assert!((coarse - fine).abs() < 1e-10, "{value}: {coarse} vs {fine}");
+        assert!(coarse > 3.9 && coarse < 4.0, "{value}: {coarse}");
+    }
+}
+
+#[test]
+fn at_q2_of_zero_the_symmetric_saddle_is_left_and_t_is_below_the_one_dof_time() {
+    // q2(0) = q2(T) = 0 with p2 = 0 at both ends: the straight line (u2 = 0) lies on the
+    // reflection symmetry (q2, p2, u2) → -(q2, p2, u2), and the solve from it stalls at the
+    // symmetric point, q2 ≡ 0, whose time is that of q1 alone: u1 = -1 on [0, 3], +1 on
+    // [3, 4] from (q1, p1) = (1, 2) to (2, 0), T = 4 exactly (the centrifugal term
+    // q1 p2²/(1 + q1²)² vanishes with p2). It is not a minimum: there u2 = 0 is singular
+    // with Kelley's L = 2 q1 ν_p1/(1 + q1²)² > 0 on the u1 = +1 arc (ν_p1 > 0), and the
+    // reduced Hessian of the discrete problem is indefinite. The perturbed start leaves it
+    // for one of the two mirror-image minima (q2 < 0 first), certified below 4.
+    let problem = seed_with_final_q2("0");
+    let (coarse, perturbed) = certified_with_u3_free(&problem, 100);
+    assert!(
+        perturbed.is_some(),
+        "the straight line should stall at the saddle"
+    );
+    let (fine, _) = certified_with_u3_free(&problem, 200);
+    assert!((coarse - fine).abs() < 1e-10, "{coarse} vs {fine}");
+    assert!(coarse < 4.0 - 0.04, "T = {coarse} against the one-DOF 4");
+    // Without the retry the stall is typed.
+    let mut settings = PipelineSettings::default();
+    settings.direct.saddle_perturbation = 0.0;
+    let solution = Pipeline::new(&problem, settings)
+        .unwrap()
+        .solve(&Start::intervals(100), &mut ());
+    assert!(
+        matches!(solution.direct.status, DirectStatus::Saddle { .. }),
+        "{:?}",
+        solution.direct.status
+    );
+    let t = solution.direct.trajectory.final_time;
+    assert!((t - 4.0).abs() < 2e-3, "the symmetric point: {t}");
+}

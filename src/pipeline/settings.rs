@@ -189,6 +189,26 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_criticality_margins_and_the_saddle_retry_are_checked() {
+        let mut s = PipelineSettings::default();
+        s.structure.critical_tie = 1e-2;
+        assert_eq!(
+            s.validate().unwrap_err().name,
+            "structure.critical_consistency"
+        );
+        let mut s = PipelineSettings::default();
+        s.structure.critical_consistency = 1.0;
+        assert!(s.validate().is_err());
+        let mut s = PipelineSettings::default();
+        s.direct.saddle_perturbation = 1.0;
+        assert_eq!(s.validate().unwrap_err().name, "saddle_perturbation");
+        s.direct.saddle_perturbation = 0.0;
+        assert!(s.validate().is_ok());
+        s.direct.saddle_regularisation = 0.0;
+        assert_eq!(s.validate().unwrap_err().name, "saddle_regularisation");
+    }
+
+    #[test]
     fn settings_read_from_toml_and_are_checked() {
         let s = PipelineSettings::from_toml(
             "s.toml",

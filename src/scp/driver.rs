@@ -352,7 +352,11 @@ fn carry(tr: &Transcription, settled: &Settled) -> Carried {
 }
 
 /// The first trajectory: the user's guess, or the straight line in the guessed T.
-pub(super) fn first_trajectory(problem: &Problem, model: &Model, options: &DirectOptions) -> Trajectory {
+pub(super) fn first_trajectory(
+    problem: &Problem,
+    model: &Model,
+    options: &DirectOptions,
+) -> Trajectory {
     let final_time = options
         .final_time
         .or(problem.guess_final_time)
