@@ -51,6 +51,16 @@ impl PipelineSettings {
         positive("structure.hamiltonian_tolerance", s.hamiltonian_tolerance)?;
         positive("structure.critical_tie", s.critical_tie)?;
         positive("structure.critical_consistency", s.critical_consistency)?;
+        if s.critical_consistency >= 1.0 || s.critical_tie > s.critical_consistency {
+            return Err(InvalidSetting {
+                name: "structure.critical_consistency",
+                value: format!(
+                    "{} (critical_tie {})",
+                    s.critical_consistency, s.critical_tie
+                ),
+                requirement: "below 1 and at least structure.critical_tie",
+            });
+        }
         positive("structure.arcs.bound_tolerance", s.arcs.bound_tolerance)?;
         positive(
             "structure.arcs.transition_fraction",
@@ -177,6 +187,26 @@ fn overlay(base: &mut toml::Table, over: toml::Table) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_criticality_margins_and_the_saddle_retry_are_checked() {
+        let mut s = PipelineSettings::default();
+        s.structure.critical_tie = 1e-2;
+        assert_eq!(
+            s.validate().unwrap_err().name,
+            "structure.critical_consistency"
+        );
+        let mut s = PipelineSettings::default();
+        s.structure.critical_consistency = 1.0;
+        assert!(s.validate().is_err());
+        let mut s = PipelineSettings::default();
+        s.direct.saddle_perturbation = 1.0;
+        assert_eq!(s.validate().unwrap_err().name, "saddle_perturbation");
+        s.direct.saddle_perturbation = 0.0;
+        assert!(s.validate().is_ok());
+        s.direct.saddle_regularisation = 0.0;
+        assert_eq!(s.validate().unwrap_err().name, "saddle_regularisation");
+    }
 
     #[test]
     fn settings_read_from_toml_and_are_checked() {
