@@ -133,7 +133,8 @@ pub fn certify(
                 bounds: flow.bounds[k],
                 scale: max_nu[k].max(1e-300),
                 span: format!("[{start:.6}, {end:.6}]"),
-                inside: inside(sequence, samples, k, mode, (start, end)),
+                inside: inside(sequence, samples, k, mode, (start, end), 1e-6),
+                closed: inside(sequence, samples, k, mode, (start, end), -1e-12),
             };
             let mut visitor = Visitor {
                 flow: &mut *flow,
@@ -190,16 +191,18 @@ fn grid_maxima(
     Ok((max_h, max_nu))
 }
 
-/// The grid samples strictly inside one arc of control `k`, away from its ends by 1e-6 of
-/// the horizon (where ν must vanish at a switch), with their phases.
+/// The grid samples of one arc of control `k` farther than `margin` (relative to the horizon)
+/// from its ends, with their phases: a positive margin keeps the samples strictly inside
+/// (where ν must vanish at a switch), a negative one includes the arc's end points.
 fn inside(
     sequence: &PhaseSequence,
     samples: &[PhaseSamples],
     k: usize,
     mode: ControlMode,
     (start, end): (f64, f64),
+    margin: f64,
 ) -> Vec<(usize, Vec<f64>)> {
-    let margin = 1e-6 * sequence.final_time;
+    let margin = margin * sequence.final_time;
     let mut inside = Vec::new();
     for (j, phase) in samples.iter().enumerate() {
         if sequence.phases[j][k] != mode || sequence.end(j) <= start || sequence.starts[j] >= end {
@@ -223,6 +226,9 @@ struct ArcSamples {
     scale: f64,
     span: String,
     inside: Vec<(usize, Vec<f64>)>,
+    /// The samples including the arc's end points: a singular control is continuous on the
+    /// closed arc and must be within its bounds up to its junctions.
+    closed: Vec<(usize, Vec<f64>)>,
 }
 
 /// Evaluates functions of the flow along the samples of one arc.
@@ -285,10 +291,18 @@ impl Visitor<'_> {
             }
             let (l, _) = flow.function(Function::Kelley(k), z, modes)?;
             kelley_max = kelley_max.max(l[0]);
-            let u = flow.controls(z, modes)?;
-            outside = outside.max(lo - u[k]).max(u[k] - hi);
             Ok(())
         })?;
+        visit(
+            self.flow,
+            &arc.closed,
+            self.warm_starts,
+            &mut |flow, j, z| {
+                let u = flow.controls(z, &phases[j])?;
+                outside = outside.max(lo - u[k]).max(u[k] - hi);
+                Ok(())
+            },
+        )?;
         let (name, span) = (&arc.name, &arc.span);
         let control = || name.clone();
         Ok(vec![
