@@ -85,7 +85,7 @@ impl ExtremalStart {
             .zip(previous.sequence.durations())
             .map(|(&a, b)| line(a, b))
             .collect();
-        if durations.iter().any(|&d| !(d > 0.0)) {
+        if durations.iter().any(|&d| d.is_nan() || d <= 0.0) {
             return None;
         }
         let mut starts = vec![0.0];
