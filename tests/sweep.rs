@@ -116,3 +116,33 @@ fn a_point_outside_a_bound_is_named_before_anything_is_solved() {
     }
     assert_eq!(Verdict::Certified.word(), "certified");
 }
+
+/// The switching times of every control of a point, counted.
+fn switches(p: &rigid_tmin::sweep::PointRecord) -> usize {
+    p.structure.iter().map(|c| c.switching_times.len()).sum()
+}
+
+#[test]
+fn the_papers_two_claims_one_more_switch_for_a_small_q1_or_q2() {
+    // §4: decreasing q1(τ) increases the number of discontinuity points; changing q2(τ)
+    // needs one more unknown instant, "so we could have five of them". Both times it is a
+    // bang(-6) arc of u2 between the singular arc and bang(6) (arc 3), born below a value.
+    for (vary, low, high) in [
+        ("final.q1=0.7,1.0", 0.82, 0.84),
+        ("final.q2=0.03,0.1", 0.063, 0.067),
+    ] {
+        let result = sweep(&[vary]).run_all(2, &|_| {});
+        assert!(result.all_certified(), "{vary}");
+        let (small, large) = (&result.points[0], &result.points[1]);
+        assert_eq!((switches(small), switches(large)), (5, 4), "{vary}");
+        assert_eq!(result.changes.len(), 1, "{vary}");
+        let c = &result.changes[0];
+        assert!((low..high).contains(&c.located), "{vary}: {}", c.located);
+        assert_eq!(c.arcs.len(), 1, "{vary}");
+        assert_eq!(
+            (c.arcs[0].event, c.arcs[0].arc.as_str(), c.arcs[0].position),
+            (ArcEvent::Dies, "bang(-6)", 2),
+            "{vary}"
+        );
+    }
+}

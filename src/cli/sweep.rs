@@ -196,7 +196,7 @@ fn run_shard(
         .filter(|p| p.verdict == Verdict::Certified)
         .count();
     emit(&format!(
-        "shard {}/{}: {} chunks, {} points, {certified} certified → {}\n",
+        "shard {}/{}: {} chunk(s), {} point(s), {certified} certified → {}\n",
         shard.0,
         shard.1,
         which.len(),

@@ -175,6 +175,13 @@ pub fn markdown(result: &SweepResult) -> String {
             structure_label(&distinct, &c.below),
             structure_label(&distinct, &c.above),
         );
+        if let (Some((lo, hi)), Some(dt)) = (c.overlap, c.overlap_time_difference) {
+            let _ = writeln!(
+                out,
+                "  - not sharp: both structures are certified at {} between {lo:.7} and {hi:.7} (T differs by at most {dt:.1e}): they coincide there to the certificate's tolerances",
+                c.key
+            );
+        }
     }
     out.push_str("\n## Points\n\n");
     let mut header: Vec<String> = spec.keys.clone();

@@ -10,9 +10,19 @@
 use super::point::{solve_continued, solve_direct_point, Branch, Solved};
 use super::record::{
     arc_changes, same_arcs, ArcChange, ArcEvent, Location, PointStart, Structure, StructureChange,
+    Verdict,
 };
 use super::Sweep;
 use crate::shooting::ExtremalStart;
+
+/// What one bisection step decided: the side whose structure holds at the trial value, its
+/// new branch (none when decided by elimination), and, when both structures were certified
+/// there, the difference of their T.
+struct Decision {
+    side: usize,
+    branch: Option<Branch>,
+    both: Option<f64>,
+}
 
 /// One side of the bracket: the key's value and the certified branch there.
 struct Side {
@@ -43,13 +53,20 @@ impl Sweep {
         };
         let tolerance = self.settings.bisection_tolerance;
         let (mut steps, mut note) = (0, None);
+        let mut overlap: Option<(f64, f64, f64)> = None;
         while (sb.value - sa.value).abs() > tolerance && steps < self.settings.bisection_steps {
             steps += 1;
             match self.bisection_step(&line_values, [&sa, &sb]) {
-                Ok((side, value, branch)) => {
-                    let s = if side == 0 { &mut sa } else { &mut sb };
+                Ok((value, decision)) => {
+                    if let Some(dt) = decision.both {
+                        let (lo, hi, d) = overlap.unwrap_or((value, value, 0.0));
+                        overlap = Some((lo.min(value), hi.max(value), d.max(dt)));
+                    }
+                    let s = if decision.side == 0 { &mut sa } else { &mut sb };
                     s.value = value;
-                    s.branch = branch;
+                    if let Some(branch) = decision.branch {
+                        s.branch = branch;
+                    }
                 }
                 Err(why) => {
                     note = Some(why);
@@ -84,6 +101,8 @@ impl Sweep {
             bracket: (below.value, above.value),
             resolved: note.is_none(),
             note,
+            overlap: overlap.map(|(lo, hi, _)| (lo, hi)),
+            overlap_time_difference: overlap.map(|(_, _, d)| d),
             arcs,
             below: below.structure.clone(),
             above: above.structure.clone(),
@@ -143,11 +162,7 @@ impl Sweep {
     /// its new branch. Exactly at a change the arc that differs has no length and neither
     /// structure can be shot there, so when the midpoint decides nothing the quarter points
     /// are tried (the bracket then shrinks to a quarter or three quarters).
-    fn bisection_step(
-        &self,
-        line: &[f64],
-        sides: [&Side; 2],
-    ) -> Result<(usize, f64, Branch), String> {
+    fn bisection_step(&self, line: &[f64], sides: [&Side; 2]) -> Result<(f64, Decision), String> {
         let mut why = String::new();
         for fraction in [0.5, 0.25, 0.75] {
             let value = sides[0].value + fraction * (sides[1].value - sides[0].value);
@@ -157,7 +172,7 @@ impl Sweep {
             let mut values = line.to_vec();
             values.push(value);
             match self.side_at(&values, sides) {
-                Ok((side, branch)) => return Ok((side, value, branch)),
+                Ok(decision) => return Ok((value, decision)),
                 Err(e) => why = e,
             }
         }
@@ -165,35 +180,67 @@ impl Sweep {
     }
 
     /// Which side's structure holds at `values`: its index (0 or 1) and the new branch, or
-    /// why neither could be decided.
-    fn side_at(&self, values: &[f64], sides: [&Side; 2]) -> Result<(usize, Branch), String> {
+    /// why neither could be decided. When neither continues, the whole pipeline decides: a
+    /// certified extremal of either structure puts the point on that side; a polished extremal
+    /// of one side's structure whose certificate fails (the structure does not hold there)
+    /// puts it on the other side by elimination, without a new branch.
+    fn side_at(&self, values: &[f64], sides: [&Side; 2]) -> Result<Decision, String> {
         let problem = self.problem_at(values).map_err(|e| e.to_string())?;
         let (s, n) = (&self.settings.pipeline, self.settings.intervals);
-        for (k, side) in sides.iter().enumerate() {
-            if let Some(solved) =
-                solve_continued(&problem, s, n, (usize::MAX, values), &side.branch)
-            {
-                if let Some(branch) = solved.branch {
-                    return Ok((k, branch));
-                }
-            }
+        // Both continuations: where both structures are certified they coincide to the
+        // certificate's tolerances, and the change is not sharp there.
+        let continued: Vec<Option<(Branch, f64)>> = sides
+            .iter()
+            .map(|side| {
+                let solved =
+                    solve_continued(&problem, &self.settings, (usize::MAX, values), &side.branch)?;
+                Some((solved.branch?, solved.record.final_time?))
+            })
+            .collect();
+        if let [Some((a, ta)), Some((_, tb))] = continued.as_slice() {
+            return Ok(Decision {
+                side: 0,
+                branch: Some(a.clone()),
+                both: Some((ta - tb).abs()),
+            });
+        }
+        if let Some((k, Some((branch, _)))) =
+            continued.into_iter().enumerate().find(|(_, c)| c.is_some())
+        {
+            return Ok(Decision {
+                side: k,
+                branch: Some(branch),
+                both: None,
+            });
         }
         let solved = solve_direct_point(&problem, s, n, (usize::MAX, values), PointStart::Direct);
         let at = self.assignment(values);
-        let Some(branch) = solved.branch else {
-            return Err(format!(
+        let side_of = |structure: &Structure| {
+            sides
+                .iter()
+                .position(|side| same_arcs(structure, &side.structure))
+        };
+        match (solved.branch, side_of(&solved.record.structure)) {
+            (Some(branch), Some(k)) => Ok(Decision {
+                side: k,
+                branch: Some(branch),
+                both: None,
+            }),
+            (None, Some(k)) if solved.record.verdict == Verdict::CertificateFailed => {
+                Ok(Decision {
+                    side: 1 - k,
+                    branch: None,
+                    both: None,
+                })
+            }
+            (Some(_), None) => Err(format!(
+                "a third structure at {at}: {}",
+                super::structure_text(&solved.record.structure)
+            )),
+            (None, _) => Err(format!(
                 "at {at} neither structure continues and the pipeline is not certified ({})",
                 solved.record.reason.unwrap_or_default()
-            ));
-        };
-        for (k, side) in sides.iter().enumerate() {
-            if same_arcs(&solved.record.structure, &side.structure) {
-                return Ok((k, branch));
-            }
+            )),
         }
-        Err(format!(
-            "a third structure at {at}: {}",
-            super::structure_text(&solved.record.structure)
-        ))
     }
 }

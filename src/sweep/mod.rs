@@ -99,6 +99,9 @@ pub struct SweepSettings {
     pub bisection_tolerance: f64,
     /// At most this many bisection steps per change.
     pub bisection_steps: usize,
+    /// A continued phase may not shrink below this fraction of its duration at the
+    /// neighbour in one step: a larger drop means the arc died between the two values.
+    pub phase_shrink_limit: f64,
     /// The pipeline at every point.
     pub pipeline: PipelineSettings,
 }
@@ -111,6 +114,7 @@ impl SweepSettings {
             chunk: 8,
             bisection_tolerance: 1e-6,
             bisection_steps: 60,
+            phase_shrink_limit: 0.1,
             pipeline,
         }
     }
@@ -135,6 +139,13 @@ impl SweepSettings {
                 "bisection_tolerance",
                 self.bisection_tolerance.to_string(),
                 "finite and positive",
+            );
+        }
+        if !(self.phase_shrink_limit > 0.0 && self.phase_shrink_limit < 1.0) {
+            return bad(
+                "phase_shrink_limit",
+                self.phase_shrink_limit.to_string(),
+                "between 0 and 1",
             );
         }
         if self.bisection_steps == 0 {
@@ -415,8 +426,8 @@ impl Sweep {
             Err(e) => return Solved::invalid(index, &values, e.to_string()),
         };
         let (s, n) = (&self.settings.pipeline, self.settings.intervals);
-        let continued =
-            from.and_then(|b| point::solve_continued(&problem, s, n, (index, &values), b));
+        let continued = from
+            .and_then(|b| point::solve_continued(&problem, &self.settings, (index, &values), b));
         let mut solved = continued.unwrap_or_else(|| {
             let start = if from.is_some() {
                 PointStart::Redetected

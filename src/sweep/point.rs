@@ -2,6 +2,7 @@
 //! continuation from a neighbour's extremal, turned into a [`PointRecord`].
 
 use super::record::{ControlArcs, PointRecord, PointStart, Structure, Verdict};
+use super::SweepSettings;
 use crate::model::Model;
 use crate::pipeline::{Pipeline, PipelineSettings, Solution, Start};
 use crate::pmp::subsystems::Subsystem;
@@ -252,11 +253,11 @@ fn fill_from_solution(
 /// it (their own minimum times, solved directly on `intervals`, below `T (1 - tie)`).
 pub fn solve_continued(
     problem: &Problem,
-    settings: &PipelineSettings,
-    intervals: usize,
+    sweep: &SweepSettings,
     (index, values): (usize, &[f64]),
     from: &Branch,
 ) -> Option<Solved> {
+    let (settings, intervals) = (&sweep.pipeline, sweep.intervals);
     let started = Instant::now();
     let model = Model::new(problem);
     let system = PontryaginSystem::derive(problem, &model);
@@ -275,9 +276,20 @@ pub fn solve_continued(
                 .ok()
                 .filter(|s| s.converged)
         })?;
-    // A phase that collapsed is an arc that died: not the same structure.
+    // A phase that collapsed is an arc that died: not the same structure. One that shrank
+    // by more than the limit in one step has jumped past the value where it dies onto a
+    // spurious short solution of the same phase order (a junction the shooting equations do
+    // not pin, certified only because the arc is too short to show its wrong sign).
     let collapse = settings.shooting.collapse * indirect.final_time;
-    if indirect.sequence.durations().iter().any(|&d| d <= collapse) {
+    let before = from.start.sequence.durations();
+    let shrank = |(d, b): (&f64, &f64)| *d <= collapse || *d < sweep.phase_shrink_limit * b;
+    if indirect
+        .sequence
+        .durations()
+        .iter()
+        .zip(&before)
+        .any(shrank)
+    {
         return None;
     }
     let mut record = empty_record(index, values, PointStart::Continuation);

@@ -165,6 +165,11 @@ pub struct StructureChange {
     pub resolved: bool,
     /// Why the bisection stopped short, if it did.
     pub note: Option<String>,
+    /// The smallest and largest trial values at which both structures were certified (they
+    /// coincide there to the certificate's tolerances: the change is not sharp).
+    pub overlap: Option<(f64, f64)>,
+    /// The largest difference of T between the two structures at those values.
+    pub overlap_time_difference: Option<f64>,
     /// The structures below and above the change.
     pub below: Structure,
     /// The structure above the change.
