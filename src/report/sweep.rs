@@ -145,6 +145,13 @@ pub fn markdown(result: &SweepResult) -> String {
             markdown_cell(&structure_text(d))
         );
     }
+    changes(&mut out, result, &distinct);
+    points(&mut out, result, &distinct);
+    out
+}
+
+/// The located changes, with the arcs born and dying.
+fn changes(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
     out.push_str("\n## Structure changes\n\n");
     if result.changes.is_empty() {
         out.push_str("None between neighbouring certified points.\n");
@@ -172,8 +179,8 @@ pub fn markdown(result: &SweepResult) -> String {
             },
             c.note.as_ref().map(|n| format!(" (not resolved: {n})")).unwrap_or_default(),
             c.describe_arcs(),
-            structure_label(&distinct, &c.below),
-            structure_label(&distinct, &c.above),
+            structure_label(distinct, &c.below),
+            structure_label(distinct, &c.above),
         );
         if let (Some((lo, hi)), Some(dt)) = (c.overlap, c.overlap_time_difference) {
             let _ = writeln!(
@@ -183,6 +190,11 @@ pub fn markdown(result: &SweepResult) -> String {
             );
         }
     }
+}
+
+/// The table of points: values, T, structure, per control its arcs and switches, verdict.
+fn points(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
+    let spec = &result.spec;
     out.push_str("\n## Points\n\n");
     let mut header: Vec<String> = spec.keys.clone();
     header.extend(["T", "structure"].map(String::from));
@@ -193,7 +205,7 @@ pub fn markdown(result: &SweepResult) -> String {
     for p in &result.points {
         let mut row: Vec<String> = p.values.iter().map(|v| format!("{v}")).collect();
         row.push(p.final_time.map(|t| format!("{t:.10}")).unwrap_or_default());
-        row.push(structure_label(&distinct, &p.structure));
+        row.push(structure_label(distinct, &p.structure));
         for k in 0..spec.controls.len() {
             row.push(match p.structure.get(k) {
                 Some(c) => {
@@ -220,7 +232,6 @@ pub fn markdown(result: &SweepResult) -> String {
         let cells: Vec<String> = row.iter().map(|c| markdown_cell(c)).collect();
         let _ = writeln!(out, "| {} |", cells.join(" | "));
     }
-    out
 }
 
 fn format_values(v: &[f64]) -> String {

@@ -193,112 +193,162 @@ fn ramp(f: f64) -> String {
     )
 }
 
-fn heat_map(result: &SweepResult) -> String {
-    let spec = &result.spec;
-    let (nx, ny) = (spec.axes[0].len(), spec.axes[1].len());
-    let stride: usize = spec.axes[2..].iter().map(Vec::len).product();
-    // Point (i, j) of the first two axes, the other keys at their first value.
-    let at = |i: usize, j: usize| {
-        result
+/// The layout of a heat map: the grid of the first two keys and its cells.
+struct HeatMap<'a> {
+    result: &'a SweepResult,
+    distinct: Vec<&'a crate::sweep::Structure>,
+    /// Rows (first key), columns (second key), and the index stride of the other keys.
+    shape: (usize, usize, usize),
+    /// Left and top of the grid, cell width and height.
+    frame: (f64, f64, f64, f64),
+    /// The range of the certified T.
+    range: (f64, f64),
+}
+
+impl<'a> HeatMap<'a> {
+    fn new(result: &'a SweepResult) -> Self {
+        let spec = &result.spec;
+        let (nx, ny) = (spec.axes[0].len(), spec.axes[1].len());
+        let times = result
+            .points
+            .iter()
+            .filter(|p| p.verdict == Verdict::Certified)
+            .filter_map(|p| p.final_time);
+        let range = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+            (lo.min(t), hi.max(t))
+        });
+        HeatMap {
+            result,
+            distinct: distinct_structures(result),
+            shape: (nx, ny, spec.axes[2..].iter().map(Vec::len).product()),
+            frame: (
+                90.0,
+                50.0,
+                (560.0 / ny as f64).min(60.0),
+                (400.0 / nx as f64).min(60.0),
+            ),
+            range,
+        }
+    }
+
+    /// Point (i, j) of the first two keys, the other keys at their first value.
+    fn at(&self, i: usize, j: usize) -> Option<&'a PointRecord> {
+        let (_, ny, stride) = self.shape;
+        self.result
             .points
             .iter()
             .find(|p| p.index == (i * ny + j) * stride)
-    };
-    let times: Vec<f64> = result
-        .points
-        .iter()
-        .filter(|p| p.verdict == Verdict::Certified)
-        .filter_map(|p| p.final_time)
-        .collect();
-    let lo = times.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = times.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let span = if hi > lo { hi - lo } else { 1.0 };
-    let (left, top, cell_w, cell_h) = (
-        90.0,
-        50.0,
-        (560.0 / ny as f64).min(60.0),
-        (400.0 / nx as f64).min(60.0),
-    );
-    let (width, height) = (
-        left + cell_w * ny as f64 + 260.0,
-        top + cell_h * nx as f64 + 70.0,
-    );
-    let distinct = distinct_structures(result);
+    }
+
+    fn cells(&self, s: &mut String) {
+        let ((nx, ny, _), (left, top, w, h)) = (self.shape, self.frame);
+        let (lo, hi) = self.range;
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        for i in 0..nx {
+            for j in 0..ny {
+                let (x, y) = (left + j as f64 * w, top + i as f64 * h);
+                let p = self.at(i, j);
+                let fill = match p {
+                    Some(p) if p.verdict == Verdict::Certified => {
+                        ramp((p.final_time.unwrap_or(lo) - lo) / span)
+                    }
+                    _ => "#bbbbbb".into(),
+                };
+                let title = p.map_or(String::new(), |p| {
+                    format!(
+                        "{}: T = {}, {}, {}",
+                        escape(&format!("{:?}", p.values)),
+                        number(p.final_time),
+                        structure_label(&self.distinct, &p.structure),
+                        p.verdict.word()
+                    )
+                });
+                let _ = writeln!(s, "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{w:.2}\" height=\"{h:.2}\" fill=\"{fill}\"><title>{title}</title></rect>");
+            }
+        }
+    }
+
+    /// Thick lines on the cell edges between different certified structures.
+    fn boundaries(&self, s: &mut String) {
+        let ((nx, ny, _), (left, top, w, h)) = (self.shape, self.frame);
+        let differs = |a: Option<&PointRecord>, b: Option<&PointRecord>| match (a, b) {
+            (Some(a), Some(b)) => {
+                a.verdict == Verdict::Certified
+                    && b.verdict == Verdict::Certified
+                    && !same_arcs(&a.structure, &b.structure)
+            }
+            _ => false,
+        };
+        let mut line = |(x1, y1): (f64, f64), (x2, y2): (f64, f64)| {
+            let _ = writeln!(s, "<line class=\"boundary\" x1=\"{x1:.2}\" y1=\"{y1:.2}\" x2=\"{x2:.2}\" y2=\"{y2:.2}\" stroke=\"black\" stroke-width=\"3\"/>");
+        };
+        for i in 0..nx {
+            for j in 0..ny {
+                let (x, y) = (left + j as f64 * w, top + i as f64 * h);
+                if j + 1 < ny && differs(self.at(i, j), self.at(i, j + 1)) {
+                    line((x + w, y), (x + w, y + h));
+                }
+                if i + 1 < nx && differs(self.at(i, j), self.at(i + 1, j)) {
+                    line((x, y + h), (x + w, y + h));
+                }
+            }
+        }
+    }
+
+    /// The keys' values beside the rows and under the columns, and the legend.
+    fn labels(&self, s: &mut String) {
+        let ((nx, ny, _), (left, top, w, h)) = (self.shape, self.frame);
+        let spec = &self.result.spec;
+        for (i, v) in spec.axes[0].iter().enumerate() {
+            let y = top + (i as f64 + 0.5) * h + 4.0;
+            let x = left - 6.0;
+            let _ = writeln!(
+                s,
+                "<text x=\"{x:.2}\" y=\"{y:.2}\" font-size=\"11\" text-anchor=\"end\">{}</text>",
+                short(*v)
+            );
+        }
+        for (j, v) in spec.axes[1].iter().enumerate() {
+            let (x, y) = (left + (j as f64 + 0.5) * w, top + nx as f64 * h + 16.0);
+            let _ = writeln!(
+                s,
+                "<text x=\"{x:.2}\" y=\"{y:.2}\" font-size=\"11\" text-anchor=\"middle\">{}</text>",
+                short(*v)
+            );
+        }
+        let x = left + ny as f64 * w + 20.0;
+        let (lo, hi) = self.range;
+        let _ = writeln!(
+            s,
+            "<text x=\"{x:.2}\" y=\"{:.2}\" font-size=\"12\">T from {} (dark) to {} (light)</text>",
+            top + 10.0,
+            number(Some(lo)),
+            number(Some(hi))
+        );
+        let _ = writeln!(s, "<text x=\"{x:.2}\" y=\"{:.2}\" font-size=\"12\">grey: not certified; black lines: structure changes</text>", top + 28.0);
+        for (k, d) in self.distinct.iter().enumerate() {
+            let y = top + 50.0 + 16.0 * k as f64;
+            let _ = writeln!(
+                s,
+                "<text x=\"{x:.2}\" y=\"{y:.2}\" font-size=\"11\">S{}: {}</text>",
+                k + 1,
+                escape(&structure_text(d))
+            );
+        }
+    }
+}
+
+fn heat_map(result: &SweepResult) -> String {
+    let map = HeatMap::new(result);
+    let ((nx, ny, _), (left, top, w, h)) = (map.shape, map.frame);
+    let (width, height) = (left + w * ny as f64 + 260.0, top + h * nx as f64 + 70.0);
+    let spec = &result.spec;
     let mut s = String::new();
     let _ = write!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
     let _ = writeln!(s, "<text x=\"{left}\" y=\"24\" font-size=\"15\">T of {} over {} (rows) and {} (columns)</text>", escape(&spec.problem), escape(&spec.keys[0]), escape(&spec.keys[1]));
-    for i in 0..nx {
-        for j in 0..ny {
-            let (x, y) = (left + j as f64 * cell_w, top + i as f64 * cell_h);
-            let p = at(i, j);
-            let fill = match p {
-                Some(p) if p.verdict == Verdict::Certified => {
-                    ramp((p.final_time.unwrap_or(lo) - lo) / span)
-                }
-                _ => "#bbbbbb".into(),
-            };
-            let title = p.map_or(String::new(), |p| {
-                format!(
-                    "{}: T = {}, {}, {}",
-                    escape(&format!("{:?}", p.values)),
-                    number(p.final_time),
-                    structure_label(&distinct, &p.structure),
-                    p.verdict.word()
-                )
-            });
-            let _ = writeln!(s, "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{cell_w:.2}\" height=\"{cell_h:.2}\" fill=\"{fill}\"><title>{title}</title></rect>");
-        }
-    }
-    // Structure boundaries: thick lines on cell edges between different certified structures.
-    let differs = |a: Option<&PointRecord>, b: Option<&PointRecord>| match (a, b) {
-        (Some(a), Some(b)) => {
-            a.verdict == Verdict::Certified
-                && b.verdict == Verdict::Certified
-                && !same_arcs(&a.structure, &b.structure)
-        }
-        _ => false,
-    };
-    for i in 0..nx {
-        for j in 0..ny {
-            let (x, y) = (left + j as f64 * cell_w, top + i as f64 * cell_h);
-            if j + 1 < ny && differs(at(i, j), at(i, j + 1)) {
-                let _ = writeln!(s, "<line class=\"boundary\" x1=\"{:.2}\" y1=\"{y:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"black\" stroke-width=\"3\"/>", x + cell_w, x + cell_w, y + cell_h);
-            }
-            if i + 1 < nx && differs(at(i, j), at(i + 1, j)) {
-                let _ = writeln!(s, "<line class=\"boundary\" x1=\"{x:.2}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"black\" stroke-width=\"3\"/>", y + cell_h, x + cell_w, y + cell_h);
-            }
-        }
-    }
-    for (i, v) in spec.axes[0].iter().enumerate() {
-        let y = top + (i as f64 + 0.5) * cell_h + 4.0;
-        let _ = writeln!(
-            s,
-            "<text x=\"{:.2}\" y=\"{y:.2}\" font-size=\"11\" text-anchor=\"end\">{}</text>",
-            left - 6.0,
-            short(*v)
-        );
-    }
-    for (j, v) in spec.axes[1].iter().enumerate() {
-        let x = left + (j as f64 + 0.5) * cell_w;
-        let _ = writeln!(
-            s,
-            "<text x=\"{x:.2}\" y=\"{:.2}\" font-size=\"11\" text-anchor=\"middle\">{}</text>",
-            top + nx as f64 * cell_h + 16.0,
-            short(*v)
-        );
-    }
-    let legend_x = left + ny as f64 * cell_w + 20.0;
-    let _ = writeln!(s, "<text x=\"{legend_x:.2}\" y=\"{:.2}\" font-size=\"12\">T from {} (dark) to {} (light)</text>", top + 10.0, number(Some(lo)), number(Some(hi)));
-    let _ = writeln!(s, "<text x=\"{legend_x:.2}\" y=\"{:.2}\" font-size=\"12\">grey: not certified; black lines: structure changes</text>", top + 28.0);
-    for (k, d) in distinct.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "<text x=\"{legend_x:.2}\" y=\"{:.2}\" font-size=\"11\">S{}: {}</text>",
-            top + 50.0 + 16.0 * k as f64,
-            k + 1,
-            escape(&structure_text(d))
-        );
-    }
+    map.cells(&mut s);
+    map.boundaries(&mut s);
+    map.labels(&mut s);
     s.push_str("</svg>\n");
     s
 }

@@ -15,7 +15,7 @@ use super::attempt::{attempt_from, condition_scale, shot_boundary};
 use super::equations::ShootingProblem;
 use super::flow::ControlMode;
 use super::functions::ShotVariables;
-use super::newton::{self, NewtonRecord};
+use super::newton::{self, LmStop, NewtonRecord};
 use super::sequence::PhaseSequence;
 use super::{finish, shot_flow, IndirectSolution, ShootingError, ShootingSettings};
 use crate::pmp::PontryaginSystem;
@@ -122,16 +122,31 @@ fn on_bounds(start: &ExtremalStart, problem: &Problem) -> PhaseSequence {
     sequence
 }
 
-/// Shoots `problem` on the structure of `start` from its unknowns and certifies the result
-/// (no repairs, no check of a published structure). An error when the start cannot be
-/// integrated or the shooting problem cannot be set up.
+/// The outcome of a continuation.
+pub enum Continued {
+    /// The shooting converged: the extremal with its certificate.
+    Converged(Box<IndirectSolution>),
+    /// It did not (the structure has probably changed): why, and where it stopped.
+    NotConverged {
+        /// Why Levenberg–Marquardt stopped.
+        reason: LmStop,
+        /// Its largest scaled residual.
+        residual: f64,
+        /// Its iterations.
+        iterations: usize,
+    },
+}
+
+/// Shoots `problem` on the structure of `start` from its unknowns and, when it converges,
+/// certifies the result (no repairs, no check of a published structure). An error when the
+/// start cannot be integrated or the shooting problem cannot be set up.
 pub fn continue_extremal(
     problem: &Problem,
     system: &PontryaginSystem,
     start: &ExtremalStart,
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
-) -> Result<IndirectSolution, ShootingError> {
+) -> Result<Continued, ShootingError> {
     let started = Instant::now();
     let mut flow = shot_flow(problem, system, &start.shot)?;
     let (x0, xf) = shot_boundary(problem, &start.shot);
@@ -155,6 +170,14 @@ pub fn continue_extremal(
         .collect();
     let w0 = shooting.pack(&start.start_values, &sequence.durations());
     let outcome = newton::solve(&mut shooting, &w0, &settings.newton, observer)?;
+    if !outcome.converged {
+        // Not worth the dense grid and the certificate.
+        return Ok(Continued::NotConverged {
+            reason: outcome.reason,
+            residual: outcome.residual.iter().fold(0.0f64, |m, r| m.max(r.abs())),
+            iterations: outcome.iterations,
+        });
+    }
     let attempt = attempt_from(
         outcome,
         &shooting,
@@ -165,7 +188,7 @@ pub fn continue_extremal(
     );
     drop(shooting);
     let (iterations, statistics) = (attempt.iterations, attempt.statistics);
-    finish(
+    let solution = finish(
         problem,
         &mut flow,
         attempt,
@@ -174,5 +197,6 @@ pub fn continue_extremal(
         statistics,
         settings,
         started,
-    )
+    )?;
+    Ok(Continued::Converged(Box::new(solution)))
 }

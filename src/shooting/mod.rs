@@ -31,7 +31,7 @@ pub mod sequence;
 pub mod source;
 
 pub use attempt::{DirectGuess, ShootingSettings};
-pub use continuation::{continue_extremal, ExtremalStart};
+pub use continuation::{continue_extremal, Continued, ExtremalStart};
 pub use error::{SetupError, ShootingError};
 pub use newton::LmStop;
 

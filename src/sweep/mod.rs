@@ -99,6 +99,9 @@ pub struct SweepSettings {
     pub bisection_tolerance: f64,
     /// At most this many bisection steps per change.
     pub bisection_steps: usize,
+    /// Levenberg–Marquardt iterations of one continuation at most (a start from a neighbour
+    /// converges in a few, or the structure has changed).
+    pub continuation_iterations: usize,
     /// A continued phase may not shrink below this fraction of its duration at the
     /// neighbour in one step: a larger drop means the arc died between the two values.
     pub phase_shrink_limit: f64,
@@ -115,6 +118,7 @@ impl SweepSettings {
             bisection_tolerance: 1e-6,
             bisection_steps: 60,
             phase_shrink_limit: 0.1,
+            continuation_iterations: 25,
             pipeline,
         }
     }
@@ -147,6 +151,9 @@ impl SweepSettings {
                 self.phase_shrink_limit.to_string(),
                 "between 0 and 1",
             );
+        }
+        if self.continuation_iterations == 0 {
+            return bad("continuation_iterations", "0".into(), "at least 1");
         }
         if self.bisection_steps == 0 {
             return bad("bisection_steps", "0".into(), "at least 1");

@@ -10,7 +10,7 @@ use crate::pmp::PontryaginSystem;
 use crate::problem::at_upper_bound;
 use crate::problem::Problem;
 use crate::scp::{solve_direct, DirectOptions, DirectStatus, Silent};
-use crate::shooting::{continue_extremal, ExtremalStart, IndirectSolution};
+use crate::shooting::{continue_extremal, Continued, ExtremalStart, IndirectSolution};
 use crate::structure::{arc_label, restrict, ArcKind, Check, StructureAnalysis};
 use std::time::Instant;
 
@@ -261,6 +261,13 @@ pub fn solve_continued(
     let started = Instant::now();
     let model = Model::new(problem);
     let system = PontryaginSystem::derive(problem, &model);
+    // A continuation from a neighbour converges in a few iterations or not at all (the
+    // structure has changed): its iterations are capped.
+    let mut shooting = settings.shooting.clone();
+    shooting.newton.max_iterations = shooting
+        .newton
+        .max_iterations
+        .min(sweep.continuation_iterations);
     // The secant predictor first (when the branch has two points), then the extremal itself.
     let value = values.last().copied().unwrap_or(0.0);
     let predicted = from.previous.as_ref().and_then(|(v, prev)| {
@@ -271,10 +278,10 @@ pub fn solve_continued(
         .iter()
         .chain(std::iter::once(&from.start))
         .find_map(|start| {
-            let shooting = &settings.shooting;
-            continue_extremal(problem, &system, start, shooting, &mut |_| {})
-                .ok()
-                .filter(|s| s.converged)
+            match continue_extremal(problem, &system, start, &shooting, &mut |_| {}) {
+                Ok(Continued::Converged(s)) => Some(s),
+                _ => None,
+            }
         })?;
     // A phase that collapsed is an arc that died: not the same structure. One that shrank
     // by more than the limit in one step has jumped past the value where it dies onto a

@@ -114,94 +114,124 @@ pub fn shard_lines(
     text
 }
 
-/// Merges shard files (name and text each) into the sweep's result: every shard of one sweep
-/// exactly once, each complete, every point present once.
-pub fn merge(files: &[(String, String)]) -> Result<SweepResult, SweepError> {
-    let fail = |m: String| Err(SweepError::Merge(m));
-    let mut spec: Option<SweepSpec> = None;
-    let mut seen: Vec<bool> = Vec::new();
-    let mut outcome = ChunkOutcome::default();
-    let mut wall = 0.0;
-    for (name, text) in files {
-        let mut header = None;
-        let mut ended = false;
+/// What the merge has read so far.
+#[derive(Default)]
+struct Merged {
+    spec: Option<SweepSpec>,
+    /// Per shard, whether it was read.
+    seen: Vec<bool>,
+    outcome: ChunkOutcome,
+    wall_time: f64,
+}
+
+impl Merged {
+    /// The header of file `name`: of the same sweep as the others, a shard not seen yet.
+    fn header(
+        &mut self,
+        name: &str,
+        spec: SweepSpec,
+        (shard, shards): (usize, usize),
+    ) -> Result<(), String> {
+        match &self.spec {
+            None => {
+                self.spec = Some(spec);
+                self.seen = vec![false; shards];
+            }
+            Some(first) if *first != spec => {
+                return Err(format!("{name}: a shard of a different sweep"))
+            }
+            Some(_) if self.seen.len() != shards => {
+                return Err(format!(
+                    "{name}: shard {shard}/{shards}, but other files are of {} shards",
+                    self.seen.len()
+                ))
+            }
+            Some(_) => {}
+        }
+        if shard == 0 || shard > shards || self.seen[shard - 1] {
+            return Err(format!(
+                "{name}: shard {shard}/{shards} is given twice or is out of range"
+            ));
+        }
+        self.seen[shard - 1] = true;
+        Ok(())
+    }
+
+    /// One shard file: a header first, records, an end line last.
+    fn file(&mut self, name: &str, text: &str) -> Result<(), String> {
+        let (mut header, mut ended) = (false, false);
         for (number, line) in text
             .lines()
             .enumerate()
             .filter(|(_, l)| !l.trim().is_empty())
         {
-            let parsed: ShardLine = serde_json::from_str(line)
-                .map_err(|e| SweepError::Merge(format!("{name}:{}: {e}", number + 1)))?;
+            let at = format!("{name}:{}", number + 1);
+            let parsed: ShardLine = serde_json::from_str(line).map_err(|e| format!("{at}: {e}"))?;
             match parsed {
+                ShardLine::Header { .. } if header => return Err(format!("{at}: a second header")),
                 ShardLine::Header {
-                    spec: s,
+                    spec,
                     shard,
                     shards,
                     ..
                 } => {
-                    if header.is_some() {
-                        return fail(format!("{name}:{}: a second header", number + 1));
-                    }
-                    match &spec {
-                        None => {
-                            spec = Some(s);
-                            seen = vec![false; shards];
-                        }
-                        Some(first) if *first != s => {
-                            return fail(format!("{name}: a shard of a different sweep"))
-                        }
-                        Some(_) if seen.len() != shards => {
-                            return fail(format!(
-                                "{name}: shard {shard}/{shards}, but other files are of {} shards",
-                                seen.len()
-                            ))
-                        }
-                        Some(_) => {}
-                    }
-                    if shard == 0 || shard > shards || seen[shard - 1] {
-                        return fail(format!(
-                            "{name}: shard {shard}/{shards} is given twice or is out of range"
-                        ));
-                    }
-                    seen[shard - 1] = true;
-                    header = Some(shard);
+                    self.header(name, spec, (shard, shards))?;
+                    header = true;
                 }
-                _ if header.is_none() => {
-                    return fail(format!("{name}:{}: a record before the header", number + 1))
-                }
-                ShardLine::Point(p) => outcome.points.push(p),
-                ShardLine::Change(c) => outcome.changes.push(c),
+                _ if !header => return Err(format!("{at}: a record before the header")),
+                ShardLine::Point(p) => self.outcome.points.push(p),
+                ShardLine::Change(c) => self.outcome.changes.push(c),
                 ShardLine::End { wall_time } => {
-                    wall += wall_time;
+                    self.wall_time += wall_time;
                     ended = true;
                 }
             }
         }
-        if header.is_none() {
-            return fail(format!("{name}: not a shard file (no header)"));
+        if !header {
+            return Err(format!("{name}: not a shard file (no header)"));
         }
         if !ended {
-            return fail(format!("{name}: the shard is unfinished (no end line)"));
+            return Err(format!("{name}: the shard is unfinished (no end line)"));
         }
+        Ok(())
     }
-    let Some(spec) = spec else {
+}
+
+/// Merges shard files (name and text each) into the sweep's result: every shard of one sweep
+/// exactly once, each complete, every point present once.
+pub fn merge(files: &[(String, String)]) -> Result<SweepResult, SweepError> {
+    let mut merged = Merged::default();
+    for (name, text) in files {
+        merged.file(name, text).map_err(SweepError::Merge)?;
+    }
+    let fail = |m: String| Err(SweepError::Merge(m));
+    let Some(spec) = merged.spec else {
         return fail("no shard files".into());
     };
-    if let Some(missing) = seen.iter().position(|s| !s) {
-        return fail(format!("shard {}/{} is missing", missing + 1, seen.len()));
+    if let Some(missing) = merged.seen.iter().position(|s| !s) {
+        return fail(format!(
+            "shard {}/{} is missing",
+            missing + 1,
+            merged.seen.len()
+        ));
     }
+    let points = &merged.outcome.points;
     let expected: usize = spec.axes.iter().map(Vec::len).product();
-    let mut indices: Vec<usize> = outcome.points.iter().map(|p| p.index).collect();
+    let mut indices: Vec<usize> = points.iter().map(|p| p.index).collect();
     indices.sort_unstable();
     indices.dedup();
-    if indices.len() != outcome.points.len() || indices.len() != expected {
+    if indices.len() != points.len() || indices.len() != expected {
         return fail(format!(
             "the shards hold {} points ({} distinct) of a grid of {expected}",
-            outcome.points.len(),
+            points.len(),
             indices.len()
         ));
     }
-    Ok(SweepResult::assemble(spec, vec![outcome], wall))
+    Ok(SweepResult::assemble(
+        spec,
+        vec![merged.outcome],
+        merged.wall_time,
+    ))
 }
 
 #[cfg(test)]
@@ -230,5 +260,68 @@ mod tests {
         assert_eq!(shard_from_slurm(env("4", "1")), Some(Ok((4, 4))));
         assert!(shard_from_slurm(env("9", "0")).unwrap().is_err());
         assert_eq!(shard_from_slurm(|_| None), None);
+    }
+
+    fn spec() -> SweepSpec {
+        SweepSpec {
+            problem: "p".into(),
+            file: "p.toml".into(),
+            keys: vec!["final.x".into()],
+            axes: vec![vec![1.0, 2.0]],
+            controls: vec!["u".into()],
+            intervals: 10,
+            chunk: 1,
+            bisection_tolerance: 1e-6,
+        }
+    }
+
+    fn point(index: usize) -> PointRecord {
+        PointRecord {
+            index,
+            values: vec![1.0 + index as f64],
+            verdict: super::super::Verdict::Certified,
+            reason: None,
+            start: super::super::PointStart::Direct,
+            final_time: Some(2.0),
+            direct_final_time: Some(2.1),
+            structure: Vec::new(),
+            shooting_residual: Some(1e-15),
+            checks: (3, 3),
+            shooting_iterations: 4,
+            direct_iterations: (1, 2),
+            wall_time: 0.5,
+        }
+    }
+
+    fn shard(i: usize, spec: &SweepSpec) -> (String, String) {
+        let outcome = ChunkOutcome {
+            points: vec![point(i - 1)],
+            changes: Vec::new(),
+        };
+        (
+            format!("shard-{i}"),
+            shard_lines(spec, (i, 2), &[i - 1], &[outcome], 0.5),
+        )
+    }
+
+    #[test]
+    fn shards_merge_only_when_complete_and_of_one_sweep() {
+        let (a, b) = (shard(1, &spec()), shard(2, &spec()));
+        let merged = merge(&[b.clone(), a.clone()]).unwrap();
+        assert_eq!(merged.points.len(), 2);
+        assert_eq!(merged.points[0].index, 0);
+        assert_eq!(merged.summary.wall_time, 1.0);
+        let message = |files: &[(String, String)]| merge(files).unwrap_err().to_string();
+        assert!(message(std::slice::from_ref(&a)).contains("shard 2/2 is missing"));
+        assert!(message(&[a.clone(), a.clone()]).contains("given twice"));
+        let cut = (
+            b.0.clone(),
+            b.1.lines().take(2).collect::<Vec<_>>().join("\n"),
+        );
+        assert!(message(&[a.clone(), cut]).contains("unfinished"));
+        let mut other = spec();
+        other.intervals = 20;
+        assert!(message(&[a.clone(), shard(2, &other)]).contains("different sweep"));
+        assert!(message(&[a, ("x".into(), "{}".into())]).contains("x:1"));
     }
 }
