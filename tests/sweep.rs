@@ -146,3 +146,19 @@ fn the_papers_two_claims_one_more_switch_for_a_small_q1_or_q2() {
         );
     }
 }
+
+#[test]
+fn a_step_too_long_for_newton_is_halved_not_taken_for_a_structure_change() {
+    // At q2(τ) = 0 the straight line is a saddle of the direct problem, and from q1(τ) = 2 the
+    // extremal moves too far by 2.2 for one Newton start: the continuation goes through
+    // 2.1 (and 2.05), and 2.4 follows; the whole pipeline alone does not solve 2.4.
+    let sweep = sweep(&["final.q2=0", "final.q1=2.0,2.2,2.4"]);
+    let result = sweep.run_all(1, &|_| {});
+    assert!(result.all_certified(), "{:#?}", result.points);
+    assert!(result.points[1..]
+        .iter()
+        .all(|p| p.start == PointStart::Continuation));
+    assert!(result.changes.is_empty());
+    // The mirror-image pair of extremals at q2(τ) = 0 share T (docs/numerics.md §2c).
+    assert!((result.points[0].final_time.unwrap() - 3.957693237060).abs() < 1e-10);
+}

@@ -217,6 +217,9 @@ pub struct Chunk {
     pub points: Vec<usize>,
     /// The next chunk's first point on the same line, if any.
     pub next: Option<usize>,
+    /// The previous chunk's last point on the same line, if any (a start for points at the
+    /// beginning of this chunk that fail on their own).
+    pub previous: Option<usize>,
 }
 
 /// The Cartesian product of the axes, the last axis fastest.
@@ -261,6 +264,7 @@ impl Grid {
                 chunks.push(Chunk {
                     points: (start..end).collect(),
                     next: (end < first + line).then_some(end),
+                    previous: (start > first).then(|| start - 1),
                 });
                 start = end;
             }
@@ -335,14 +339,16 @@ mod tests {
             chunks[0],
             Chunk {
                 points: vec![0, 1],
-                next: Some(2)
+                next: Some(2),
+                previous: None
             }
         );
         assert_eq!(
             chunks[2],
             Chunk {
                 points: vec![4],
-                next: None
+                next: None,
+                previous: Some(3)
             }
         );
         assert_eq!(chunks[3].points, vec![5, 6]);

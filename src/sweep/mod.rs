@@ -397,8 +397,9 @@ impl Sweep {
         SweepResult::assemble(self.spec.clone(), outcomes, started.elapsed().as_secs_f64())
     }
 
-    /// One chunk: its points by continuation from the first, then the changes between
-    /// neighbours (and to the next chunk's first point, solved as its own chunk solves it).
+    /// One chunk: its points by continuation from the first, the failed ones tried again from
+    /// a certified neighbour, then the changes between neighbours (and to the next chunk's
+    /// first point, solved as its own chunk solves it).
     pub fn run_chunk(
         &self,
         chunk: &Chunk,
@@ -407,9 +408,11 @@ impl Sweep {
         let mut solved: Vec<Solved> = Vec::new();
         for &i in &chunk.points {
             let from = solved.last().and_then(|s| s.branch.as_ref());
-            let s = self.solve_point(i, from);
+            solved.push(self.solve_point(i, from));
+        }
+        self.rescue(chunk, &mut solved);
+        for s in &solved {
             progress(&s.record);
-            solved.push(s);
         }
         let next = chunk.next.map(|i| self.solve_point(i, None));
         let line: Vec<&Solved> = solved.iter().chain(next.iter()).collect();
@@ -423,6 +426,34 @@ impl Sweep {
         }
     }
 
+    /// Failed points of a chunk, solved again by continuation from a certified neighbour:
+    /// forward from the previous chunk's last point (solved here by the whole pipeline) for
+    /// the failures that begin the chunk, and backward from every certified point to the
+    /// failures before it. A failed retry keeps the point's first record.
+    fn rescue(&self, chunk: &Chunk, solved: &mut [Solved]) {
+        let failed = |s: &Solved| s.branch.is_none();
+        if let (Some(p), true) = (chunk.previous, solved.first().is_some_and(failed)) {
+            let mut from = self.solve_point(p, None).branch;
+            for (k, &i) in chunk.points.iter().enumerate() {
+                let Some(b) = from.as_ref().filter(|_| failed(&solved[k])) else {
+                    break;
+                };
+                let retry = self.continued(i, b);
+                from = retry.as_ref().and_then(|r| r.branch.clone());
+                if let Some(retry) = retry {
+                    solved[k] = retry;
+                }
+            }
+        }
+        for k in (1..solved.len()).rev() {
+            if let (Some(b), true) = (solved[k].branch.as_ref(), failed(&solved[k - 1])) {
+                if let Some(retry) = self.continued(chunk.points[k - 1], b) {
+                    solved[k - 1] = retry;
+                }
+            }
+        }
+    }
+
     /// Point `index`, by continuation from `from` when given and accepted, else by the whole
     /// pipeline.
     pub fn solve_point(&self, index: usize, from: Option<&Branch>) -> Solved {
@@ -433,8 +464,7 @@ impl Sweep {
             Err(e) => return Solved::invalid(index, &values, e.to_string()),
         };
         let (s, n) = (&self.settings.pipeline, self.settings.intervals);
-        let continued = from
-            .and_then(|b| point::solve_continued(&problem, &self.settings, (index, &values), b));
+        let continued = from.and_then(|b| self.continue_to(&problem, (index, &values), b, 2));
         let mut solved = continued.unwrap_or_else(|| {
             let start = if from.is_some() {
                 PointStart::Redetected
@@ -445,5 +475,39 @@ impl Sweep {
         });
         solved.record.wall_time = started.elapsed().as_secs_f64();
         solved
+    }
+
+    /// Point `index` by continuation from `from` only: `None` when it is not accepted.
+    fn continued(&self, index: usize, from: &Branch) -> Option<Solved> {
+        let started = Instant::now();
+        let values = self.grid.values(index);
+        let problem = self.problem_at(&values).ok()?;
+        let mut solved = self.continue_to(&problem, (index, &values), from, 2)?;
+        solved.record.wall_time = started.elapsed().as_secs_f64();
+        Some(solved)
+    }
+
+    /// The continuation from `from` to `values`, in one step or, when that is not accepted,
+    /// through the midpoint of the last key (halving up to `depth` times): a step too long
+    /// for Newton is not a structure change.
+    fn continue_to(
+        &self,
+        problem: &Problem,
+        (index, values): (usize, &[f64]),
+        from: &Branch,
+        depth: usize,
+    ) -> Option<Solved> {
+        if let Some(s) = point::solve_continued(problem, &self.settings, (index, values), from) {
+            return Some(s);
+        }
+        let target = *values.last()?;
+        if depth == 0 || from.value == target {
+            return None;
+        }
+        let mut middle = values.to_vec();
+        *middle.last_mut()? = 0.5 * (from.value + target);
+        let halfway = self.problem_at(&middle).ok()?;
+        let half = self.continue_to(&halfway, (usize::MAX, &middle), from, depth - 1)?;
+        self.continue_to(problem, (index, values), half.branch.as_ref()?, depth - 1)
     }
 }
