@@ -20,12 +20,14 @@
 mod derive;
 mod eval;
 mod graph;
+mod magnitude;
 mod parse;
 mod print;
 mod rational;
 mod tape;
 
 pub use graph::{Context, Func, Node};
+pub use magnitude::CANCELLATION;
 pub use parse::{parse, Ast, AstKind, ExprError, Span};
 pub use print::format_number;
 pub use tape::{SparseJacobian, Tape, TapeInput};

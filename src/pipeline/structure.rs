@@ -13,8 +13,8 @@ use crate::scp::{
     solve_direct, solve_direct_on_mesh, DirectOptions, DirectSolution, DirectStatus, Trajectory,
 };
 use crate::structure::{
-    compare_reference, compare_refinement, solve_subsystems, DirectSource, ReferenceComparison,
-    RefinementCheck, StructureAnalysis, SubsystemTime,
+    compare_reference, compare_refinement, solve_subsystems, DirectSource, IndefiniteMetric,
+    ReferenceComparison, RefinementCheck, StructureAnalysis, SubsystemTime,
 };
 use crate::transcription::Mesh;
 
@@ -61,6 +61,9 @@ pub struct StructureStage {
     /// The structure the polish starts from: read from the junction-refined solution when
     /// that converged, else the uniform one.
     pub analysis: StructureAnalysis,
+    /// Where the mechanics form's `inverse_mass` is not positive definite along that
+    /// solution (a warning), `None` where it is throughout.
+    pub indefinite_metric: Option<IndefiniteMetric>,
     /// The direct solution `analysis` was read from.
     pub trajectory: Trajectory,
     /// The refinement check on 2N.
@@ -139,6 +142,7 @@ pub(super) fn run(
     Ok(StructureStage {
         system,
         subsystems,
+        indefinite_metric: crate::structure::metric::indefinite_metric(problem, &used.trajectory),
         trajectory: used.trajectory.clone(),
         uniform,
         uniform_intervals: solution.intervals,

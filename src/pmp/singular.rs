@@ -213,9 +213,18 @@ fn examine_surface(
             let (lo, hi) = system.control_box[k];
             values.insert(u, sampler.uniform(lo, hi));
         }
+        // Entries that are zero by cancellation of their terms are zero; the rank is then
+        // taken on rows scaled to unit size, so that it does not depend on the units.
         let evaluate = |system: &PontryaginSystem, row: &[ExprId]| -> Vec<f64> {
             row.iter()
-                .map(|&c| system.context.evaluate(c, &|s| values[&s]))
+                .map(|&c| {
+                    let (v, m) = system.context.evaluate_with_magnitude(c, &|s| values[&s]);
+                    if v.abs() <= crate::expr::CANCELLATION * m {
+                        0.0
+                    } else {
+                        v
+                    }
+                })
                 .collect()
         };
         let rows: Vec<Vec<f64>> = coefficients.iter().map(|r| evaluate(system, r)).collect();
@@ -261,9 +270,25 @@ fn examine_surface(
     }
 }
 
-/// Numerical rank by Gaussian elimination with complete pivoting.
+/// Numerical rank by Gaussian elimination with complete pivoting, of the matrix with its
+/// columns and then its rows scaled to unit largest entry. Neither changes the rank, but the
+/// tolerance then does not depend on units: a homogeneous equation means the same at any
+/// scale (`1e-10·λ = 0` has the rank of `λ = 0`), and a costate's column scales with its
+/// state's units. A row or column of zeros counts for nothing.
 fn rank(rows: &[Vec<f64>]) -> usize {
-    let mut a: Vec<Vec<f64>> = rows.to_vec();
+    let n = rows.first().map_or(0, |r| r.len());
+    let column: Vec<f64> = (0..n)
+        .map(|j| rows.iter().fold(0.0f64, |s, r| s.max(r[j].abs())))
+        .map(|c| if c > 0.0 { c } else { 1.0 })
+        .collect();
+    let mut a: Vec<Vec<f64>> = rows
+        .iter()
+        .filter_map(|r| {
+            let r: Vec<f64> = r.iter().zip(&column).map(|(v, c)| v / c).collect();
+            let size = r.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            (size > 0.0).then(|| r.iter().map(|v| v / size).collect())
+        })
+        .collect();
     let m = a.len();
     let n = a.first().map_or(0, |r| r.len());
     let scale = a.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs()));

@@ -9,9 +9,12 @@ use toml::Spanned;
 
 /// Every control must appear in some equation of the dynamics (`forces` in mechanics form, the
 /// `[dynamics]` right-hand sides in general form): one that appears in none has no effect, and
-/// its Pontryagin switching function would vanish identically.
+/// its Pontryagin switching function would vanish identically. So must one whose symbol
+/// appears only in terms that cancel (`sin(w)^2 + cos(w)^2 - 1`): every `∂fᵢ/∂u` vanishes at
+/// every sample point, exactly or by cancellation of its terms
+/// ([`crate::expr::Context::vanishes_numerically`]).
 pub(super) fn check_controls_used(
-    v: &Validator,
+    v: &mut Validator,
     table: &Spanned<NamedTable<RawBound>>,
     form: &Form,
     controls: &[Control],
@@ -34,8 +37,52 @@ pub(super) fn check_controls_used(
                 ),
             ));
         }
+        let partials: Vec<ExprId> = equations
+            .iter()
+            .map(|&e| v.ctx.derivative(e, control.symbol))
+            .collect();
+        if cancels_everywhere(v, &partials) {
+            return Err(v.src.error(
+                name.span(),
+                format!(
+                    "control `{}` appears in the dynamics only in terms that cancel: every ∂f/∂{} vanishes at the sample points (an identity such as sin(w)^2 + cos(w)^2 = 1?), so it has no effect; remove it or use it",
+                    control.name, control.name
+                ),
+            ));
+        }
     }
     Ok(())
+}
+
+/// Whether every expression of `partials` vanishes (exactly or by cancellation) at each of a
+/// few sample points where they can be evaluated, with at least two such points.
+fn cancels_everywhere(v: &Validator, partials: &[ExprId]) -> bool {
+    let mut usable = 0;
+    for k in 0..6 {
+        let sample = |s: SymbolId| {
+            v.values
+                .get(&s)
+                .copied()
+                .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
+        };
+        let values: Vec<(f64, bool)> = partials
+            .iter()
+            .map(|&d| {
+                (
+                    v.ctx.evaluate(d, &sample),
+                    v.ctx.vanishes_numerically(d, &sample),
+                )
+            })
+            .collect();
+        if values.iter().any(|(x, _)| !x.is_finite()) {
+            continue;
+        }
+        if values.iter().any(|&(_, zero)| !zero) {
+            return false;
+        }
+        usable += 1;
+    }
+    usable >= 2
 }
 
 /// `a^{ij} = a^{ji}`: identical canonical forms, or equal values at a few sample points.

@@ -291,7 +291,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         }
         _ => unreachable!("declare_states checked that exactly one form is given"),
     };
-    check_controls_used(&v, &raw.controls, &form, &controls)?;
+    check_controls_used(&mut v, &raw.controls, &form, &controls)?;
 
     let initial = initial_state(&mut v, &raw, &states)?;
     let final_state = final_state(&mut v, &raw, &states)?;

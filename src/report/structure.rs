@@ -90,6 +90,9 @@ pub struct StructureReport {
     pub refinement: Option<Value>,
     /// Against the file's `[reference]` (null without one).
     pub reference: Option<Value>,
+    /// Where `inverse_mass` is not positive definite along the solution (absent where it is).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub indefinite_metric: Option<crate::structure::IndefiniteMetric>,
 }
 
 /// Node series keyed by name, with their times (`costates`, `switching_functions`).
@@ -201,6 +204,7 @@ impl StructureReport {
             settings: thresholds,
             refinement: refinement.map(to_value),
             reference: reference.map(to_value),
+            indefinite_metric: None,
         }
     }
 

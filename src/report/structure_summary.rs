@@ -55,8 +55,14 @@ impl StructureOutputs {
                 failure,
             },
         );
-        let markdown = to_markdown(problem, &report, analysis, refinement, reference);
-        let summary = summary(&report, analysis, refinement, refinement_failure, reference);
+        let mut report = report;
+        report.indefinite_metric = stage.indefinite_metric.clone();
+        let mut markdown = to_markdown(problem, &report, analysis, refinement, reference);
+        let mut summary = summary(&report, analysis, refinement, refinement_failure, reference);
+        if let Some(w) = &stage.indefinite_metric {
+            summary.push_str(&format!("  warning: {w}\n"));
+            markdown.push_str(&format!("\n**Warning:** {w}.\n"));
+        }
         StructureOutputs {
             costates: StructureReport::costates(problem, analysis),
             switching_functions: StructureReport::switching_functions(problem, analysis),

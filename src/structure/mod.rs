@@ -11,6 +11,7 @@
 mod arcs;
 mod checks;
 mod costates;
+pub mod metric;
 mod refinement;
 mod signals;
 mod subsystems;
@@ -19,6 +20,7 @@ mod table;
 pub use arcs::{arc_label, arc_sequence, classify, Arc, ArcKind, ArcSettings, ControlSeries};
 pub use checks::{Check, CheckKind};
 pub use costates::{CostateEstimate, NormalizationError};
+pub use metric::IndefiniteMetric;
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};
 pub use subsystems::{
