@@ -54,17 +54,21 @@ pub(super) fn check_controls_used(
     Ok(())
 }
 
+/// The value of symbol `s` at sample point `k`: a parameter's own value, else a number that
+/// differs between symbols and points.
+fn sample_value(v: &Validator, s: SymbolId, k: usize) -> f64 {
+    v.values
+        .get(&s)
+        .copied()
+        .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
+}
+
 /// Whether every expression of `partials` vanishes (exactly or by cancellation) at each of a
 /// few sample points where they can be evaluated, with at least two such points.
 fn cancels_everywhere(v: &Validator, partials: &[ExprId]) -> bool {
     let mut usable = 0;
     for k in 0..6 {
-        let sample = |s: SymbolId| {
-            v.values
-                .get(&s)
-                .copied()
-                .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
-        };
+        let sample = |s: SymbolId| sample_value(v, s, k);
         let values: Vec<(f64, bool)> = partials
             .iter()
             .map(|&d| {
@@ -100,12 +104,7 @@ pub(super) fn check_symmetric(
             }
             let mut differs = None;
             for k in 0..4 {
-                let sample = |s: SymbolId| {
-                    v.values
-                        .get(&s)
-                        .copied()
-                        .unwrap_or(0.37 + 0.61 * (k as f64) + 0.13 * s.index() as f64)
-                };
+                let sample = |s: SymbolId| sample_value(v, s, k);
                 let (vx, vy) = (v.ctx.evaluate(x, &sample), v.ctx.evaluate(y, &sample));
                 if vx.is_finite()
                     && vy.is_finite()
