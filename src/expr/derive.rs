@@ -16,7 +16,9 @@ impl Context {
             return d;
         }
         let d = self.derivative_uncached(e, s);
-        self.derivative_memo.insert((e, s), d);
+        if !self.exceeded() {
+            self.derivative_memo.insert((e, s), d);
+        }
         d
     }
 

@@ -1,81 +1,9 @@
 //! The hash-consed expression arena and its simplifying constructors.
 
+pub use super::func::Func;
+use super::limit::Ceiling;
 use super::{ExprId, SymbolId};
 use std::collections::HashMap;
-
-/// Elementary functions of one argument. `sqrt` is not here: it is the power `1/2`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Func {
-    Sin,
-    Cos,
-    Tan,
-    Asin,
-    Acos,
-    Atan,
-    Sinh,
-    Cosh,
-    Tanh,
-    Exp,
-    Log,
-    Abs,
-    /// Sign function (derivative of `abs`); `sign(0) = 0`.
-    Sign,
-}
-
-impl Func {
-    /// Every function, with the name the parser and printer use.
-    pub const ALL: [(Func, &'static str); 13] = [
-        (Func::Sin, "sin"),
-        (Func::Cos, "cos"),
-        (Func::Tan, "tan"),
-        (Func::Asin, "asin"),
-        (Func::Acos, "acos"),
-        (Func::Atan, "atan"),
-        (Func::Sinh, "sinh"),
-        (Func::Cosh, "cosh"),
-        (Func::Tanh, "tanh"),
-        (Func::Exp, "exp"),
-        (Func::Log, "log"),
-        (Func::Abs, "abs"),
-        (Func::Sign, "sign"),
-    ];
-
-    /// The name used in expression strings.
-    pub fn name(self) -> &'static str {
-        Func::ALL
-            .iter()
-            .find(|(f, _)| *f == self)
-            .map(|(_, n)| *n)
-            .unwrap_or("?")
-    }
-
-    /// Evaluates the function on a real number (IEEE semantics outside the domain).
-    pub fn apply(self, x: f64) -> f64 {
-        match self {
-            Func::Sin => x.sin(),
-            Func::Cos => x.cos(),
-            Func::Tan => x.tan(),
-            Func::Asin => x.asin(),
-            Func::Acos => x.acos(),
-            Func::Atan => x.atan(),
-            Func::Sinh => x.sinh(),
-            Func::Cosh => x.cosh(),
-            Func::Tanh => x.tanh(),
-            Func::Exp => x.exp(),
-            Func::Log => x.ln(),
-            Func::Abs => x.abs(),
-            Func::Sign => {
-                if x > 0.0 {
-                    1.0
-                } else if x < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                }
-            }
-        }
-    }
-}
 
 /// A real number hashed by its bits (with `-0` folded into `+0`).
 #[derive(Clone, Copy, Debug)]
@@ -137,6 +65,20 @@ pub struct Context {
     symbol_nodes: Vec<ExprId>,
     symbol_index: HashMap<String, SymbolId>,
     pub(super) derivative_memo: HashMap<(ExprId, SymbolId), ExprId>,
+    /// The size bound of the innermost [`Context::within_limit`] scope, if any.
+    pub(super) ceiling: Option<Ceiling>,
+}
+
+/// The size of one node: itself and one per operand (a sum of k terms costs k + 1), the
+/// measure of [`Context::within_limit`] and [`Context::dag_size`].
+pub(super) fn node_size(node: &Node) -> usize {
+    1 + match node {
+        Node::Num(_) | Node::Sym(_) => 0,
+        Node::Sum { terms, .. } => terms.len(),
+        Node::Product { factors, .. } => factors.len(),
+        Node::Pow(..) | Node::Atan2(..) => 2,
+        Node::Call(..) => 1,
+    }
 }
 
 fn is_integer(v: f64) -> bool {
@@ -178,6 +120,21 @@ impl Context {
         self.nodes.is_empty()
     }
 
+    /// The nodes from `len` on, removed again (the rollback of [`Context::within_limit`]).
+    pub(super) fn truncate(&mut self, len: usize) {
+        for node in self.nodes.drain(len..) {
+            self.index.remove(&node);
+        }
+        while self.symbol_nodes.last().is_some_and(|e| e.index() >= len) {
+            self.symbol_nodes.pop();
+            if let Some(name) = self.symbols.pop() {
+                self.symbol_index.remove(&name);
+            }
+        }
+        self.derivative_memo
+            .retain(|&(e, _), d| e.index() < len && d.index() < len);
+    }
+
     /// The node behind an id.
     pub fn node(&self, e: ExprId) -> &Node {
         &self.nodes[e.index()]
@@ -187,6 +144,14 @@ impl Context {
         if let Some(&id) = self.index.get(&node) {
             return id;
         }
+        if let Some(sentinel) = self.grow(node_size(&node)) {
+            return sentinel;
+        }
+        self.intern_new(node)
+    }
+
+    /// Appends a node known not to be in the arena yet (symbols bypass the size bound).
+    fn intern_new(&mut self, node: Node) -> ExprId {
         let id = ExprId(self.nodes.len() as u32);
         self.nodes.push(node.clone());
         self.index.insert(node, id);
@@ -203,7 +168,7 @@ impl Context {
         let s = SymbolId(self.symbols.len() as u32);
         self.symbols.push(name.to_string());
         self.symbol_index.insert(name.to_string(), s);
-        let e = self.intern(Node::Sym(s));
+        let e = self.intern_new(Node::Sym(s));
         self.symbol_nodes.push(e);
         e
     }

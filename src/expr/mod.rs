@@ -19,8 +19,10 @@
 
 mod derive;
 mod eval;
+mod func;
 mod graph;
 mod magnitude;
+mod limit;
 mod parse;
 mod print;
 mod rational;
@@ -28,6 +30,7 @@ mod tape;
 
 pub use graph::{Context, Func, Node};
 pub use magnitude::CANCELLATION;
+pub use limit::{SizeExceeded, DERIVED_SIZE_LIMIT};
 pub use parse::{parse, Ast, AstKind, ExprError, Span};
 pub use print::format_number;
 pub use tape::{SparseJacobian, Tape, TapeInput};

@@ -9,6 +9,7 @@
 
 mod boundary;
 mod checks;
+mod derivatives;
 mod error;
 mod reference;
 mod schema;

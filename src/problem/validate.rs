@@ -7,11 +7,12 @@ use super::boundary::{
 use super::checks::{
     check_controls_used, check_finite_at_initial_state, check_positive_definite, check_symmetric,
 };
+use super::derivatives::check_derivatives;
 use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, Scalar};
 use super::toml_errors::toml_error;
 use super::*;
 use crate::expr::{parse, ExprError, Func};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use toml::Spanned;
 
@@ -50,7 +51,9 @@ impl Role {
 pub(super) struct Declared {
     pub(super) role: Role,
     pub(super) expr: ExprId,
-    pub(super) line: usize,
+    /// Byte offset of the declaration (its line is found only for a message: finding it for
+    /// every name would make validation quadratic in the file's length).
+    pub(super) offset: usize,
 }
 
 /// An expression of the problem with its place, for the finiteness check at the end.
@@ -58,6 +61,8 @@ pub(super) struct Located {
     pub(super) expr: ExprId,
     pub(super) span: Range<usize>,
     pub(super) label: String,
+    /// How often the model differentiates it (see [`super::derivatives`]).
+    pub(super) order: usize,
 }
 
 pub(super) struct Validator<'a> {
@@ -67,7 +72,7 @@ pub(super) struct Validator<'a> {
     pub(super) values: HashMap<SymbolId, f64>,
     pub(super) located: Vec<Located>,
     /// Parameters not yet declared (for the message when one is used too early).
-    pub(super) pending_parameters: Vec<String>,
+    pub(super) pending_parameters: HashSet<String>,
     /// The parameter whose value is being read (for the message when it uses itself).
     pub(super) defining: Option<String>,
 }
@@ -108,29 +113,33 @@ impl<'a> Validator<'a> {
                 format!("`{text}` is reserved (a constant, a function, or a costate name: lambda0, lambda_*, nu_*); choose another name for {}", role.describe()),
             ));
         }
-        let line = self.src.line_column(span.start).0;
         if let Some(previous) = self.names.get(text) {
             return Err(self.src.error(
                 span,
                 format!(
                     "name `{text}` is used twice: as {} (line {}) and as {}",
                     previous.role.describe(),
-                    previous.line,
+                    self.src.line_column(previous.offset).0,
                     role.describe()
                 ),
             ));
         }
         let expr = self.ctx.symbol(text);
         let symbol = self.ctx.as_symbol(expr).expect("a symbol node");
-        self.names
-            .insert(text.clone(), Declared { role, expr, line });
+        self.names.insert(
+            text.clone(),
+            Declared {
+                role,
+                expr,
+                offset: span.start,
+            },
+        );
         Ok(symbol)
     }
 
     /// The declared names an expression with these roles may use, for error messages.
-    fn known_names(&self, allowed: &[Role]) -> String {
-        let mut names: Vec<&str> = self
-            .names
+    fn known_names(names: &IndexMap<String, Declared>, allowed: &[Role]) -> String {
+        let mut names: Vec<&str> = names
             .iter()
             .filter(|(_, d)| allowed.contains(&d.role))
             .map(|(n, _)| n.as_str())
@@ -148,10 +157,16 @@ impl<'a> Validator<'a> {
         allowed: &[Role],
     ) -> Result<ExprId, ProblemError> {
         let expr = self.build(value, what, allowed)?;
+        // An expression of the coordinates alone (inverse_mass, potential) is differentiated
+        // once in eq. (1) before the model's two derivatives of f; every other one twice.
+        let of_configuration = !allowed
+            .iter()
+            .any(|r| matches!(r, Role::Momentum | Role::State | Role::Control));
         self.located.push(Located {
             expr,
             span: value.span(),
             label: what.to_string(),
+            order: if of_configuration { 3 } else { 2 },
         });
         Ok(expr)
     }
@@ -174,7 +189,6 @@ impl<'a> Validator<'a> {
         };
         let ast =
             parse(text).map_err(|e| self.src.error(at(&e), format!("in {what}: {}", e.message)))?;
-        let known = self.known_names(allowed);
         let pending = &self.pending_parameters;
         let plurals: Vec<&str> = allowed.iter().map(|r| r.plural()).collect();
         let allowed_text = match plurals.split_last() {
@@ -182,6 +196,7 @@ impl<'a> Validator<'a> {
             _ => plurals.join(""),
         };
         let names = &self.names;
+        let known = || Self::known_names(names, allowed);
         let defining = self.defining.as_deref();
         let mut resolve = |name: &str, s: crate::expr::Span| {
             match names.get(name) {
@@ -189,13 +204,13 @@ impl<'a> Validator<'a> {
                 span: s,
                 message: format!("`{name}` is used in its own definition; {what} may use only the parameters above it"),
             }),
-            None if pending.iter().any(|p| p == name) => Err(ExprError {
+            None if pending.contains(name) => Err(ExprError {
                 span: s,
                 message: format!("`{name}` is a parameter defined further down; {what} may use only the parameters above it"),
             }),
             None => Err(ExprError {
                 span: s,
-                message: format!("unknown symbol `{name}` in {what}; known: {known}"),
+                message: format!("unknown symbol `{name}` in {what}; known: {}", known()),
             }),
             Some(d) if !allowed.contains(&d.role) => Err(ExprError {
                 span: s,
@@ -263,7 +278,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         let val = v.constant(value, &format!("parameter `{}`", name.get_ref()))?;
         v.defining = None;
         let symbol = v.declare(name, Role::Parameter)?;
-        v.pending_parameters.retain(|p| p != name.get_ref());
+        v.pending_parameters.remove(name.get_ref());
         v.values.insert(symbol, val);
         parameters.push(Parameter {
             name: name.get_ref().clone(),
@@ -336,6 +351,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     });
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;
+    check_derivatives(&mut v, &states, &controls, &initial)?;
     if let Form::Mechanics(m) = &form {
         check_positive_definite(&v, &raw, m, &states, &initial)?;
     }
