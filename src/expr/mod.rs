@@ -18,19 +18,21 @@
 //! is parseable again by [`parse`].
 
 mod derive;
+mod diagnose;
 mod eval;
 mod func;
 mod graph;
-mod magnitude;
 mod limit;
+mod magnitude;
 mod parse;
 mod print;
 mod rational;
 mod tape;
 
+pub use diagnose::NonFinite;
 pub use graph::{Context, Func, Node};
-pub use magnitude::CANCELLATION;
 pub use limit::{SizeExceeded, DERIVED_SIZE_LIMIT};
+pub use magnitude::CANCELLATION;
 pub use parse::{parse, Ast, AstKind, ExprError, Span};
 pub use print::format_number;
 pub use tape::{SparseJacobian, Tape, TapeInput};

@@ -2,6 +2,7 @@
 //! values of `[guess]` and `[reference]` (its table in `reference.rs`), checked against the
 //! declared names and against each other.
 
+use super::error::shown;
 use super::schema::{
     NamedTable, RawBound, RawProblem, RawReference, RawReferenceSubsystem, Scalar,
 };
@@ -80,6 +81,34 @@ pub(super) fn final_state(
     Ok(fin)
 }
 
+/// The target is not the start: some state fixed in `[final]` has a final value other than its
+/// initial one. When every one of them already has its final value at t = 0 the minimum time is
+/// 0, which the free-final-time methods cannot represent (they would certify some T > 0).
+/// States left free at t = T do not matter: a target that differs only in them is met at t = 0.
+pub(super) fn check_target_differs_from_start(
+    v: &Validator,
+    raw: &RawProblem,
+    states: &[State],
+    initial: &[f64],
+    fin: &[Option<f64>],
+) -> Result<(), ProblemError> {
+    let mut met = Vec::new();
+    for ((s, &x0), xf) in states.iter().zip(initial).zip(fin) {
+        match xf {
+            Some(xf) if *xf == x0 => met.push(format!("{} = {}", s.name, shown(x0))),
+            Some(_) => return Ok(()),
+            None => {}
+        }
+    }
+    Err(v.src.error(
+        raw.final_state.span(),
+        format!(
+            "the target equals the start: every state fixed in [final] already has its final value at t = 0 ({}), so the minimum time is 0; fix a final state to a value other than its initial one",
+            met.join(", ")
+        ),
+    ))
+}
+
 /// `[guess] controls`: a constant value per named control, within its bounds.
 pub(super) fn guess_controls(
     v: &mut Validator,
@@ -106,8 +135,10 @@ pub(super) fn guess_controls(
             return Err(v.src.error(
                 value.span(),
                 format!(
-                    "{what} = {u} is outside the control's bounds [{}, {}]",
-                    c.min, c.max
+                    "{what} = {} is outside the control's bounds [{}, {}]",
+                    shown(u),
+                    shown(c.min),
+                    shown(c.max)
                 ),
             ));
         }
@@ -151,8 +182,8 @@ pub(super) fn check_boundary_within_bounds(
         let outside = |x: f64| b.min.is_some_and(|m| x < m) || b.max.is_some_and(|m| x > m);
         let range = format!(
             "[{}, {}]",
-            b.min.map_or("-inf".into(), |m| m.to_string()),
-            b.max.map_or("inf".into(), |m| m.to_string())
+            b.min.map_or("-inf".into(), shown),
+            b.max.map_or("inf".into(), shown)
         );
         let name = &states[i].name;
         if outside(initial[i]) {
@@ -162,7 +193,7 @@ pub(super) fn check_boundary_within_bounds(
                 .get(name.as_str())
                 .map(|x| x.span())
                 .unwrap_or(raw.initial.span());
-            return Err(src.error(span, format!("initial.{name} = {} lies outside state_bounds.{name} = {range}: the problem is infeasible", initial[i])));
+            return Err(src.error(span, format!("initial.{name} = {} lies outside state_bounds.{name} = {range}: the problem is infeasible", shown(initial[i]))));
         }
         if let Some(x) = fin[i].filter(|&x| outside(x)) {
             let span = raw
@@ -171,7 +202,7 @@ pub(super) fn check_boundary_within_bounds(
                 .get(name.as_str())
                 .map(|x| x.span())
                 .unwrap_or(raw.final_state.span());
-            return Err(src.error(span, format!("final.{name} = {x} lies outside state_bounds.{name} = {range}: the problem is infeasible")));
+            return Err(src.error(span, format!("final.{name} = {} lies outside state_bounds.{name} = {range}: the problem is infeasible", shown(x))));
         }
     }
     Ok(())
@@ -191,7 +222,10 @@ pub(super) fn reference(
             if value <= 0.0 {
                 return Err(v.src.error(
                     t.span(),
-                    format!("reference.final_time must be positive, found {value}"),
+                    format!(
+                        "reference.final_time must be positive, found {}",
+                        shown(value)
+                    ),
                 ));
             }
             Some(value)

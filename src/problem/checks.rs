@@ -4,6 +4,7 @@
 use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem};
 use super::validate::Validator;
 use super::*;
+use crate::expr::NonFinite;
 use std::collections::HashSet;
 use toml::Spanned;
 
@@ -153,12 +154,15 @@ pub(super) fn check_finite_at_initial_state(
             let point: Vec<String> = states
                 .iter()
                 .zip(initial)
-                .map(|(s, x)| format!("{} = {x}", s.name))
+                .map(|(s, x)| format!("{} = {}", s.name, super::error::shown(*x)))
                 .collect();
             return Err(v.src.error(item.span.clone(), format!(
-                "{} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: division by zero or a value outside a function's domain",
+                "{} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: {}",
                 item.label,
-                point.join(", ")
+                point.join(", "),
+                v.ctx
+                    .non_finite_cause(item.expr, &|s| values.get(&s).copied().unwrap_or(f64::NAN))
+                    .unwrap_or(NonFinite::Domain)
             )));
         }
     }

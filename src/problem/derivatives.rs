@@ -13,9 +13,10 @@
 //! state: the first derivatives there (and the second derivatives of `inverse_mass` and
 //! `potential`, which are the first derivatives of `f`) must be finite, as `f` itself must.
 
+use super::error::shown;
 use super::validate::Validator;
 use super::*;
-use crate::expr::{SizeExceeded, DERIVED_SIZE_LIMIT};
+use crate::expr::{NonFinite, SizeExceeded, DERIVED_SIZE_LIMIT};
 use std::collections::HashMap;
 
 /// `1st`, `2nd`, `3rd`.
@@ -47,7 +48,7 @@ pub(super) fn check_derivatives(
     let point: Vec<String> = states
         .iter()
         .zip(initial)
-        .map(|(s, x)| format!("{} = {x}", s.name))
+        .map(|(s, x)| format!("{} = {}", s.name, shown(*x)))
         .collect();
     for item in 0..v.located.len() {
         let (expr, order) = (v.located[item].expr, v.located[item].order);
@@ -110,10 +111,13 @@ fn check_finite(
         let item = &v.located[item];
         let by: Vec<&str> = by.iter().map(|&j| variables[j].1).collect();
         return Err(v.src.error(item.span.clone(), format!(
-            "the derivative of {} with respect to {} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: the direct solve needs ∂f/∂x and ∂f/∂u there (division by zero or a value outside a function's domain)",
+            "the derivative of {} with respect to {} is not finite ({value}) at the initial state ({}) with the controls at the middle of their bounds: the direct solve needs ∂f/∂x and ∂f/∂u there ({})",
             item.label,
             by.join(" and then "),
-            point.join(", ")
+            point.join(", "),
+            v.ctx
+                .non_finite_cause(*d, &|s| values.get(&s).copied().unwrap_or(f64::NAN))
+                .unwrap_or(NonFinite::Domain)
         )));
     }
     Ok(())

@@ -214,7 +214,7 @@ impl ReferenceTable {
 /// A validated problem.
 #[derive(Clone, Debug)]
 pub struct Problem {
-    /// `name`.
+    /// `name`, with control characters escaped (`\u{1b}`): it is printed as it is.
     pub name: String,
     /// `description` (may be empty).
     pub description: String,

@@ -31,9 +31,27 @@ pub(super) fn toml_error(src: &SourceFile, e: toml::de::Error) -> ProblemError {
         };
     }
     match span {
-        Some(span) => src.error(span, message),
+        Some(span) => {
+            let message = name_the_value(&src.text[span.clone()], message);
+            src.error(span, message)
+        }
         None => src.error_without_location(message),
     }
+}
+
+/// serde's words for two TOML values it does not name: a date-time (which it sees as a table)
+/// and an integer beyond `i64` (which it sees `as i128`).
+fn name_the_value(value: &str, message: String) -> String {
+    let value = value.trim();
+    if let Some(rest) = message.strip_prefix("invalid type: table,") {
+        if value.parse::<toml::value::Datetime>().is_ok() {
+            return format!("invalid type: date-time `{value}`,{rest}");
+        }
+    }
+    if let Some((head, rest)) = message.split_once(" as i128,") {
+        return format!("{head} is too large for a TOML integer (at most 9223372036854775807 in magnitude; write a float such as 1e30),{rest}");
+    }
+    message
 }
 
 /// The key of serde's ``missing field `key` `` message.

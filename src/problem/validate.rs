@@ -2,16 +2,18 @@
 //! data are checked, and every error points at its place in the file.
 
 use super::boundary::{
-    check_boundary_within_bounds, final_state, initial_state, reference, state_bounds,
+    check_boundary_within_bounds, check_target_differs_from_start, final_state, initial_state,
+    reference, state_bounds,
 };
 use super::checks::{
     check_controls_used, check_finite_at_initial_state, check_positive_definite, check_symmetric,
 };
 use super::derivatives::check_derivatives;
+use super::error::shown;
 use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, Scalar};
 use super::toml_errors::toml_error;
 use super::*;
-use crate::expr::{parse, ExprError, Func};
+use crate::expr::{parse, ExprError, Func, NonFinite};
 use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use toml::Spanned;
@@ -83,6 +85,12 @@ fn is_identifier(name: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
+/// Names of the columns and series the tool writes beside the states and controls: `t` the
+/// time, `T` the final time, `H` Pontryagin's function (`trajectory.csv`, `indirect.csv`,
+/// `switching_functions`, the reference comparison). A state or control so named would give
+/// two columns of one name.
+const OUTPUT_COLUMNS: [&str; 3] = ["t", "T", "H"];
+
 fn is_reserved(name: &str) -> bool {
     name == "pi"
         || name == "sqrt"
@@ -111,6 +119,12 @@ impl<'a> Validator<'a> {
             return Err(self.src.error(
                 span,
                 format!("`{text}` is reserved (a constant, a function, or a costate name: lambda0, lambda_*, nu_*); choose another name for {}", role.describe()),
+            ));
+        }
+        if role != Role::Parameter && OUTPUT_COLUMNS.contains(&text.as_str()) {
+            return Err(self.src.error(
+                span,
+                format!("`{text}` is reserved for an output column (t the time, T the final time, H Pontryagin's function); choose another name for {}", role.describe()),
             ));
         }
         if let Some(previous) = self.names.get(text) {
@@ -241,7 +255,12 @@ impl<'a> Validator<'a> {
         if !v.is_finite() {
             return Err(self.src.error(
                 value.span(),
-                format!("{what} is not a finite number (it evaluates to {v}: division by zero or a value outside a function's domain)"),
+                format!(
+                    "{what} is not a finite number (it evaluates to {v}: {})",
+                    self.ctx
+                        .non_finite_cause(e, &|s| values.get(&s).copied().unwrap_or(f64::NAN))
+                        .unwrap_or(NonFinite::Domain)
+                ),
             ));
         }
         Ok(v)
@@ -250,6 +269,20 @@ impl<'a> Validator<'a> {
     pub(super) fn role_of(&self, name: &str) -> Option<Role> {
         self.names.get(name).map(|d| d.role)
     }
+}
+
+/// `text` with its control characters (a newline, an escape sequence) written as Rust escapes
+/// (`\n`, `\u{1b}`), so that a name printed in a heading or on a terminal is one visible line.
+fn escape_control_characters(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// `1 row`, `3 rows`.
@@ -310,6 +343,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
 
     let initial = initial_state(&mut v, &raw, &states)?;
     let final_state = final_state(&mut v, &raw, &states)?;
+    check_target_differs_from_start(&v, &raw, &states, &initial, &final_state)?;
     let state_bounds = state_bounds(&mut v, &raw.state_bounds, &states)?;
     check_boundary_within_bounds(src, &raw, &states, &state_bounds, &initial, &final_state)?;
 
@@ -320,7 +354,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
             if t <= 0.0 {
                 return Err(src.error(
                     value.span(),
-                    format!("guess.final_time must be positive, found {t}"),
+                    format!("guess.final_time must be positive, found {}", shown(t)),
                 ));
             }
             Some(t)
@@ -357,7 +391,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     }
 
     Ok(Problem {
-        name: raw.name.get_ref().clone(),
+        name: escape_control_characters(raw.name.get_ref()),
         description: raw.description.clone().unwrap_or_default(),
         path: src.path.clone(),
         context: v.ctx,
@@ -455,7 +489,11 @@ pub(super) fn bound_pair(
         if lo > hi {
             return Err(v.src.error(
                 bound.span(),
-                format!("{what}: min = {lo} is greater than max = {hi}"),
+                format!(
+                    "{what}: min = {} is greater than max = {}",
+                    shown(lo),
+                    shown(hi)
+                ),
             ));
         }
     }
