@@ -153,12 +153,13 @@ fn unreachable_target_fails_clearly_and_marks_the_iterate() {
 #[test]
 fn degenerate_problems_fail_with_reasons() {
     let dir = scratch("degenerate");
+    // A target equal to the start (minimum time 0) is invalid input, found at validation.
+    let collapse = dir.join("collapse.toml");
+    std::fs::write(&collapse, "name = \"c\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n[controls]\nu = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 1\n[final]\nx = 1\nv = 1\n").unwrap();
+    let out = rigid_tmin(&["transcribe", collapse.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("the target equals the start"));
     let cases = [
-        (
-            "collapse.toml",
-            "name = \"c\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n[controls]\nu = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 1\n[final]\nx = 1\nv = 1\n",
-            "collapsed to its lower bound",
-        ),
         (
             "domain.toml",
             "name = \"d\"\n[dynamics]\nx = \"v\"\nv = \"u + 1e-9*sqrt(x)\"\n[controls]\nu = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 0\n[final]\nx = -1\nv = 0\n",

@@ -461,7 +461,7 @@ fn division_by_zero_in_a_constant() {
     rejects(
         DIVISION_BY_ZERO_IN_BOUND,
         Some((5, 23)),
-        "controls.u.max is not a finite number (it evaluates to inf: division by zero or a value outside a function's domain)",
+        "controls.u.max is not a finite number (it evaluates to inf: division by zero)",
     );
     rejects(
         PARAMETER_OUTSIDE_DOMAIN,

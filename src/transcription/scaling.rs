@@ -296,23 +296,28 @@ p = 0.0
 
     #[test]
     fn no_magnitude_falls_back_to_unit_scale_and_says_so() {
-        // A state that neither moves nor changes at the boundary: x' = x·u from x = 0.
+        // States that neither move nor change at the boundary: x' = x·u from x = 0, y' = u
+        // with u = 0 (z only makes the target differ from the start, which validation needs).
         let text = r#"
 name = "still"
 [dynamics]
 x = "x*u"
 y = "u"
+z = "u"
 [controls]
 u = { min = 0, max = 0 }
 [initial]
 x = 0.0
 y = 0.0
+z = 0.0
 [final]
 y = 0.0
+z = 1.0
 "#;
         let p = Problem::parse("still.toml", text).unwrap();
         let s = Scaling::from_problem(&p, &Model::new(&p), f64::NAN);
-        assert_eq!(s.state_scale, vec![1.0, 1.0]);
-        assert_eq!(s.unit_fallbacks(&p), vec!["x", "y", "u", "T"]);
+        assert_eq!(s.state_scale[..2], [1.0, 1.0]);
+        let fallbacks = s.unit_fallbacks(&p);
+        assert_eq!(fallbacks[..3], ["x", "y", "u"]);
     }
 }
