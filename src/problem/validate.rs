@@ -2,16 +2,19 @@
 //! data are checked, and every error points at its place in the file.
 
 use super::boundary::{
-    check_boundary_within_bounds, final_state, initial_state, reference, state_bounds,
+    check_boundary_within_bounds, check_target_differs_from_start, final_state, initial_state,
+    reference, state_bounds,
 };
 use super::checks::{
     check_controls_used, check_finite_at_initial_state, check_positive_definite, check_symmetric,
 };
+use super::derivatives::check_derivatives;
+use super::error::shown;
 use super::schema::{NamedTable, RawBound, RawMechanics, RawProblem, Scalar};
 use super::toml_errors::toml_error;
 use super::*;
-use crate::expr::{parse, ExprError, Func};
-use std::collections::HashMap;
+use crate::expr::{parse, ExprError, Func, NonFinite};
+use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use toml::Spanned;
 
@@ -50,7 +53,9 @@ impl Role {
 pub(super) struct Declared {
     pub(super) role: Role,
     pub(super) expr: ExprId,
-    pub(super) line: usize,
+    /// Byte offset of the declaration (its line is found only for a message: finding it for
+    /// every name would make validation quadratic in the file's length).
+    pub(super) offset: usize,
 }
 
 /// An expression of the problem with its place, for the finiteness check at the end.
@@ -58,6 +63,8 @@ pub(super) struct Located {
     pub(super) expr: ExprId,
     pub(super) span: Range<usize>,
     pub(super) label: String,
+    /// How often the model differentiates it (see [`super::derivatives`]).
+    pub(super) order: usize,
 }
 
 pub(super) struct Validator<'a> {
@@ -67,7 +74,7 @@ pub(super) struct Validator<'a> {
     pub(super) values: HashMap<SymbolId, f64>,
     pub(super) located: Vec<Located>,
     /// Parameters not yet declared (for the message when one is used too early).
-    pub(super) pending_parameters: Vec<String>,
+    pub(super) pending_parameters: HashSet<String>,
     /// The parameter whose value is being read (for the message when it uses itself).
     pub(super) defining: Option<String>,
 }
@@ -77,6 +84,12 @@ fn is_identifier(name: &str) -> bool {
     matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
+
+/// Names of the columns and series the tool writes beside the states and controls: `t` the
+/// time, `T` the final time, `H` Pontryagin's function (`trajectory.csv`, `indirect.csv`,
+/// `switching_functions`, the reference comparison). A state or control so named would give
+/// two columns of one name.
+const OUTPUT_COLUMNS: [&str; 3] = ["t", "T", "H"];
 
 fn is_reserved(name: &str) -> bool {
     name == "pi"
@@ -108,29 +121,39 @@ impl<'a> Validator<'a> {
                 format!("`{text}` is reserved (a constant, a function, or a costate name: lambda0, lambda_*, nu_*); choose another name for {}", role.describe()),
             ));
         }
-        let line = self.src.line_column(span.start).0;
+        if role != Role::Parameter && OUTPUT_COLUMNS.contains(&text.as_str()) {
+            return Err(self.src.error(
+                span,
+                format!("`{text}` is reserved for an output column (t the time, T the final time, H Pontryagin's function); choose another name for {}", role.describe()),
+            ));
+        }
         if let Some(previous) = self.names.get(text) {
             return Err(self.src.error(
                 span,
                 format!(
                     "name `{text}` is used twice: as {} (line {}) and as {}",
                     previous.role.describe(),
-                    previous.line,
+                    self.src.line_column(previous.offset).0,
                     role.describe()
                 ),
             ));
         }
         let expr = self.ctx.symbol(text);
         let symbol = self.ctx.as_symbol(expr).expect("a symbol node");
-        self.names
-            .insert(text.clone(), Declared { role, expr, line });
+        self.names.insert(
+            text.clone(),
+            Declared {
+                role,
+                expr,
+                offset: span.start,
+            },
+        );
         Ok(symbol)
     }
 
     /// The declared names an expression with these roles may use, for error messages.
-    fn known_names(&self, allowed: &[Role]) -> String {
-        let mut names: Vec<&str> = self
-            .names
+    fn known_names(names: &IndexMap<String, Declared>, allowed: &[Role]) -> String {
+        let mut names: Vec<&str> = names
             .iter()
             .filter(|(_, d)| allowed.contains(&d.role))
             .map(|(n, _)| n.as_str())
@@ -148,10 +171,16 @@ impl<'a> Validator<'a> {
         allowed: &[Role],
     ) -> Result<ExprId, ProblemError> {
         let expr = self.build(value, what, allowed)?;
+        // An expression of the coordinates alone (inverse_mass, potential) is differentiated
+        // once in eq. (1) before the model's two derivatives of f; every other one twice.
+        let of_configuration = !allowed
+            .iter()
+            .any(|r| matches!(r, Role::Momentum | Role::State | Role::Control));
         self.located.push(Located {
             expr,
             span: value.span(),
             label: what.to_string(),
+            order: if of_configuration { 3 } else { 2 },
         });
         Ok(expr)
     }
@@ -174,7 +203,6 @@ impl<'a> Validator<'a> {
         };
         let ast =
             parse(text).map_err(|e| self.src.error(at(&e), format!("in {what}: {}", e.message)))?;
-        let known = self.known_names(allowed);
         let pending = &self.pending_parameters;
         let plurals: Vec<&str> = allowed.iter().map(|r| r.plural()).collect();
         let allowed_text = match plurals.split_last() {
@@ -182,6 +210,7 @@ impl<'a> Validator<'a> {
             _ => plurals.join(""),
         };
         let names = &self.names;
+        let known = || Self::known_names(names, allowed);
         let defining = self.defining.as_deref();
         let mut resolve = |name: &str, s: crate::expr::Span| {
             match names.get(name) {
@@ -189,13 +218,13 @@ impl<'a> Validator<'a> {
                 span: s,
                 message: format!("`{name}` is used in its own definition; {what} may use only the parameters above it"),
             }),
-            None if pending.iter().any(|p| p == name) => Err(ExprError {
+            None if pending.contains(name) => Err(ExprError {
                 span: s,
                 message: format!("`{name}` is a parameter defined further down; {what} may use only the parameters above it"),
             }),
             None => Err(ExprError {
                 span: s,
-                message: format!("unknown symbol `{name}` in {what}; known: {known}"),
+                message: format!("unknown symbol `{name}` in {what}; known: {}", known()),
             }),
             Some(d) if !allowed.contains(&d.role) => Err(ExprError {
                 span: s,
@@ -226,7 +255,12 @@ impl<'a> Validator<'a> {
         if !v.is_finite() {
             return Err(self.src.error(
                 value.span(),
-                format!("{what} is not a finite number (it evaluates to {v}: division by zero or a value outside a function's domain)"),
+                format!(
+                    "{what} is not a finite number (it evaluates to {v}: {})",
+                    self.ctx
+                        .non_finite_cause(e, &|s| values.get(&s).copied().unwrap_or(f64::NAN))
+                        .unwrap_or(NonFinite::Domain)
+                ),
             ));
         }
         Ok(v)
@@ -235,6 +269,20 @@ impl<'a> Validator<'a> {
     pub(super) fn role_of(&self, name: &str) -> Option<Role> {
         self.names.get(name).map(|d| d.role)
     }
+}
+
+/// `text` with its control characters (a newline, an escape sequence) written as Rust escapes
+/// (`\n`, `\u{1b}`), so that a name printed in a heading or on a terminal is one visible line.
+fn escape_control_characters(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// `1 row`, `3 rows`.
@@ -263,7 +311,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         let val = v.constant(value, &format!("parameter `{}`", name.get_ref()))?;
         v.defining = None;
         let symbol = v.declare(name, Role::Parameter)?;
-        v.pending_parameters.retain(|p| p != name.get_ref());
+        v.pending_parameters.remove(name.get_ref());
         v.values.insert(symbol, val);
         parameters.push(Parameter {
             name: name.get_ref().clone(),
@@ -295,6 +343,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
 
     let initial = initial_state(&mut v, &raw, &states)?;
     let final_state = final_state(&mut v, &raw, &states)?;
+    check_target_differs_from_start(&v, &raw, &states, &initial, &final_state)?;
     let state_bounds = state_bounds(&mut v, &raw.state_bounds, &states)?;
     check_boundary_within_bounds(src, &raw, &states, &state_bounds, &initial, &final_state)?;
 
@@ -305,7 +354,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
             if t <= 0.0 {
                 return Err(src.error(
                     value.span(),
-                    format!("guess.final_time must be positive, found {t}"),
+                    format!("guess.final_time must be positive, found {}", shown(t)),
                 ));
             }
             Some(t)
@@ -336,12 +385,13 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     });
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;
+    check_derivatives(&mut v, &states, &controls, &initial)?;
     if let Form::Mechanics(m) = &form {
         check_positive_definite(&v, &raw, m, &states, &initial)?;
     }
 
     Ok(Problem {
-        name: raw.name.get_ref().clone(),
+        name: escape_control_characters(raw.name.get_ref()),
         description: raw.description.clone().unwrap_or_default(),
         path: src.path.clone(),
         context: v.ctx,
@@ -439,7 +489,11 @@ pub(super) fn bound_pair(
         if lo > hi {
             return Err(v.src.error(
                 bound.span(),
-                format!("{what}: min = {lo} is greater than max = {hi}"),
+                format!(
+                    "{what}: min = {} is greater than max = {}",
+                    shown(lo),
+                    shown(hi)
+                ),
             ));
         }
     }
