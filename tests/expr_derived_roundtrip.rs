@@ -110,3 +110,16 @@ fn every_derived_expression_of_random_dynamics_round_trips() {
         "only {checked} of 64 random problems were valid"
     );
 }
+
+/// Found by the fuzzer: a zero multiple of a kept constant (`0·(1/0)`, which is NaN, not 0)
+/// is a term of its sum, and the printer dropped it, so the text meant another expression.
+#[test]
+fn a_zero_multiple_of_a_kept_constant_is_printed() {
+    let mut c = rigid_tmin::expr::Context::new();
+    for text in ["x - 0/0", "0/0-I0*I/1/F-I/F", "x + 1/0", "2*x - 0*log(0)"] {
+        let e = c.parse_expression(text).unwrap();
+        let printed = c.display(e);
+        assert_eq!(c.parse_expression(&printed).unwrap(), e, "{text} printed {printed}");
+        assert!(c.evaluate(e, &|_| 0.5).is_nan() || text == "x + 1/0", "{text}");
+    }
+}

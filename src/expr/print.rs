@@ -62,7 +62,8 @@ impl Context {
                 if k > 0.0 {
                     out.push_str(&format_number(k));
                 }
-                let positive = terms.iter().filter(|(_, c)| c.get() > 0.0);
+                // A zero multiple of a kept constant (`0·(1/0)`, NaN) is a term too.
+                let positive = terms.iter().filter(|(_, c)| c.get() >= 0.0);
                 let negative = terms.iter().filter(|(_, c)| c.get() < 0.0);
                 for &(t, c) in positive.chain(negative) {
                     let c = c.get();
