@@ -1,7 +1,8 @@
 //! `rigid-tmin bench`: the direct method on a list of meshes against the indirect polish,
 //! and with `--all` the one-row-per-problem dashboard of a directory of problem files.
 
-use super::{emit, load, write_atomically, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::output::OutputDir;
+use super::{emit, load, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::benchmark::{dashboard_row, study, StudyOptions};
 use crate::problem::Problem;
 use crate::report::bench::dashboard_markdown;
@@ -51,14 +52,21 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         );
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
-    if let Some(dir) = &args.out {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!("error: cannot create {}: {e}", dir.display());
+    let owned: &[&str] = if args.all {
+        &["dashboard.json", "dashboard.md"]
+    } else {
+        &["bench.json", "bench.md", "bench.svg"]
+    };
+    let out = match args.out.as_deref().map(|d| OutputDir::open(d, owned)) {
+        None => None,
+        Some(Ok(out)) => Some(out),
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
-    }
+    };
     if args.all {
-        return run_all(args);
+        return run_all(args, out.as_ref());
     }
     let problem = match load(&args.path) {
         Ok(p) => p,
@@ -90,12 +98,14 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
             return ExitCode::from(EXIT_FAILED);
         }
     };
-    if let Some(dir) = &args.out {
-        let written = write_atomically(dir, "bench.json", &json)
-            .and_then(|_| write_atomically(dir, "bench.md", &markdown))
-            .and_then(|_| write_atomically(dir, "bench.svg", &report.to_svg()));
-        if let Err(e) = written {
-            eprintln!("error: cannot write into {}: {e}", dir.display());
+    if let Some(out) = &out {
+        let files = [
+            ("bench.json".to_string(), json.clone()),
+            ("bench.md".to_string(), markdown.clone()),
+            ("bench.svg".to_string(), report.to_svg()),
+        ];
+        if let Err(e) = out.commit(&files) {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }
     }
@@ -118,7 +128,7 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn run_all(args: &BenchArgs) -> ExitCode {
+fn run_all(args: &BenchArgs, out: Option<&OutputDir>) -> ExitCode {
     let mut files: Vec<PathBuf> = match std::fs::read_dir(&args.path) {
         Ok(entries) => entries
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -168,11 +178,13 @@ fn run_all(args: &BenchArgs) -> ExitCode {
     }
     let markdown = dashboard_markdown(&rows);
     let json = serde_json::to_string_pretty(&rows).unwrap_or_else(|e| format!("\"{e}\""));
-    if let Some(dir) = &args.out {
-        let written = write_atomically(dir, "dashboard.json", &json)
-            .and_then(|_| write_atomically(dir, "dashboard.md", &markdown));
-        if let Err(e) = written {
-            eprintln!("error: cannot write into {}: {e}", dir.display());
+    if let Some(out) = out {
+        let files = [
+            ("dashboard.json".to_string(), json.clone()),
+            ("dashboard.md".to_string(), markdown.clone()),
+        ];
+        if let Err(e) = out.commit(&files) {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }
     }

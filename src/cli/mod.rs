@@ -3,6 +3,7 @@
 
 mod analyze;
 mod bench;
+pub mod output;
 mod plot;
 mod progress;
 mod sweep;
@@ -10,7 +11,6 @@ mod transcribe;
 
 use crate::problem::Problem;
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::Path;
 use std::process::ExitCode;
 
 /// Exit code for invalid input (a problem file or arguments that cannot be used).
@@ -119,17 +119,4 @@ fn load(file: &str) -> Result<Problem, ExitCode> {
         eprintln!("error: {e}");
         ExitCode::from(EXIT_INVALID_INPUT)
     })
-}
-
-/// Writes `contents` to `dir/name` through a temporary file and a rename, so that a reader
-/// never sees a half-written result; a failed write leaves no temporary file behind, and the
-/// error names the file.
-fn write_atomically(dir: &Path, name: &str, contents: &str) -> std::io::Result<()> {
-    let tmp = dir.join(format!(".{name}.partial"));
-    std::fs::write(&tmp, contents)
-        .and_then(|_| std::fs::rename(&tmp, dir.join(name)))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            std::io::Error::new(e.kind(), format!("{name}: {e}"))
-        })
 }

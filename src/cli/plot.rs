@@ -1,8 +1,9 @@
 //! `rigid-tmin plot solution.json --out DIR`: the figures of a saved solution, without solving.
 
-use super::{write_atomically, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::output::OutputDir;
+use super::{EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::report::direct::SolutionReport;
-use crate::report::figures::figures;
+use crate::report::figures::{figures, FIGURE_FILES};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -43,25 +44,26 @@ pub(super) fn run(args: &PlotArgs) -> ExitCode {
         );
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
-    if let Err(e) = std::fs::create_dir_all(&args.out) {
-        eprintln!("error: cannot create {}: {e}", args.out.display());
-        return ExitCode::from(EXIT_INVALID_INPUT);
-    }
+    let out = match OutputDir::open(&args.out, &FIGURE_FILES) {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_INVALID_INPUT);
+        }
+    };
     if !report.direct.converged {
         eprintln!(
             "warning: {}: the direct solve of this solution did not converge; the figures show its last iterate (marked in their titles)",
             args.solution.display()
         );
     }
-    for (name, svg) in figures(&report) {
-        if let Err(e) = write_atomically(&args.out, &name, &svg) {
-            eprintln!(
-                "error: cannot write {name} into {}: {e}",
-                args.out.display()
-            );
-            return ExitCode::from(EXIT_FAILED);
-        }
-        super::emit(&format!("{}\n", args.out.join(&name).display()));
+    let drawn = figures(&report);
+    if let Err(e) = out.commit(&drawn) {
+        eprintln!("error: {e}");
+        return ExitCode::from(EXIT_FAILED);
+    }
+    for (name, _) in &drawn {
+        super::emit(&format!("{}\n", args.out.join(name).display()));
     }
     ExitCode::SUCCESS
 }

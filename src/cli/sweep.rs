@@ -1,7 +1,8 @@
 //! `rigid-tmin sweep`: a problem over a grid of values of some of its numbers, with
 //! continuation and structure tracking; `sweep merge DIR`: the shards of a sweep assembled.
 
-use super::{emit, load, run_settings, write_atomically, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::output::OutputDir;
+use super::{emit, load, run_settings, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::report::{sweep as tables, sweep_svg};
 use crate::sweep::shard::{merge, parse_shard, shard_chunks, shard_from_slurm, shard_lines};
 use crate::sweep::{Axis, PointRecord, Sweep, SweepResult, SweepSettings, Verdict};
@@ -122,11 +123,15 @@ fn run_sweep(args: &RunArgs) -> ExitCode {
         Some(j) => j,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    if let Some(dir) = &args.out {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            return invalid(format!("--out {}: {e}", dir.display()));
-        }
-    }
+    let owned = shard.map_or(SWEEP_FILES.map(String::from).to_vec(), |s| {
+        vec![shard_file(s)]
+    });
+    let owned: Vec<&str> = owned.iter().map(String::as_str).collect();
+    let out = match args.out.as_deref().map(|d| OutputDir::open(d, &owned)) {
+        None => None,
+        Some(Ok(out)) => Some(out),
+        Some(Err(e)) => return invalid(e),
+    };
     let total = match shard {
         Some(s) => shard_chunks(sweep.chunks().len(), s)
             .iter()
@@ -140,10 +145,10 @@ fn run_sweep(args: &RunArgs) -> ExitCode {
         eprintln!("{}", progress_line(&sweep, p, k, total));
     };
     match shard {
-        Some(s) => run_shard(&sweep, s, jobs, args.out.as_deref(), &progress),
+        Some(s) => run_shard(&sweep, s, jobs, out.as_ref(), &progress),
         None => {
             let result = sweep.run_all(jobs, &progress);
-            finish(&result, args.out.as_deref(), args.json)
+            finish(&result, out.as_ref(), args.json)
         }
     }
 }
@@ -169,10 +174,10 @@ fn run_shard(
     sweep: &Sweep,
     shard: (usize, usize),
     jobs: usize,
-    out: Option<&Path>,
+    out: Option<&OutputDir>,
     progress: &(dyn Fn(&PointRecord) + Sync),
 ) -> ExitCode {
-    let Some(dir) = out else {
+    let Some(out) = out else {
         return invalid("--shard needs --out DIR for its shard file");
     };
     let started = std::time::Instant::now();
@@ -185,9 +190,9 @@ fn run_shard(
         &outcomes,
         started.elapsed().as_secs_f64(),
     );
-    let name = format!("shard-{}-of-{}.jsonl", shard.0, shard.1);
-    if let Err(e) = write_atomically(dir, &name, &text) {
-        eprintln!("error: {}: {e}", dir.display());
+    let name = shard_file(shard);
+    if let Err(e) = out.commit(&[(name.clone(), text)]) {
+        eprintln!("error: {e}");
         return ExitCode::from(EXIT_FAILED);
     }
     let points: Vec<&PointRecord> = outcomes.iter().flat_map(|o| &o.points).collect();
@@ -201,7 +206,7 @@ fn run_shard(
         shard.1,
         which.len(),
         points.len(),
-        dir.join(&name).display()
+        out.path().join(&name).display()
     ));
     if certified == points.len() {
         ExitCode::SUCCESS
@@ -210,7 +215,15 @@ fn run_shard(
     }
 }
 
-fn finish(result: &SweepResult, out: Option<&Path>, json: bool) -> ExitCode {
+/// Every file of an unsharded sweep's (or a merge's) `--out`.
+const SWEEP_FILES: [&str; 4] = ["sweep.json", "sweep.csv", "sweep.md", "sweep.svg"];
+
+/// The file of one shard.
+fn shard_file(shard: (usize, usize)) -> String {
+    format!("shard-{}-of-{}.jsonl", shard.0, shard.1)
+}
+
+fn finish(result: &SweepResult, out: Option<&OutputDir>, json: bool) -> ExitCode {
     let text = match serde_json::to_string_pretty(result) {
         Ok(t) => t + "\n",
         Err(e) => {
@@ -219,13 +232,15 @@ fn finish(result: &SweepResult, out: Option<&Path>, json: bool) -> ExitCode {
         }
     };
     let markdown = tables::markdown(result);
-    if let Some(dir) = out {
-        let written = write_atomically(dir, "sweep.json", &text)
-            .and_then(|_| write_atomically(dir, "sweep.csv", &tables::csv(result)))
-            .and_then(|_| write_atomically(dir, "sweep.md", &markdown))
-            .and_then(|_| write_atomically(dir, "sweep.svg", &sweep_svg::svg(result)));
-        if let Err(e) = written {
-            eprintln!("error: {}: {e}", dir.display());
+    if let Some(out) = out {
+        let files = [
+            ("sweep.json".to_string(), text.clone()),
+            ("sweep.csv".to_string(), tables::csv(result)),
+            ("sweep.md".to_string(), markdown.clone()),
+            ("sweep.svg".to_string(), sweep_svg::svg(result)),
+        ];
+        if let Err(e) = out.commit(&files) {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }
     }
@@ -265,9 +280,9 @@ fn run_merge(dir: &Path, out: Option<&Path>, json: bool) -> ExitCode {
         Ok(r) => r,
         Err(e) => return invalid(e),
     };
-    let out = out.unwrap_or(dir);
-    if let Err(e) = std::fs::create_dir_all(out) {
-        return invalid(format!("--out {}: {e}", out.display()));
-    }
-    finish(&result, Some(out), json)
+    let out = match OutputDir::open(out.unwrap_or(dir), &SWEEP_FILES) {
+        Ok(out) => out,
+        Err(e) => return invalid(e),
+    };
+    finish(&result, Some(&out), json)
 }

@@ -1,8 +1,9 @@
 //! `rigid-tmin transcribe`: the pipeline on one problem file, its progress display, summary
 //! and files.
 
+use super::output::OutputDir;
 use super::progress::Progress;
-use super::{emit, load, write_atomically, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::{emit, load, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::pipeline::{Pipeline, PipelineSettings, Solution, StageError, Start};
 use crate::problem::{parse_normalization, Problem};
 use crate::report::direct::SolutionReport;
@@ -10,7 +11,7 @@ use crate::report::indirect::PolishOutputs;
 use crate::report::structure_summary::StructureOutputs;
 use crate::scp::{ControlGuess, DirectStatus};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `transcribe`.
@@ -66,6 +67,21 @@ pub struct TranscribeArgs {
     #[arg(long)]
     no_refine: bool,
 }
+
+/// Every file `transcribe --out` writes (docs/results-format.md).
+const FILES: [&str; 11] = [
+    "solution.json",
+    "trajectory.csv",
+    "structure.json",
+    "structure.md",
+    "indirect.csv",
+    "certificate.md",
+    "states.svg",
+    "costates.svg",
+    "controls.svg",
+    "switching.svg",
+    "hamiltonian.svg",
+];
 
 /// The start and the settings the arguments ask for; a message and exit 2 when they are not
 /// usable.
@@ -186,61 +202,33 @@ impl Outputs {
         }
     }
 
-    /// Writes every file of this run into `dir` and removes those of stages that did not
-    /// run, so that nothing of an earlier run survives as if it belonged to this one.
-    fn write(&self, dir: &Path, json: &str, figures: bool) -> std::io::Result<()> {
+    /// Every file of this run for `--out`, by name: those of stages that did not run are
+    /// absent (and so removed from the directory by [`OutputDir::commit`]).
+    fn files(&self, json: &str, figures: bool) -> Result<Vec<(String, String)>, serde_json::Error> {
         let report = &self.report;
-        let mut written = write_atomically(dir, "solution.json", json)
-            .and_then(|_| write_atomically(dir, "trajectory.csv", &report.to_csv()));
+        let mut files = vec![
+            ("solution.json".to_string(), json.to_string()),
+            ("trajectory.csv".to_string(), report.to_csv()),
+        ];
         if let (Some(s), Some(structure)) = (&self.structure, &report.structure) {
             let structure_json = serde_json::to_string_pretty(&serde_json::json!({
                 "structure": structure,
                 "costates": report.costates,
                 "switching_functions": report.switching_functions,
-            }))
-            .map_err(std::io::Error::other);
-            written = written
-                .and(structure_json)
-                .and_then(|j| write_atomically(dir, "structure.json", &j))
-                .and_then(|_| write_atomically(dir, "structure.md", &s.markdown));
+            }))?;
+            files.push(("structure.json".into(), structure_json));
+            files.push(("structure.md".into(), s.markdown.clone()));
         }
-        let polish_converged = self.polish.as_ref().map(|p| p.report.converged);
         if let Some(p) = &self.polish {
             if p.report.converged {
-                written = written.and_then(|_| write_atomically(dir, "indirect.csv", &p.csv));
+                files.push(("indirect.csv".into(), p.csv.clone()));
             }
-            written = written.and_then(|_| write_atomically(dir, "certificate.md", &p.markdown));
+            files.push(("certificate.md".into(), p.markdown.clone()));
         }
-        let mut drawn = Vec::new();
         if figures {
-            for (name, svg) in crate::report::figures::figures(report) {
-                written = written.and_then(|_| write_atomically(dir, &name, &svg));
-                drawn.push(name);
-            }
+            files.extend(crate::report::figures::figures(report));
         }
-        let figure = |name: &str| drawn.iter().any(|d| d == name);
-        let produced = [
-            ("structure.json", self.structure.is_some()),
-            ("structure.md", self.structure.is_some()),
-            ("indirect.csv", polish_converged == Some(true)),
-            ("certificate.md", self.polish.is_some()),
-            ("states.svg", figure("states.svg")),
-            ("costates.svg", figure("costates.svg")),
-            ("controls.svg", figure("controls.svg")),
-            ("switching.svg", figure("switching.svg")),
-            ("hamiltonian.svg", figure("hamiltonian.svg")),
-        ];
-        for (name, made) in produced {
-            if !made {
-                match std::fs::remove_file(dir.join(name)) {
-                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                        written = written.and(Err(e));
-                    }
-                    _ => {}
-                }
-            }
-        }
-        written
+        Ok(files)
     }
 
     /// The exit code, with the message of the first failure: a failed stage, an unconverged
@@ -293,18 +281,17 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         Ok(x) => x,
         Err(code) => return code,
     };
-    if let Some(dir) = &args.out {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!(
-                "error: cannot create the output directory {}: {e}",
-                dir.display()
-            );
-            return ExitCode::from(EXIT_INVALID_INPUT);
-        }
-    }
     let pipeline = match Pipeline::new(&problem, settings.clone()) {
         Ok(p) => p,
         Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_INVALID_INPUT);
+        }
+    };
+    let out = match args.out.as_deref().map(|d| OutputDir::open(d, &FILES)) {
+        None => None,
+        Some(Ok(out)) => Some(out),
+        Some(Err(e)) => {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
@@ -325,9 +312,13 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             return ExitCode::from(EXIT_FAILED);
         }
     };
-    if let Some(dir) = &args.out {
-        if let Err(e) = outputs.write(dir, &json, !args.no_figures) {
-            eprintln!("error: cannot write into {}: {e}", dir.display());
+    if let Some(out) = &out {
+        let written = outputs
+            .files(&json, !args.no_figures)
+            .map_err(|e| format!("cannot serialise the structure: {e}"))
+            .and_then(|files| out.commit(&files).map_err(|e| e.to_string()));
+        if let Err(e) = written {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }
     }

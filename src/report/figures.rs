@@ -144,6 +144,15 @@ fn costate_of(report: &SolutionReport, state: &str) -> String {
     }
 }
 
+/// The names of every figure [`figures`] can draw (a solution without costates has fewer).
+pub const FIGURE_FILES: [&str; 5] = [
+    "states.svg",
+    "costates.svg",
+    "controls.svg",
+    "switching.svg",
+    "hamiltonian.svg",
+];
+
 /// Every figure as `(file name, SVG)`; figures without data (no costates without the
 /// structure stage) are left out.
 pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
