@@ -91,3 +91,57 @@ fn benchmark_of_the_double_integrator_converges_at_second_order_and_writes_its_f
         .contains("Accuracy per second"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn dashboard_goes_on_past_an_invalid_file_with_a_row_of_its_error() {
+    let dir = std::env::temp_dir().join(format!("rigid-tmin-bench-all-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("a_broken.toml"), "name = \"broken\"\n[dynamics\n").unwrap();
+    std::fs::copy(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/problems/double_integrator.toml"
+        ),
+        dir.join("b_double.toml"),
+    )
+    .unwrap();
+    let d = dir.to_string_lossy().into_owned();
+    let (code, stdout, stderr) = rigid_tmin(&["bench", "--all", &d, "--intervals", "40"]);
+    assert_eq!(code, 2, "an unusable file is invalid input: {stderr}");
+    assert!(
+        stderr.contains("1 of 2 files could not be used"),
+        "{stderr}"
+    );
+    let rows: Vec<&str> = stdout.lines().filter(|l| l.starts_with("| ")).collect();
+    assert_eq!(rows.len(), 3, "header and two rows: {stdout}");
+    assert!(
+        rows[1].starts_with("| a_broken.toml | **not usable**: ")
+            && rows[1].contains("a_broken.toml:2:"),
+        "{}",
+        rows[1]
+    );
+    assert!(
+        rows[2].starts_with("| b_double.toml | double_integrator |") && rows[2].contains("pass"),
+        "{}",
+        rows[2]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_mesh_too_coarse_for_the_cross_check_prints_no_nan() {
+    let (code, stdout, stderr) = rigid_tmin(&[
+        "bench",
+        "problems/double_integrator.toml",
+        "--intervals",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stdout.contains("NaN"), "{stdout}");
+    assert!(stdout.contains("not cross-checked"), "{stdout}");
+    assert!(
+        !stdout.contains("No indirect polish"),
+        "the pipeline's polish converged; only the cross-check failed: {stdout}"
+    );
+}

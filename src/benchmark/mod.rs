@@ -97,7 +97,10 @@ pub fn memory_peak_mib() -> Option<f64> {
 /// One direct mesh of the benchmark.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MeshRun {
-    /// N.
+    /// The N asked for.
+    pub requested_intervals: usize,
+    /// The N of the last mesh solved: less than `requested_intervals` when the mesh sequence
+    /// stopped on a coarser mesh.
     pub intervals: usize,
     /// Converged to the discrete optimum.
     pub converged: bool,
@@ -126,11 +129,18 @@ pub struct MeshRun {
 }
 
 impl MeshRun {
-    /// From a direct solution and its repeats' times.
-    pub fn new(solution: &DirectSolution, times: Vec<f64>, memory: Option<f64>) -> MeshRun {
+    /// From a direct solution asked for on `requested` intervals and its repeats' times.
+    pub fn new(
+        requested: usize,
+        solution: &DirectSolution,
+        times: Vec<f64>,
+        memory: Option<f64>,
+    ) -> MeshRun {
         MeshRun {
+            requested_intervals: requested,
             intervals: solution.intervals,
-            converged: solution.status == crate::scp::DirectStatus::Converged,
+            converged: solution.status == crate::scp::DirectStatus::Converged
+                && solution.intervals == requested,
             status: solution.status.describe(),
             final_time: solution.trajectory.final_time,
             error: None,

@@ -161,7 +161,7 @@ fn mesh_run(
         solution = Some(s);
     }
     let solution = solution.expect("repeat ≥ 1");
-    let mut run = MeshRun::new(&solution, times, memory);
+    let mut run = MeshRun::new(n, &solution, times, memory);
     if let (Some((t_star, switches)), Some((system, subsystems))) = (reference, stage) {
         run.error = Some(solution.trajectory.final_time - t_star);
         if run.converged {
@@ -267,10 +267,7 @@ fn headline(report: &BenchReport, pipeline_time: f64) -> Headline {
         smallest_intervals: first.map(|m| m.intervals),
         direct_time_s: first.map(|m| m.wall_time_s),
         pipeline_time_s: pipeline_time,
-        pipeline_accuracy: report
-            .cross_check
-            .as_ref()
-            .map_or(f64::NAN, |c| c.difference),
+        pipeline_accuracy: report.cross_check.as_ref().map(|c| c.difference),
     }
 }
 

@@ -5,7 +5,7 @@ use super::output::OutputDir;
 use super::{emit, load, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::benchmark::{dashboard_row, study, StudyOptions};
 use crate::problem::Problem;
-use crate::report::bench::dashboard_markdown;
+use crate::report::bench::{dashboard_markdown, DashboardRow};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -146,33 +146,26 @@ fn run_all(args: &BenchArgs, out: Option<&OutputDir>) -> ExitCode {
     }
     let given = args.intervals != [25, 50, 100, 200, 400, 800, 1600];
     let mut rows = Vec::new();
-    let mut failed = false;
+    let (mut failed, mut unusable) = (false, 0);
     for file in &files {
         let path = file.display().to_string();
-        let problem = match Problem::load(&path) {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(EXIT_INVALID_INPUT);
+        let row = match prepare(&path) {
+            Ok((problem, settings)) => {
+                let n = if given {
+                    args.intervals[0]
+                } else {
+                    problem.intervals.unwrap_or(100)
+                };
+                eprintln!("bench: {path} at N = {n}");
+                dashboard_row(&path, &problem, n, &settings)
+                    .unwrap_or_else(|e| DashboardRow::unusable(&path, e.to_string()))
             }
+            Err(message) => DashboardRow::unusable(&path, message),
         };
-        let n = if given {
-            args.intervals[0]
-        } else {
-            problem.intervals.unwrap_or(100)
-        };
-        eprintln!("bench: {path} at N = {n}");
-        let settings = match super::run_settings(&problem, None) {
-            Ok(s) => s,
-            Err(code) => return code,
-        };
-        let row = match dashboard_row(&path, &problem, n, &settings) {
-            Ok(row) => row,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(EXIT_FAILED);
-            }
-        };
+        if row.problem.is_empty() {
+            eprintln!("error: {}", row.failure.as_deref().unwrap_or_default());
+            unusable += 1;
+        }
         failed |= row.failure.is_some() || !row.certified || !row.reference_failures.is_empty();
         rows.push(row);
     }
@@ -193,9 +186,24 @@ fn run_all(args: &BenchArgs, out: Option<&OutputDir>) -> ExitCode {
     } else {
         markdown
     });
+    if unusable > 0 {
+        eprintln!(
+            "error: {unusable} of {} files could not be used (their rows say why)",
+            rows.len()
+        );
+        return ExitCode::from(EXIT_INVALID_INPUT);
+    }
     if failed {
         eprintln!("error: some problems are not certified or miss their [reference] (see above)");
         return ExitCode::from(EXIT_FAILED);
     }
     ExitCode::SUCCESS
+}
+
+/// The problem of one dashboard file and its settings, or why they cannot be used.
+fn prepare(path: &str) -> Result<(Problem, crate::pipeline::PipelineSettings), String> {
+    let problem = Problem::load(path).map_err(|e| e.to_string())?;
+    let settings = crate::pipeline::PipelineSettings::for_problem(&problem, None)
+        .map_err(|e| e.to_string())?;
+    Ok((problem, settings))
 }

@@ -70,8 +70,8 @@ pub struct Headline {
     /// The pipeline's median wall time.
     pub pipeline_time_s: f64,
     /// How well the pipeline's T is determined: `|T*` from the coarse mesh `- T` from the
-    /// finest mesh`|`, at least the shooting residual.
-    pub pipeline_accuracy: f64,
+    /// finest mesh`|`; `None` when the polish from the finest mesh failed (no cross-check).
+    pub pipeline_accuracy: Option<f64>,
 }
 
 /// `bench FILE`.
@@ -97,6 +97,15 @@ pub struct BenchReport {
     pub cpus: usize,
 }
 
+/// The N asked for, and where the mesh sequence stopped when it did not reach it.
+fn mesh_label(m: &MeshRun) -> String {
+    if m.intervals == m.requested_intervals {
+        m.requested_intervals.to_string()
+    } else {
+        format!("{} (stopped at {})", m.requested_intervals, m.intervals)
+    }
+}
+
 fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".to_string(), |x| format!("{x:.digits$e}"))
 }
@@ -115,7 +124,7 @@ impl BenchReport {
             let _ = writeln!(
                 s,
                 "| {} | {:.10}{} | {} | {} | {} | {} | {} | {:.4} | {} |",
-                m.intervals,
+                mesh_label(m),
                 m.final_time,
                 if m.converged { "" } else { " (not converged)" },
                 opt(m.error, 2),
@@ -132,7 +141,7 @@ impl BenchReport {
             s.push_str("\nStructure read from each uniform mesh (no junction refinement):\n\n");
             for m in &self.meshes {
                 if let Some(text) = &m.structure {
-                    let _ = writeln!(s, "- N = {}: {}", m.intervals, text);
+                    let _ = writeln!(s, "- N = {}: {}", mesh_label(m), text);
                 }
             }
         }
@@ -170,7 +179,11 @@ impl BenchReport {
             );
         }
         if let Some(why) = &self.polish_failure {
-            let _ = writeln!(s, "\nNo indirect polish: {why}.");
+            if self.polish.is_some() {
+                let _ = writeln!(s, "\n{}{}.", why[..1].to_uppercase(), &why[1..]);
+            } else {
+                let _ = writeln!(s, "\nNo indirect polish: {why}.");
+            }
         }
         if let Some(h) = &self.headline {
             let _ = writeln!(s, "\n## Accuracy per second\n");
@@ -192,8 +205,12 @@ impl BenchReport {
             }
             let _ = writeln!(
                 s,
-                "- pipeline (coarse direct + indirect polish): {:.4} s to T determined within {:.1e}.",
-                h.pipeline_time_s, h.pipeline_accuracy
+                "- pipeline (coarse direct + indirect polish): {:.4} s to {}.",
+                h.pipeline_time_s,
+                h.pipeline_accuracy.map_or(
+                    "T*, not cross-checked (the polish from the finest mesh failed)".to_string(),
+                    |a| format!("T determined within {a:.1e}")
+                )
             );
         }
         s
@@ -233,7 +250,11 @@ impl BenchReport {
             let n = p.intervals as f64;
             errors.push(Series {
                 name: format!("indirect from N = {}: |ΔT| (floored at 1e-16)", p.intervals),
-                points: vec![(n, h.pipeline_accuracy.max(1e-16))],
+                points: h
+                    .pipeline_accuracy
+                    .map(|a| (n, a.max(1e-16)))
+                    .into_iter()
+                    .collect(),
                 style: Style::Markers,
                 color: palette(2),
             });
@@ -317,15 +338,57 @@ pub struct DashboardRow {
     pub failure: Option<String>,
 }
 
-/// Markdown of the dashboard.
+impl DashboardRow {
+    /// The row of a file that could not be used (not loaded, settings invalid): its error.
+    pub fn unusable(file: &str, error: String) -> DashboardRow {
+        DashboardRow {
+            file: file.to_string(),
+            problem: String::new(),
+            states: 0,
+            controls: 0,
+            intervals: 0,
+            direct_final_time: None,
+            direct_converged: false,
+            polished_final_time: None,
+            difference: None,
+            structure: String::new(),
+            certified: false,
+            reference: (0, 0),
+            reference_failures: Vec::new(),
+            direct_time_s: 0.0,
+            pipeline_time_s: 0.0,
+            failure: Some(error),
+        }
+    }
+
+    /// The file's name without its directory.
+    fn file_name(&self) -> String {
+        std::path::Path::new(&self.file)
+            .file_name()
+            .map_or(self.file.clone(), |n| n.to_string_lossy().to_string())
+    }
+}
+
+/// Markdown of the dashboard: one row per file (an unusable one with its error).
 pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
-    let mut s = String::from("| problem | states | controls | N | T direct | T polished | difference | structure | certificate | reference | direct (s) | pipeline (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from("| file | problem | states | controls | N | T direct | T polished | difference | structure | certificate | reference | direct (s) | pipeline (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
+        if r.problem.is_empty() {
+            let why = r.failure.as_deref().unwrap_or("not usable");
+            let _ = writeln!(
+                s,
+                "| {} | **not usable**: {} | | | | | | | | | | | |",
+                super::markdown_cell(&r.file_name()),
+                super::markdown_cell(why)
+            );
+            continue;
+        }
         let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.10}"));
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {:.3} | {:.3} |",
-            r.problem,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {:.3} | {:.3} |",
+            super::markdown_cell(&r.file_name()),
+            super::markdown_cell(&r.problem),
             r.states,
             r.controls,
             r.intervals,
@@ -344,7 +407,7 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
             r.pipeline_time_s
         );
     }
-    for r in rows {
+    for r in rows.iter().filter(|r| !r.problem.is_empty()) {
         if let Some(why) = &r.failure {
             let _ = writeln!(s, "\n{}: {why}", r.file);
         }
@@ -353,4 +416,57 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mesh(requested: usize, reached: usize) -> MeshRun {
+        MeshRun {
+            requested_intervals: requested,
+            intervals: reached,
+            converged: requested == reached,
+            status: String::new(),
+            final_time: 1.0,
+            error: None,
+            switching_error: None,
+            structure: None,
+            scp_iterations: 0,
+            newton_iterations: 0,
+            conic_iterations: 0,
+            wall_time_s: 0.0,
+            wall_times_s: Vec::new(),
+            memory_peak_mib: None,
+        }
+    }
+
+    #[test]
+    fn a_row_shows_the_requested_mesh_and_where_the_sequence_stopped() {
+        let report = BenchReport {
+            problem: "p".into(),
+            repeat: 1,
+            meshes: vec![mesh(25, 25), mesh(50, 25), mesh(100, 25)],
+            polish: None,
+            cross_check: None,
+            orders: Orders {
+                final_time: None,
+                switching_times: None,
+                wall_time: None,
+            },
+            headline: None,
+            polish_failure: None,
+            cpus: 1,
+        };
+        let md = report.to_markdown();
+        let labels: Vec<&str> = md
+            .lines()
+            .filter(|l| l.starts_with("| ") && !l.starts_with("| N "))
+            .map(|l| l.split(" | ").next().unwrap())
+            .collect();
+        assert_eq!(
+            labels,
+            ["| 25", "| 50 (stopped at 25)", "| 100 (stopped at 25)"]
+        );
+    }
 }
