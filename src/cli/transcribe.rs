@@ -256,6 +256,23 @@ impl Outputs {
             );
             return ExitCode::from(EXIT_FAILED);
         }
+        if let Some(s) = self.structure.as_ref().filter(|_| self.polish.is_none()) {
+            let failed: Vec<&str> = s
+                .report
+                .checks
+                .iter()
+                .filter(|c| c["passed"] == false)
+                .map(|c| c["check"].as_str().unwrap_or("a check"))
+                .collect();
+            if !failed.is_empty() {
+                eprintln!(
+                    "error: {file}: {} check(s) of the maximum principle on the direct solution fail ({}); without the indirect polish nothing else certifies it",
+                    failed.len(),
+                    failed.join("; ")
+                );
+                return ExitCode::from(EXIT_FAILED);
+            }
+        }
         if *direct != DirectStatus::Converged {
             eprintln!(
                 "error: {file}: the direct solve did not converge: {}{}",

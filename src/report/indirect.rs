@@ -249,9 +249,9 @@ pub fn certificate_table(certificate: &[CertificateCheck]) -> String {
     for c in certificate {
         let _ = writeln!(
             s,
-            "| {} | {:.3e} | {:.1e} | {} |",
+            "| {} | {} | {:.1e} | {} |",
             super::markdown_cell(&c.check),
-            c.value,
+            super::finite_or(c.value, "not defined", |v| format!("{v:.3e}")),
             c.tolerance,
             if c.passed { "pass" } else { "**FAIL**" }
         );
@@ -480,8 +480,10 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
         for c in failed {
             let _ = writeln!(
                 s,
-                "    {}: {:.3e} (tolerance {:.1e})",
-                c.check, c.value, c.tolerance
+                "    {}: {} (tolerance {:.1e})",
+                c.check,
+                super::finite_or(c.value, "not defined", |v| format!("{v:.3e}")),
+                c.tolerance
             );
         }
         let h = certificate

@@ -35,3 +35,14 @@ where
 pub fn markdown_cell(text: &str) -> String {
     text.replace('|', "\\|")
 }
+
+/// A value of the solution for text, `show` applied when it is finite; a value the solution
+/// does not have (NaN: no switch near a published one, no subsystem of those states) reads
+/// `missing` instead of "NaN".
+pub fn finite_or(value: f64, missing: &str, show: impl FnOnce(f64) -> String) -> String {
+    if value.is_finite() {
+        show(value)
+    } else {
+        missing.to_string()
+    }
+}

@@ -55,11 +55,11 @@ pub fn to_markdown(
         for v in &c.values {
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.10} | {:+.3e} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} |",
                 markdown_cell(&v.quantity),
                 v.reference,
-                v.ours,
-                v.difference,
+                super::finite_or(v.ours, "not found", |x| format!("{x:.10}")),
+                super::finite_or(v.difference, "—", |d| format!("{d:+.3e}")),
                 v.tolerance,
                 if v.tolerance == 0.0 {
                     "— (no tolerance given)"
@@ -232,16 +232,18 @@ pub fn summary(
         }
     }
     if let Some(c) = comparison.filter(|c| c.values.iter().all(|v| v.tolerance == 0.0)) {
-        let largest = c
+        let compared: Vec<f64> = c
             .values
             .iter()
-            .filter(|v| v.difference.is_finite())
-            .fold(0.0f64, |m, v| m.max(v.difference.abs()));
-        if !c.values.is_empty() {
+            .map(|v| v.difference)
+            .filter(|d| d.is_finite())
+            .collect();
+        let largest = compared.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        if !compared.is_empty() {
             let _ = writeln!(
                 s,
                 "  reference vs polished (no tolerance given): largest |difference| {largest:.2e} over {} values",
-                c.values.len()
+                compared.len()
             );
         }
     } else if let Some(c) = comparison {

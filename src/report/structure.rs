@@ -253,10 +253,10 @@ fn number(v: Option<f64>) -> String {
 fn check_line(out: &mut String, c: &Check) {
     let _ = writeln!(
         out,
-        "| {} | {} | {:.3e} | {:.1e} | {} |",
+        "| {} | {} | {} | {:.1e} | {} |",
         if c.passed { "pass" } else { "**FAIL**" },
         super::markdown_cell(&c.check),
-        c.value,
+        super::finite_or(c.value, "not defined", |v| format!("{v:.3e}")),
         c.tolerance,
         super::markdown_cell(&c.note)
     );
@@ -388,11 +388,11 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
     for v in &r.values {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.6} | {:+.2e} | {} (±{}) |",
+            "| {} | {} | {} | {} | {} (±{}) |",
             v.quantity,
             v.reference,
-            v.ours,
-            v.difference,
+            super::finite_or(v.ours, "not found", |x| format!("{x:.6}")),
+            super::finite_or(v.difference, "—", |d| format!("{d:+.2e}")),
             if v.within { "yes" } else { "**no**" },
             v.tolerance
         );

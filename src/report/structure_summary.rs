@@ -201,7 +201,10 @@ fn reference_lines(s: &mut String, reference: Option<&ReferenceComparison>) {
         let list: Vec<String> = r
             .values
             .iter()
-            .map(|v| format!("{} {:+.2e}", v.quantity, v.difference))
+            .map(|v| {
+                let d = super::finite_or(v.difference, "not found", |d| format!("{d:+.2e}"));
+                format!("{} {d}", v.quantity)
+            })
             .collect();
         if !list.is_empty() {
             let _ = writeln!(s, "  reference (no tolerance given): {}", list.join(", "));
@@ -211,7 +214,10 @@ fn reference_lines(s: &mut String, reference: Option<&ReferenceComparison>) {
             .values
             .iter()
             .filter(|v| !v.within)
-            .map(|v| format!("{} ({:+.2e})", v.quantity, v.difference))
+            .map(|v| {
+                let d = super::finite_or(v.difference, "not found", |d| format!("{d:+.2e}"));
+                format!("{} ({d})", v.quantity)
+            })
             .collect();
         let _ = writeln!(
             s,
