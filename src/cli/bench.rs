@@ -40,16 +40,8 @@ pub struct BenchArgs {
 }
 
 pub(super) fn run(args: &BenchArgs) -> ExitCode {
-    let in_range = |n: usize| (1..=super::MAX_INTERVALS).contains(&n);
-    if args.repeat == 0
-        || args.intervals.is_empty()
-        || !args.intervals.iter().all(|&n| in_range(n))
-        || !in_range(args.polish_intervals)
-    {
-        eprintln!(
-            "error: --repeat must be at least 1, and every --intervals value and --polish-intervals from 1 to {}",
-            super::MAX_INTERVALS
-        );
+    if let Err(message) = check_arguments(args) {
+        eprintln!("error: {message}");
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
     let owned: &[&str] = if args.all {
@@ -126,6 +118,27 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
         return ExitCode::from(EXIT_FAILED);
     }
     ExitCode::SUCCESS
+}
+
+/// The numbers of the arguments in their ranges; a message naming the option otherwise.
+fn check_arguments(args: &BenchArgs) -> Result<(), String> {
+    let max = super::MAX_INTERVALS;
+    let in_range = |n: usize| (1..=max).contains(&n);
+    if args.repeat == 0 {
+        return Err("--repeat must be at least 1, found 0".into());
+    }
+    if let Some(n) = args.intervals.iter().find(|&&n| !in_range(n)) {
+        return Err(format!(
+            "--intervals: every value must be from 1 to {max}, found {n}"
+        ));
+    }
+    if !in_range(args.polish_intervals) {
+        return Err(format!(
+            "--polish-intervals must be from 1 to {max}, found {}",
+            args.polish_intervals
+        ));
+    }
+    Ok(())
 }
 
 fn run_all(args: &BenchArgs, out: Option<&OutputDir>) -> ExitCode {

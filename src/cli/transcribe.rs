@@ -37,14 +37,14 @@ pub struct TranscribeArgs {
     #[arg(long)]
     guess: Option<PathBuf>,
     /// Final time of the straight-line guess (overrides `[guess] final_time`).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     final_time: Option<f64>,
     /// Controls of the straight-line guess.
     #[arg(long, value_enum, default_value = "zero")]
     controls: ControlStart,
     /// Weight γ of the control-variation penalty γ Σ(û_{k+1} - û_k)² (scaled controls) that
     /// suppresses ringing on singular arcs; 0 turns it off.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     variation_weight: Option<f64>,
     /// Settings of every stage from a TOML file, laid over the problem file's `[solver]`
     /// table (tables `[direct]`, `[structure]`, `[shooting]`; every key optional).
@@ -118,10 +118,15 @@ fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSe
     };
     let mut settings = super::run_settings(problem, args.settings.as_deref())?;
     if let Some(gamma) = args.variation_weight {
+        if !(gamma.is_finite() && gamma >= 0.0) {
+            return Err(invalid(format!(
+                "--variation-weight must be a non-negative number, found {gamma}"
+            )));
+        }
         settings.direct.control_variation_weight = gamma;
     }
     if let Err(e) = settings.validate() {
-        return Err(invalid(format!("--variation-weight: {e}")));
+        return Err(invalid(e.to_string()));
     }
     if args.no_structure && args.normalize.is_some() {
         eprintln!(
