@@ -25,14 +25,14 @@ pub(super) fn run(args: &PlotArgs) -> ExitCode {
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
     };
-    let report: SolutionReport = match serde_json::from_str(&text) {
+    let report: SolutionReport = match crate::report::read::from_json(&text) {
         Ok(r) => r,
         Err(e) => {
+            let place = e.place.map_or(String::new(), |(l, c)| format!(":{l}:{c}"));
             eprintln!(
-                "error: {}:{}:{}: not a solution written by rigid-tmin transcribe: {e}",
+                "error: {}{place}: not a solution written by rigid-tmin transcribe: {}",
                 args.solution.display(),
-                e.line(),
-                e.column()
+                e.message
             );
             return ExitCode::from(EXIT_INVALID_INPUT);
         }

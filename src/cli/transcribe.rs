@@ -108,7 +108,8 @@ fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSe
             let parsed = std::fs::read_to_string(path)
                 .map_err(|e| e.to_string())
                 .and_then(|text| {
-                    serde_json::from_str::<SolutionReport>(&text).map_err(|e| e.to_string())
+                    crate::report::read::from_json::<SolutionReport>(&text)
+                        .map_err(|e| e.to_string())
                 })
                 .and_then(|report| report.to_trajectory(problem).map_err(|e| e.to_string()));
             Some(parsed.map_err(|e| {

@@ -118,6 +118,15 @@ pub enum GuessError {
     /// A state or control of the problem is not in the guess.
     #[error("the guess has no values for `{0}`")]
     Missing(String),
+    /// A value of the guess is not finite (written as `null`).
+    #[error("`{field}` in the guess is not finite at node {node} (null in the file)")]
+    NonFinite {
+        /// `trajectory.t`, `direct.final_time`, or `trajectory.states.NAME` /
+        /// `trajectory.controls.NAME`.
+        field: String,
+        /// The node (0 for the final time).
+        node: usize,
+    },
 }
 
 impl SolutionReport {
@@ -189,20 +198,35 @@ impl SolutionReport {
     pub fn to_trajectory(&self, problem: &Problem) -> Result<Trajectory, GuessError> {
         let t = &self.trajectory.t;
         let tf = self.direct.final_time;
-        if t.len() < 2 || tf.is_nan() || tf <= 0.0 {
+        let finite = |field: &str, values: &[f64]| match values.iter().position(|x| !x.is_finite())
+        {
+            Some(node) => Err(GuessError::NonFinite {
+                field: field.to_string(),
+                node,
+            }),
+            None => Ok(()),
+        };
+        finite("direct.final_time", &[tf])?;
+        finite("trajectory.t", t)?;
+        if t.len() < 2 || tf <= 0.0 {
             return Err(GuessError::TooShort);
         }
-        let get =
-            |table: &IndexMap<String, Vec<f64>>, name: &str| -> Result<Vec<f64>, GuessError> {
-                match table.get(name) {
-                    Some(v) if v.len() == t.len() => Ok(v.clone()),
-                    Some(_) => Err(GuessError::WrongLength(name.to_string())),
-                    None => Err(GuessError::Missing(name.to_string())),
+        let get = |table: &IndexMap<String, Vec<f64>>,
+                   group: &str,
+                   name: &str|
+         -> Result<Vec<f64>, GuessError> {
+            match table.get(name) {
+                Some(v) if v.len() == t.len() => {
+                    finite(&format!("trajectory.{group}.{name}"), v)?;
+                    Ok(v.clone())
                 }
-            };
+                Some(_) => Err(GuessError::WrongLength(name.to_string())),
+                None => Err(GuessError::Missing(name.to_string())),
+            }
+        };
         let mut states = vec![vec![0.0; problem.states.len()]; t.len()];
         for (i, st) in problem.states.iter().enumerate() {
-            for (k, v) in get(&self.trajectory.states, &st.name)?
+            for (k, v) in get(&self.trajectory.states, "states", &st.name)?
                 .into_iter()
                 .enumerate()
             {
@@ -211,7 +235,7 @@ impl SolutionReport {
         }
         let mut controls = vec![vec![0.0; problem.controls.len()]; t.len()];
         for (j, c) in problem.controls.iter().enumerate() {
-            for (k, v) in get(&self.trajectory.controls, &c.name)?
+            for (k, v) in get(&self.trajectory.controls, "controls", &c.name)?
                 .into_iter()
                 .enumerate()
             {

@@ -97,8 +97,8 @@ pub struct StructureReport {
 pub struct SeriesReport {
     /// Node times.
     pub t: Vec<f64>,
-    /// Values per name.
-    #[serde(flatten)]
+    /// Values per name (`null` read back as NaN).
+    #[serde(flatten, deserialize_with = "super::read::nan_series")]
     pub series: IndexMap<String, Vec<f64>>,
 }
 
