@@ -1,10 +1,11 @@
 //! `rigid-tmin bench`: the direct method on a list of meshes against the indirect polish,
 //! and with `--all` the one-row-per-problem dashboard of a directory of problem files.
 
-use super::{emit, load, write_atomically, EXIT_FAILED, EXIT_INVALID_INPUT};
+use super::output::OutputDir;
+use super::{emit, load, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::benchmark::{dashboard_row, study, StudyOptions};
 use crate::problem::Problem;
-use crate::report::bench::dashboard_markdown;
+use crate::report::bench::{dashboard_markdown, DashboardRow};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -39,26 +40,25 @@ pub struct BenchArgs {
 }
 
 pub(super) fn run(args: &BenchArgs) -> ExitCode {
-    let in_range = |n: usize| (1..=super::MAX_INTERVALS).contains(&n);
-    if args.repeat == 0
-        || args.intervals.is_empty()
-        || !args.intervals.iter().all(|&n| in_range(n))
-        || !in_range(args.polish_intervals)
-    {
-        eprintln!(
-            "error: --repeat must be at least 1, and every --intervals value and --polish-intervals from 1 to {}",
-            super::MAX_INTERVALS
-        );
+    if let Err(message) = check_arguments(args) {
+        eprintln!("error: {message}");
         return ExitCode::from(EXIT_INVALID_INPUT);
     }
-    if let Some(dir) = &args.out {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!("error: cannot create {}: {e}", dir.display());
+    let owned: &[&str] = if args.all {
+        &["dashboard.json", "dashboard.md"]
+    } else {
+        &["bench.json", "bench.md", "bench.svg"]
+    };
+    let out = match args.out.as_deref().map(|d| OutputDir::open(d, owned)) {
+        None => None,
+        Some(Ok(out)) => Some(out),
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
-    }
+    };
     if args.all {
-        return run_all(args);
+        return run_all(args, out.as_ref());
     }
     let problem = match load(&args.path) {
         Ok(p) => p,
@@ -90,12 +90,14 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
             return ExitCode::from(EXIT_FAILED);
         }
     };
-    if let Some(dir) = &args.out {
-        let written = write_atomically(dir, "bench.json", &json)
-            .and_then(|_| write_atomically(dir, "bench.md", &markdown))
-            .and_then(|_| write_atomically(dir, "bench.svg", &report.to_svg()));
-        if let Err(e) = written {
-            eprintln!("error: cannot write into {}: {e}", dir.display());
+    if let Some(out) = &out {
+        let files = [
+            ("bench.json".to_string(), json.clone()),
+            ("bench.md".to_string(), markdown.clone()),
+            ("bench.svg".to_string(), report.to_svg()),
+        ];
+        if let Err(e) = out.commit(&files) {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }
     }
@@ -118,7 +120,28 @@ pub(super) fn run(args: &BenchArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn run_all(args: &BenchArgs) -> ExitCode {
+/// The numbers of the arguments in their ranges; a message naming the option otherwise.
+fn check_arguments(args: &BenchArgs) -> Result<(), String> {
+    let max = super::MAX_INTERVALS;
+    let in_range = |n: usize| (1..=max).contains(&n);
+    if args.repeat == 0 {
+        return Err("--repeat must be at least 1, found 0".into());
+    }
+    if let Some(n) = args.intervals.iter().find(|&&n| !in_range(n)) {
+        return Err(format!(
+            "--intervals: every value must be from 1 to {max}, found {n}"
+        ));
+    }
+    if !in_range(args.polish_intervals) {
+        return Err(format!(
+            "--polish-intervals must be from 1 to {max}, found {}",
+            args.polish_intervals
+        ));
+    }
+    Ok(())
+}
+
+fn run_all(args: &BenchArgs, out: Option<&OutputDir>) -> ExitCode {
     let mut files: Vec<PathBuf> = match std::fs::read_dir(&args.path) {
         Ok(entries) => entries
             .filter_map(|e| e.ok().map(|e| e.path()))
@@ -136,43 +159,38 @@ fn run_all(args: &BenchArgs) -> ExitCode {
     }
     let given = args.intervals != [25, 50, 100, 200, 400, 800, 1600];
     let mut rows = Vec::new();
-    let mut failed = false;
+    let (mut failed, mut unusable) = (false, 0);
     for file in &files {
         let path = file.display().to_string();
-        let problem = match Problem::load(&path) {
-            Ok(p) => p,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(EXIT_INVALID_INPUT);
+        let row = match prepare(&path) {
+            Ok((problem, settings)) => {
+                let n = if given {
+                    args.intervals[0]
+                } else {
+                    problem.intervals.unwrap_or(100)
+                };
+                eprintln!("bench: {path} at N = {n}");
+                dashboard_row(&path, &problem, n, &settings)
+                    .unwrap_or_else(|e| DashboardRow::unusable(&path, e.to_string()))
             }
+            Err(message) => DashboardRow::unusable(&path, message),
         };
-        let n = if given {
-            args.intervals[0]
-        } else {
-            problem.intervals.unwrap_or(100)
-        };
-        eprintln!("bench: {path} at N = {n}");
-        let settings = match super::run_settings(&problem, None) {
-            Ok(s) => s,
-            Err(code) => return code,
-        };
-        let row = match dashboard_row(&path, &problem, n, &settings) {
-            Ok(row) => row,
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(EXIT_FAILED);
-            }
-        };
+        if row.problem.is_empty() {
+            eprintln!("error: {}", row.failure.as_deref().unwrap_or_default());
+            unusable += 1;
+        }
         failed |= row.failure.is_some() || !row.certified || !row.reference_failures.is_empty();
         rows.push(row);
     }
     let markdown = dashboard_markdown(&rows);
     let json = serde_json::to_string_pretty(&rows).unwrap_or_else(|e| format!("\"{e}\""));
-    if let Some(dir) = &args.out {
-        let written = write_atomically(dir, "dashboard.json", &json)
-            .and_then(|_| write_atomically(dir, "dashboard.md", &markdown));
-        if let Err(e) = written {
-            eprintln!("error: cannot write into {}: {e}", dir.display());
+    if let Some(out) = out {
+        let files = [
+            ("dashboard.json".to_string(), json.clone()),
+            ("dashboard.md".to_string(), markdown.clone()),
+        ];
+        if let Err(e) = out.commit(&files) {
+            eprintln!("error: {e}");
             return ExitCode::from(EXIT_FAILED);
         }
     }
@@ -181,9 +199,24 @@ fn run_all(args: &BenchArgs) -> ExitCode {
     } else {
         markdown
     });
+    if unusable > 0 {
+        eprintln!(
+            "error: {unusable} of {} files could not be used (their rows say why)",
+            rows.len()
+        );
+        return ExitCode::from(EXIT_INVALID_INPUT);
+    }
     if failed {
         eprintln!("error: some problems are not certified or miss their [reference] (see above)");
         return ExitCode::from(EXIT_FAILED);
     }
     ExitCode::SUCCESS
+}
+
+/// The problem of one dashboard file and its settings, or why they cannot be used.
+fn prepare(path: &str) -> Result<(Problem, crate::pipeline::PipelineSettings), String> {
+    let problem = Problem::load(path).map_err(|e| e.to_string())?;
+    let settings = crate::pipeline::PipelineSettings::for_problem(&problem, None)
+        .map_err(|e| e.to_string())?;
+    Ok((problem, settings))
 }

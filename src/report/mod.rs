@@ -6,6 +6,7 @@ pub mod bench;
 pub mod direct;
 pub mod figures;
 pub mod indirect;
+pub mod read;
 pub mod reference_check;
 pub mod structure;
 pub mod structure_summary;
@@ -34,4 +35,15 @@ where
 /// Text for a Markdown table cell: `|` would end the cell, so it is escaped.
 pub fn markdown_cell(text: &str) -> String {
     text.replace('|', "\\|")
+}
+
+/// A value of the solution for text, `show` applied when it is finite; a value the solution
+/// does not have (NaN: no switch near a published one, no subsystem of those states) reads
+/// `missing` instead of "NaN".
+pub fn finite_or(value: f64, missing: &str, show: impl FnOnce(f64) -> String) -> String {
+    if value.is_finite() {
+        show(value)
+    } else {
+        missing.to_string()
+    }
 }
