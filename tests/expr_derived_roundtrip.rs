@@ -119,7 +119,14 @@ fn a_zero_multiple_of_a_kept_constant_is_printed() {
     for text in ["x - 0/0", "0/0-I0*I/1/F-I/F", "x + 1/0", "2*x - 0*log(0)"] {
         let e = c.parse_expression(text).unwrap();
         let printed = c.display(e);
-        assert_eq!(c.parse_expression(&printed).unwrap(), e, "{text} printed {printed}");
-        assert!(c.evaluate(e, &|_| 0.5).is_nan() || text == "x + 1/0", "{text}");
+        assert_eq!(
+            c.parse_expression(&printed).unwrap(),
+            e,
+            "{text} printed {printed}"
+        );
+        assert!(
+            c.evaluate(e, &|_| 0.5).is_nan() || text == "x + 1/0",
+            "{text}"
+        );
     }
 }
