@@ -112,11 +112,19 @@ fn every_derived_expression_of_random_dynamics_round_trips() {
 }
 
 /// Found by the fuzzer: a zero multiple of a kept constant (`0·(1/0)`, which is NaN, not 0)
-/// is a term of its sum, and the printer dropped it, so the text meant another expression.
+/// is a term of its sum, and the printer dropped it, so the text meant another expression; and
+/// a product whose numbers overflow together (`1e300·1e300`) folded to an infinite
+/// coefficient that no text says. A literal beyond f64 is a parse error.
 #[test]
 fn a_zero_multiple_of_a_kept_constant_is_printed() {
     let mut c = rigid_tmin::expr::Context::new();
-    for text in ["x - 0/0", "0/0-I0*I/1/F-I/F", "x + 1/0", "2*x - 0*log(0)"] {
+    for text in [
+        "x - 0/0",
+        "0/0-I0*I/1/F-I/F",
+        "x + 1/0",
+        "2*x - 0*log(0)",
+        "1e300*x*1e300",
+    ] {
         let e = c.parse_expression(text).unwrap();
         let printed = c.display(e);
         assert_eq!(
@@ -124,9 +132,7 @@ fn a_zero_multiple_of_a_kept_constant_is_printed() {
             e,
             "{text} printed {printed}"
         );
-        assert!(
-            c.evaluate(e, &|_| 0.5).is_nan() || text == "x + 1/0",
-            "{text}"
-        );
+        let v = c.evaluate(e, &|_| 0.5);
+        assert!(!v.is_finite(), "{text}: {v}");
     }
 }

@@ -132,7 +132,6 @@ mod tests {
         let mut c = Context::new();
         let cases = [
             ("2^2^2^2^2^2^2", Some(NonFinite::Overflow)),
-            ("1e400", Some(NonFinite::Overflow)),
             ("exp(x*1000)", Some(NonFinite::Overflow)),
             ("1e300*x*1e300", Some(NonFinite::Overflow)),
             ("1/(x - 1)", Some(NonFinite::DivisionByZero)),
@@ -146,5 +145,8 @@ mod tests {
             let e = c.parse_expression(src).unwrap();
             assert_eq!(c.non_finite_cause(e, &|_| 1.0), want, "{src}");
         }
+        // A literal beyond the range of f64 is refused by the parser itself.
+        let e = c.parse_expression("1e400*x").unwrap_err();
+        assert!(e.message.contains("overflows"), "{e}");
     }
 }

@@ -414,10 +414,11 @@ impl Context {
         match self.node(b).clone() {
             Node::Num(v) => {
                 let p = real_pow(v.get(), k);
-                if p.is_finite() {
+                if p.is_finite() && (*coef * p).is_finite() {
                     *coef *= p;
                 } else {
-                    // Keep 1/0 and friends visible instead of folding them into ±inf.
+                    // Keep 1/0 and friends visible instead of folding them into ±inf, and a
+                    // number whose product with the coefficient overflows (1e300·1e300).
                     acc.push((b, k));
                 }
             }
@@ -427,7 +428,7 @@ impl Context {
                         && !factors.iter().any(|&(fb, _)| self.as_number(fb).is_some())) =>
             {
                 let p = real_pow(c.get(), k);
-                if p.is_finite() {
+                if p.is_finite() && (*coef * p).is_finite() {
                     *coef *= p;
                 } else {
                     let cnode = self.number(c.get());

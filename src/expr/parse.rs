@@ -134,7 +134,16 @@ impl<'a> Lexer<'a> {
             let text = &self.src[start..end];
             let span = Span { start, end };
             return match text.parse::<f64>() {
-                Ok(v) => Ok((Token::Number(v), span)),
+                Ok(v) if v.is_finite() => Ok((Token::Number(v), span)),
+                // A literal beyond the range of f64 would be an infinite constant that no
+                // printed form of the expression can say: an error here.
+                Ok(_) => Err(ExprError {
+                    span,
+                    message: format!(
+                        "the number `{}` overflows: beyond the range of a double, about 1.8e308",
+                        shortened(text)
+                    ),
+                }),
                 Err(_) => Err(ExprError {
                     span,
                     message: format!("malformed number `{text}`"),
@@ -401,6 +410,14 @@ pub fn parse(src: &str) -> Result<Ast, ExprError> {
         return p.error("an operator or the end of the expression");
     }
     Ok(ast)
+}
+
+/// `text` cut to 24 characters (with `…`) for a message.
+fn shortened(text: &str) -> String {
+    match text.char_indices().nth(24) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text.to_string(),
+    }
 }
 
 /// The names of the functions the parser knows, for error messages.
