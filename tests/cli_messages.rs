@@ -2,15 +2,9 @@
 //! given to an option is read as that option's value (not taken for an option itself) and
 //! rejected by its own rule.
 
-use std::process::{Command, Output};
-
-fn rigid_tmin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("runs")
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::rigid_tmin;
 
 fn rejected(args: &[&str], message: &str) {
     let out = rigid_tmin(args);

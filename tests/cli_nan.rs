@@ -2,15 +2,11 @@
 //! exits 1; a reference value the solution has nothing to compare with (no switch, no such
 //! subsystem) reads "not found", never "NaN".
 
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn rigid_tmin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("runs")
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::rigid_tmin;
 
 fn text(out: &Output) -> (String, String) {
     (

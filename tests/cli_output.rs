@@ -3,23 +3,12 @@
 //! one, also those it does not write (a stage that did not run, a figure without data).
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn rigid_tmin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigid-tmin-out-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{rigid_tmin, scratch};
 
 /// Every entry of `dir` with its contents (`<dir>` for a directory).
 fn contents(dir: &Path) -> BTreeMap<String, String> {

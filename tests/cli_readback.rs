@@ -3,23 +3,11 @@
 //! trajectory is not finite is refused naming the field, not with a serde type error.
 
 use rigid_tmin::report::direct::SolutionReport;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn rigid_tmin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("runs")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rigid-tmin-read-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{rigid_tmin, scratch};
 
 const PROBLEM: &str = "problems/double_integrator.toml";
 
