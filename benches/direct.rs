@@ -45,7 +45,8 @@ fn bench_assembly(c: &mut Criterion) {
     let mesh = Mesh::uniform(n);
     let scaling = Scaling::from_problem(&problem, &model, 4.0);
     let tr = Transcription::new(&problem, &model, mesh.clone(), scaling, 1e-3);
-    let traj = rigid_tmin::scp::straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Zero);
+    let traj =
+        rigid_tmin::scp::straight_line(&problem, &model, &mesh.nodes, 4.0, ControlGuess::Zero);
     let y = tr.pack(&traj.states, &traj.controls, traj.final_time);
     let multipliers = vec![0.1; tr.layout.defects()];
     let mut ws = model.workspace();

@@ -63,7 +63,7 @@ fn bench_subproblem(c: &mut Criterion) {
         let mesh = Mesh::uniform(n);
         let scaling = Scaling::from_problem(&problem, &model, 4.0);
         let tr = Transcription::new(&problem, &model, mesh.clone(), scaling, 1e-3);
-        let traj = straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Zero);
+        let traj = straight_line(&problem, &model, &mesh.nodes, 4.0, ControlGuess::Zero);
         let y = tr.pack(&traj.states, &traj.controls, traj.final_time);
         let settings = ScpSettings::default();
         let qp = subproblem_at(&tr, &settings, &y).expect("finite");

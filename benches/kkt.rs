@@ -23,7 +23,7 @@ fn bench_kkt(c: &mut Criterion) {
         let mesh = Mesh::uniform(n);
         let scaling = Scaling::from_problem(&problem, &model, 4.0);
         let tr = Transcription::new(&problem, &model, mesh.clone(), scaling, 4e-3);
-        let traj = straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Midpoint);
+        let traj = straight_line(&problem, &model, &mesh.nodes, 4.0, ControlGuess::Midpoint);
         let y = tr.pack(&traj.states, &traj.controls, traj.final_time);
         let lambda = vec![0.1; tr.layout.defects()];
         let mut ws = model.workspace();

@@ -55,14 +55,14 @@ fn setup<'m>(
         1e-3 * t0,
     );
     tr.variation_weight = 0.05;
-    let guess = straight_line(problem, &mesh.nodes, t0, ControlGuess::Midpoint);
+    let guess = straight_line(problem, model, &mesh.nodes, t0, ControlGuess::Midpoint);
     let mut y = tr.pack(&guess.states, &guess.controls, guess.final_time);
     for v in y.iter_mut() {
         *v += 0.3 * noise(seed);
     }
     let time = tr.layout.time();
     y[time] = y[time].abs().max(0.5);
-    let lambda = (0..tr.layout.defects()).map(|_| noise(seed)).collect();
+    let lambda = (0..tr.constraints()).map(|_| noise(seed)).collect();
     (tr, y, lambda)
 }
 

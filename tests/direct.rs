@@ -83,7 +83,7 @@ fn manipulator3_reaches_the_same_discrete_optimum_from_five_guesses() {
     // A perturbed start: the straight line at T = 3.5 with a wave on every state and the
     // controls at the middle of their bounds plus a wave.
     let mesh = Mesh::uniform(40);
-    let mut perturbed = straight_line(&problem, &mesh.nodes, 3.5, ControlGuess::Midpoint);
+    let mut perturbed = straight_line(&problem, &model, &mesh.nodes, 3.5, ControlGuess::Midpoint);
     for (k, s) in mesh.nodes.iter().enumerate() {
         let wave = (std::f64::consts::PI * s).sin();
         for x in perturbed.states[k].iter_mut() {

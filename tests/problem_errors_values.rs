@@ -89,7 +89,7 @@ fn final_fixes_no_state() {
     rejects(
         FINAL_EMPTY,
         Some((10, 1)),
-        "[final] fixes no state: the minimum time would be zero; fix at least one final state",
+        "[final] fixes no state and gives no constraints: the minimum time would be zero",
     );
 }
 

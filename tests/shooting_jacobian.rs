@@ -1,7 +1,7 @@
 //! The shooting Jacobian is exact: the variational equations (with ∂u_sing/∂z on the singular
 //! arc and the interior-arc sensitivity -H_uu⁻¹H_uz) agree with central differences of the
 //! residual, on manipulator3's five-phase structure (bang, singular, three bang phases) and on
-//! the brachistochrone's interior arc.
+//! the brachistochrone's interior arc, and with the multipliers of a target manifold.
 
 use rigid_tmin::model::Model;
 use rigid_tmin::pmp::PontryaginSystem;
@@ -103,5 +103,58 @@ fn brachistochrone_jacobian_on_an_interior_arc_matches_differences() {
     shooting.warm_starts = vec![vec![0.1]];
     // λ(0) near the cycloid's (λ_v(0) > 0 so that H is at a maximum in θ), T near 1.8.
     let w = vec![-0.055, 0.05, 0.1, 1.79];
+    check(&mut shooting, &w);
+}
+
+#[test]
+fn a_target_manifold_jacobian_with_its_multipliers_matches_differences() {
+    // Two coupled nonlinear constraints on the free final states (x, y, vx), vy fixed: the
+    // transversality rows carry μ ∂²g/∂x², the constraint rows ∇g, both through Φ and F.
+    let text = r#"
+name = "plane"
+[dynamics]
+x = "vx"
+y = "vy"
+vx = "ux"
+vy = "uy"
+[controls]
+ux = { min = -1, max = 1 }
+uy = { min = -1, max = 1 }
+[initial]
+x = 2.0
+y = 2.0
+vx = 0.0
+vy = 0.0
+[final]
+vy = 0.0
+constraints = ["x*y + sin(x) - 0.5", "x + vx^2*y - 1"]
+"#;
+    let problem = Problem::parse("plane.toml", text).expect("parses");
+    let model = Model::new(&problem);
+    let system = PontryaginSystem::derive(&problem, &model);
+    let shot = ShotVariables {
+        states: vec![0, 1, 2, 3],
+        controls: vec![0, 1],
+    };
+    let bounds = vec![(-1.0, 1.0), (-1.0, 1.0)];
+    let mut flow =
+        Flow::new(&system, shot, vec!["ux".into(), "uy".into()], bounds).expect("compiles");
+    use ControlMode::Fixed;
+    let phases = vec![
+        vec![Fixed(-1.0), Fixed(-1.0)],
+        vec![Fixed(1.0), Fixed(-1.0)],
+    ];
+    let x0 = vec![2.0, 2.0, 0.0, 0.0];
+    let xf = vec![None, None, None, Some(0.0)];
+    let mut shooting = ShootingProblem::new(&mut flow, phases, x0.clone(), xf, Settings::default());
+    assert_eq!(shooting.targets(), 2);
+    shooting.multiplier_guess = vec![0.7, -0.4];
+    let starts = vec![
+        [x0, vec![0.3, 0.2, 0.9, 1.1]].concat(),
+        vec![1.4, 1.3, -1.1, -0.9, 0.31, 0.18, -0.2, 0.1],
+    ];
+    let w = shooting.pack(&starts, &[1.1, 0.9]);
+    assert_eq!(shooting.multipliers(&w), vec![0.7, -0.4]);
+    assert_eq!(shooting.conditions.len(), shooting.unknowns());
     check(&mut shooting, &w);
 }

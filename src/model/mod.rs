@@ -7,6 +7,7 @@
 //! Tape inputs are `[x₁..xₙ, u₁..uₘ]`.
 
 pub mod mechanics;
+pub mod target;
 
 use crate::expr::{Context, ExprId, SparseJacobian, SymbolId, Tape, TapeInput};
 use crate::problem::{Form, Problem, StateKind};
@@ -32,6 +33,8 @@ pub struct Model {
     /// Structural non-zeros of the second derivatives `∂²fᵢ/∂zₐ∂z_b` (a ≤ b) with
     /// `z = (x, u)`, for the Hessian of the Lagrangian of the direct stage.
     pub second_derivatives: Vec<SecondDerivative>,
+    /// The target manifold of `[final] constraints` (empty when there are none).
+    pub target: target::TargetManifold,
     tape: Tape,
     rhs_tape: Tape,
     second_tape: Tape,
@@ -121,6 +124,13 @@ impl Model {
         let second_tape = ctx
             .compile(&second_exprs, n_inputs, &|s| bindings.get(&s).copied())
             .expect("validation admits only declared symbols");
+        let target = target::TargetManifold::new(
+            &mut ctx,
+            problem.terminal.iter().map(|c| c.expr).collect(),
+            &states,
+            n_inputs,
+            &bindings,
+        );
         Model {
             context: ctx,
             states,
@@ -130,6 +140,7 @@ impl Model {
             jacobian_states,
             jacobian_controls,
             second_derivatives,
+            target,
             tape,
             rhs_tape,
             second_tape,
@@ -200,6 +211,24 @@ impl Model {
         ws.inputs[n..].copy_from_slice(u);
         self.second_tape
             .evaluate(&ws.inputs, &mut ws.second_work, out);
+    }
+
+    /// The final state a straight-line start aims at: the fixed final values of `[final]`, the
+    /// initial values elsewhere, and with `[final] constraints` the nearest point of the target
+    /// manifold (in the free states, each measured by the larger of its initial magnitude and
+    /// 1); the unprojected point when the projection fails (the direct stage then starts off
+    /// the manifold and its constraint rows pull the end onto it).
+    pub fn target_point(&self, problem: &Problem) -> Vec<f64> {
+        let end: Vec<f64> = (0..self.n_states())
+            .map(|i| problem.final_state[i].unwrap_or(problem.initial[i]))
+            .collect();
+        if self.target.is_empty() {
+            return end;
+        }
+        let scale: Vec<f64> = problem.initial.iter().map(|x| x.abs().max(1.0)).collect();
+        self.target
+            .project(&end, &problem.final_state, &scale)
+            .unwrap_or(end)
     }
 
     /// The value binding of every symbol for evaluating model expressions at `(x, u)`.

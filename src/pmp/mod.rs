@@ -61,6 +61,14 @@ pub struct PontryaginSystem {
     pub control_curvature: Vec<ExprId>,
     /// Singular-arc analysis per control.
     pub singular: Vec<SingularAnalysis>,
+    /// The terminal constraints `gⱼ(x(T)) = 0` of `[final] constraints` (empty: none).
+    pub terminal: Vec<ExprId>,
+    /// The symbols of their multipliers `μⱼ` (named `mu_1`, `mu_2`, … unless taken).
+    pub terminal_multipliers: Vec<SymbolId>,
+    /// Per state left free by `[final]`, the transversality condition's right-hand side:
+    /// `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` (0 when no constraint involves it); `None` for a fixed final
+    /// state, whose costate is free at T.
+    pub transversality: Vec<Option<ExprId>>,
     /// Independent subsystems.
     pub subsystems: Vec<Subsystem>,
     /// Per state, the interval where the singular analysis samples it (around the boundary
@@ -96,6 +104,35 @@ impl Flow<'_> {
         }
         ctx.sum(&terms)
     }
+}
+
+/// `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` for every state free at T (see
+/// [`PontryaginSystem::transversality`]).
+fn transversality_conditions(
+    ctx: &mut Context,
+    problem: &Problem,
+    states: &[SymbolId],
+    terminal: &[ExprId],
+    multipliers: &[SymbolId],
+) -> Vec<Option<ExprId>> {
+    states
+        .iter()
+        .zip(&problem.final_state)
+        .map(|(&x, fixed)| {
+            if fixed.is_some() {
+                return None;
+            }
+            let mut terms = Vec::new();
+            for (&g, &mu) in terminal.iter().zip(multipliers) {
+                let d = ctx.derivative(g, x);
+                if !ctx.is_zero(d) {
+                    let m = ctx.symbol_expr(mu);
+                    terms.push((ctx.mul(m, d), 1.0));
+                }
+            }
+            Some(ctx.linear_combination(0.0, &terms))
+        })
+        .collect()
 }
 
 /// Sampling intervals of the states: from the initial to the final value (the initial value
@@ -162,6 +199,24 @@ impl PontryaginSystem {
             control_curvature.push(curvature);
         }
 
+        let terminal: Vec<ExprId> = model.target.constraints.clone();
+        let terminal_multipliers: Vec<SymbolId> = (1..=terminal.len())
+            .map(|j| {
+                let mut name = format!("mu_{j}");
+                while ctx.symbol_id(&name).is_some() {
+                    name.push('_');
+                }
+                let e = ctx.symbol(&name);
+                ctx.as_symbol(e).expect("a symbol node")
+            })
+            .collect();
+        let transversality = transversality_conditions(
+            &mut ctx,
+            problem,
+            &model.states,
+            &terminal,
+            &terminal_multipliers,
+        );
         let mut system = PontryaginSystem {
             context: ctx,
             states: model.states.clone(),
@@ -176,6 +231,9 @@ impl PontryaginSystem {
             control_entry,
             control_curvature,
             singular: Vec::new(),
+            terminal,
+            terminal_multipliers,
+            transversality,
             subsystems: Vec::new(),
             sample_box: sample_box(problem),
             control_box: problem

@@ -3,7 +3,8 @@
 //! States i and j are coupled when `fᵢ` depends on `xⱼ` (or `fⱼ` on `xᵢ`), or when one control
 //! appears in both `fᵢ` and `fⱼ`. The connected components of this graph are the independent
 //! subsystems: their costate equations decouple too (`λ̇ᵢ = -Σⱼ λⱼ ∂fⱼ/∂xᵢ` only involves
-//! states of the same group). The minimum time of the whole problem is the largest of the
+//! states of the same group). States that appear in one terminal constraint `g(x(T)) = 0` are
+//! coupled too (their costates meet in its transversality condition). The minimum time of the whole problem is the largest of the
 //! groups' own minimum times; the others are not critical and their controls are not unique.
 
 use super::PontryaginSystem;
@@ -51,6 +52,15 @@ pub fn split(system: &PontryaginSystem) -> Vec<Subsystem> {
                     None => control_owner[k] = Some(i),
                 }
             }
+        }
+    }
+    for &g in &system.terminal {
+        let free = system.context.free_symbols(g);
+        let involved: Vec<usize> = (0..n)
+            .filter(|&i| free.contains(&system.states[i]))
+            .collect();
+        for w in involved.windows(2) {
+            union(&mut parent, w[0], w[1]);
         }
     }
     let mut groups: Vec<Subsystem> = Vec::new();

@@ -107,7 +107,7 @@ pub fn start_of(problem: &Problem, model: &Model, given: &Start, profile: StartP
     let base_time = guessed_final_time(problem, model, given.final_time);
     let explicit = |controls: &dyn Fn(usize, f64) -> f64| {
         let nodes = Mesh::uniform(PROFILE_INTERVALS).nodes;
-        let mut t = straight_line(problem, &nodes, base_time, ControlGuess::Zero);
+        let mut t = straight_line(problem, model, &nodes, base_time, ControlGuess::Zero);
         for (s, u) in nodes.iter().zip(t.controls.iter_mut()) {
             for (j, uj) in u.iter_mut().enumerate() {
                 *uj = controls(j, *s);
@@ -188,7 +188,7 @@ pub fn first_trajectory(problem: &Problem, model: &Model, start: &Start) -> Traj
         None => {
             let time = guessed_final_time(problem, model, start.final_time);
             let nodes = Mesh::uniform(PROFILE_INTERVALS).nodes;
-            straight_line(problem, &nodes, time, start.controls)
+            straight_line(problem, model, &nodes, time, start.controls)
         }
     }
 }

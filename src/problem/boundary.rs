@@ -4,7 +4,7 @@
 
 use super::error::shown;
 use super::schema::{
-    NamedTable, RawBound, RawProblem, RawReference, RawReferenceSubsystem, Scalar,
+    FinalEntry, NamedTable, RawBound, RawProblem, RawReference, RawReferenceSubsystem, Scalar,
 };
 use super::validate::{bound_pair, Role, Validator};
 use super::*;
@@ -62,23 +62,122 @@ pub(super) fn initial_state(
     Ok(initial.into_iter().map(|x| x.unwrap_or(0.0)).collect())
 }
 
+/// `[final]`: the fixed final value of each named state, and the terminal constraints of the
+/// key `constraints` (see [`terminal_constraints`]).
 pub(super) fn final_state(
     v: &mut Validator,
     raw: &RawProblem,
     states: &[State],
-) -> Result<Vec<Option<f64>>, ProblemError> {
+) -> Result<(Vec<Option<f64>>, Vec<TerminalConstraint>), ProblemError> {
     let mut fin = vec![None; states.len()];
+    let mut listed = None;
     for (name, value) in raw.final_state.get_ref() {
-        let i = state_named(v, name, "[final]", states)?;
-        fin[i] = Some(v.constant(value, &format!("final.{}", name.get_ref()))?);
+        match value.get_ref() {
+            FinalEntry::Constraints(list) if name.get_ref() == "constraints" => {
+                listed = Some((value.span(), list.clone()));
+            }
+            FinalEntry::Constraints(_) => {
+                return Err(v.src.error(
+                    value.span(),
+                    format!(
+                        "final.{} is an array; an array in [final] belongs to the key `constraints` (the terminal constraints), a state's final value is one number or expression",
+                        name.get_ref()
+                    ),
+                ))
+            }
+            FinalEntry::Value(scalar) => {
+                let i = state_named(v, name, "[final]", states)?;
+                let spanned = Spanned::new(value.span(), scalar.clone());
+                fin[i] = Some(v.constant(&spanned, &format!("final.{}", name.get_ref()))?);
+            }
+        }
     }
-    if fin.iter().all(|x| x.is_none()) {
+    let terminal = match listed {
+        Some((span, list)) => terminal_constraints(v, span, &list, states, &fin)?,
+        None => Vec::new(),
+    };
+    if fin.iter().all(|x| x.is_none()) && terminal.is_empty() {
         return Err(v.src.error(
             raw.final_state.span(),
-            "[final] fixes no state: the minimum time would be zero; fix at least one final state",
+            "[final] fixes no state and gives no constraints: the minimum time would be zero; fix at least one final state or give `constraints`",
         ));
     }
-    Ok(fin)
+    Ok((fin, terminal))
+}
+
+/// `[final] constraints`: each an equation `g(x(T)) = 0` in the states and parameters, which
+/// must constrain a state left free in `[final]` (one that, with the fixed final values put
+/// in, is constant is identically satisfied or can never hold), and no more of them, with the
+/// fixed final states, than there are states.
+fn terminal_constraints(
+    v: &mut Validator,
+    span: std::ops::Range<usize>,
+    list: &[Spanned<String>],
+    states: &[State],
+    fin: &[Option<f64>],
+) -> Result<Vec<TerminalConstraint>, ProblemError> {
+    if list.is_empty() {
+        return Err(v.src.error(
+            span,
+            "final.constraints is empty: give at least one equation g(x(T)) = 0, or leave the key out",
+        ));
+    }
+    let fixed = fin.iter().filter(|x| x.is_some()).count();
+    if fixed + list.len() > states.len() {
+        return Err(v.src.error(
+            span,
+            format!(
+                "[final] fixes {fixed} state(s) and gives {} constraint(s), more conditions than the {} states: the target is overdetermined",
+                list.len(),
+                states.len()
+            ),
+        ));
+    }
+    let mut out = Vec::new();
+    for (j, text) in list.iter().enumerate() {
+        let what = format!("final.constraints[{}]", j + 1);
+        let value = Spanned::new(text.span(), Scalar::Expression(text.get_ref().clone()));
+        let expr = v.expression(&value, &what, &[Role::State, Role::Parameter])?;
+        // With the fixed final values put in, a constraint must still depend on a free state.
+        let mut with_fixed = std::collections::HashMap::new();
+        for (s, x) in states.iter().zip(fin) {
+            if let Some(x) = x {
+                with_fixed.insert(s.symbol, v.ctx.number(*x));
+            }
+        }
+        let reduced = v.ctx.substitute(expr, &with_fixed);
+        let free = v.ctx.free_symbols(reduced);
+        if !states.iter().any(|s| free.contains(&s.symbol)) {
+            let values = &v.values;
+            let g = v
+                .ctx
+                .evaluate(reduced, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
+            let why = if v.ctx.is_zero(expr) {
+                "is identically zero: it constrains nothing".to_string()
+            } else if g == 0.0 {
+                "holds for every final state that [final] allows (it involves no free final state): it constrains nothing; remove it".to_string()
+            } else if free_state(states, &v.ctx.free_symbols(expr)) {
+                format!("cannot hold: with the final values fixed in [final] it equals {} ≠ 0 (it contradicts the fixed final state)", shown(g))
+            } else {
+                format!(
+                    "involves no state and equals {} ≠ 0: it can never hold",
+                    shown(g)
+                )
+            };
+            return Err(v
+                .src
+                .error(text.span(), format!("{what} = `{}` {why}", text.get_ref())));
+        }
+        out.push(TerminalConstraint {
+            expr,
+            text: text.get_ref().clone(),
+        });
+    }
+    Ok(out)
+}
+
+fn free_state(states: &[State], symbols: &[crate::expr::SymbolId]) -> bool {
+    states.iter().any(|s| symbols.contains(&s.symbol))
 }
 
 /// The target is not the start: some state fixed in `[final]` has a final value other than its
@@ -91,6 +190,7 @@ pub(super) fn check_target_differs_from_start(
     states: &[State],
     initial: &[f64],
     fin: &[Option<f64>],
+    terminal: &[TerminalConstraint],
 ) -> Result<(), ProblemError> {
     let mut met = Vec::new();
     for ((s, &x0), xf) in states.iter().zip(initial).zip(fin) {
@@ -100,10 +200,32 @@ pub(super) fn check_target_differs_from_start(
             None => {}
         }
     }
+    let mut values = v.values.clone();
+    values.extend(states.iter().map(|s| s.symbol).zip(initial.iter().copied()));
+    for (j, c) in terminal.iter().enumerate() {
+        // Met up to rounding: |g| within 1e-12 of its terms' size, `|∂g/∂xᵢ · xᵢ|` at x(0).
+        let mut ctx = v.ctx.clone();
+        let mut size = 0.0f64;
+        for (s, &x0) in states.iter().zip(initial) {
+            let d = ctx.derivative(c.expr, s.symbol);
+            let slope = ctx.evaluate(d, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
+            size = size.max((slope * x0).abs());
+        }
+        let g = ctx.evaluate(c.expr, &|s| values.get(&s).copied().unwrap_or(f64::NAN));
+        let met_by_rounding = g.abs() <= 1e-12 * size;
+        if g != 0.0 && !met_by_rounding {
+            return Ok(());
+        }
+        met.push(format!("constraints[{}] = {}", j + 1, shown(g)));
+    }
     Err(v.src.error(
         raw.final_state.span(),
         format!(
-            "the target equals the start: every state fixed in [final] already has its final value at t = 0 ({}), so the minimum time is 0; fix a final state to a value other than its initial one",
+            "the target equals the start: every {} at t = 0 ({}), so the minimum time is 0; fix a final state to a value other than its initial one",
+            match terminal.is_empty() {
+                true => "state fixed in [final] already has its final value",
+                false => "condition of [final] already holds",
+            },
             met.join(", ")
         ),
     ))

@@ -258,6 +258,9 @@ pub struct Problem {
     pub initial: Vec<f64>,
     /// `x(T)` where fixed; `None` for a free final state.
     pub final_state: Vec<Option<f64>>,
+    /// `[final] constraints`: the target manifold `g(x(T)) = 0` (empty: the target is the
+    /// fixed final states alone).
+    pub terminal: Vec<TerminalConstraint>,
     /// `[guess] final_time`.
     pub guess_final_time: Option<f64>,
     /// `[guess] controls`: the constant value of each listed control in the straight-line
@@ -270,6 +273,15 @@ pub struct Problem {
     /// `[solver]`: settings of the pipeline for this problem, as written (the pipeline reads
     /// and checks them).
     pub solver: Option<SolverTable>,
+}
+
+/// One equation `g(x(T)) = 0` of `[final] constraints`, in the states and parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TerminalConstraint {
+    /// `g`.
+    pub expr: ExprId,
+    /// The equation as written.
+    pub text: String,
 }
 
 /// The `[solver]` table of a problem file, with where it starts.

@@ -41,6 +41,48 @@ impl<'de> Deserialize<'de> for Scalar {
     }
 }
 
+/// A value of `[final]`: a state's final value, or (key `constraints`) the list of terminal
+/// constraints `g(x(T)) = 0`, each an expression string.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FinalEntry {
+    /// A number or an expression: the final value of the state named by the key.
+    Value(Scalar),
+    /// An array of expression strings.
+    Constraints(Vec<Spanned<String>>),
+}
+
+impl<'de> Deserialize<'de> for FinalEntry {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<FinalEntry, D::Error> {
+        struct FinalVisitor;
+        impl<'de> Visitor<'de> for FinalVisitor {
+            type Value = FinalEntry;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or an expression string (a final value), or an array of expression strings (`constraints`)")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<FinalEntry, E> {
+                Ok(FinalEntry::Value(Scalar::Number(v as f64)))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<FinalEntry, E> {
+                Ok(FinalEntry::Value(Scalar::Number(v as f64)))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<FinalEntry, E> {
+                Ok(FinalEntry::Value(Scalar::Number(v)))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<FinalEntry, E> {
+                Ok(FinalEntry::Value(Scalar::Expression(v.to_string())))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<FinalEntry, A::Error> {
+                let mut list = Vec::new();
+                while let Some(e) = seq.next_element::<Spanned<String>>()? {
+                    list.push(e);
+                }
+                Ok(FinalEntry::Constraints(list))
+            }
+        }
+        d.deserialize_any(FinalVisitor)
+    }
+}
+
 /// A TOML integer (`intervals`): its own type so that a wrong value says "expected an integer",
 /// not "expected i64".
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -114,7 +156,7 @@ pub struct RawProblem {
     pub state_bounds: NamedTable<RawBound>,
     pub initial: Spanned<NamedTable<Scalar>>,
     #[serde(rename = "final")]
-    pub final_state: Spanned<NamedTable<Scalar>>,
+    pub final_state: Spanned<NamedTable<FinalEntry>>,
     #[serde(default)]
     pub guess: RawGuess,
     #[serde(default)]

@@ -343,8 +343,8 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     check_controls_used(&mut v, &raw.controls, &form, &controls)?;
 
     let initial = initial_state(&mut v, &raw, &states)?;
-    let final_state = final_state(&mut v, &raw, &states)?;
-    check_target_differs_from_start(&v, &raw, &states, &initial, &final_state)?;
+    let (final_state, terminal) = final_state(&mut v, &raw, &states)?;
+    check_target_differs_from_start(&v, &raw, &states, &initial, &final_state, &terminal)?;
     let state_bounds = state_bounds(&mut v, &raw.state_bounds, &states)?;
     check_boundary_within_bounds(src, &raw, &states, &state_bounds, &initial, &final_state)?;
 
@@ -403,6 +403,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         state_bounds,
         initial,
         final_state,
+        terminal,
         guess_final_time,
         guess_controls,
         intervals,

@@ -31,6 +31,21 @@ pub struct SingularReport {
     pub junction: String,
 }
 
+/// The conditions at t = T: `x(T)` where fixed, the target manifold `g(x(T)) = 0`, and for
+/// every free final state the transversality condition `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` (0 without
+/// constraints on it).
+#[derive(Clone, Debug, Serialize)]
+pub struct FinalConditions {
+    /// The fixed final states.
+    pub fixed: IndexMap<String, f64>,
+    /// The terminal constraints `gⱼ = 0`, as written.
+    pub constraints: Vec<String>,
+    /// The names of their multipliers μⱼ.
+    pub multipliers: Vec<String>,
+    /// Per costate of a free final state, `λᵢ(T)`.
+    pub transversality: IndexMap<String, String>,
+}
+
 /// The whole analysis, as `--json` prints it.
 #[derive(Clone, Debug, Serialize)]
 pub struct AnalysisReport {
@@ -51,6 +66,9 @@ pub struct AnalysisReport {
     /// Mechanics form: which matrix the file gives (`mass` or `inverse_mass`) and the
     /// inverse mass matrix `a(q)` the canonical equations use (null in the general form).
     pub kinetic_energy: Option<KineticEnergy>,
+    /// The final conditions: the fixed final states, the terminal constraints and the
+    /// transversality condition of every free final state.
+    pub final_conditions: FinalConditions,
     /// `ẋ = f(x, u)` per state.
     pub dynamics: IndexMap<String, String>,
     /// `H = λ0 + λᵀ f`.
@@ -265,6 +283,24 @@ impl AnalysisReport {
                 }),
                 Form::General { .. } => None,
             },
+            final_conditions: FinalConditions {
+                fixed: state_names
+                    .iter()
+                    .zip(&problem.final_state)
+                    .filter_map(|(n, x)| x.map(|x| (n.clone(), x)))
+                    .collect(),
+                constraints: problem.terminal.iter().map(|c| c.text.clone()).collect(),
+                multipliers: system
+                    .terminal_multipliers
+                    .iter()
+                    .map(|&m| system.name(m).to_string())
+                    .collect(),
+                transversality: costate_names
+                    .iter()
+                    .zip(&system.transversality)
+                    .filter_map(|(l, e)| e.map(|e| (l.clone(), printer.show(e))))
+                    .collect(),
+            },
             dynamics: state_names
                 .iter()
                 .cloned()
@@ -309,6 +345,22 @@ impl AnalysisReport {
                 .map(|s| names_of(&s.controls, &control_names))
                 .collect(),
         }
+    }
+
+    /// The section of the final conditions.
+    fn final_conditions_markdown(&self, md: &mut String) {
+        let f = &self.final_conditions;
+        let _ = writeln!(md, "## Final conditions and transversality\n\n```");
+        for (x, v) in &f.fixed {
+            let _ = writeln!(md, "{x}(T) = {v}");
+        }
+        for (c, mu) in f.constraints.iter().zip(&f.multipliers) {
+            let _ = writeln!(md, "{c} = 0 at t = T    [multiplier {mu}]");
+        }
+        for (l, e) in &f.transversality {
+            let _ = writeln!(md, "{l}(T) = {e}");
+        }
+        let _ = writeln!(md, "H(T) = 0 (free final time)\n```\n");
     }
 
     /// The report as Markdown with the equations in plain ASCII math.
@@ -376,6 +428,7 @@ impl AnalysisReport {
         if self.control_entry.values().any(|e| e == "affine") {
             let _ = writeln!(md, "On bang arcs of the affine controls (eq. 7): u_k = max where nu^k > 0, u_k = min where nu^k < 0.\n");
         }
+        self.final_conditions_markdown(&mut md);
         let _ = writeln!(md, "## Singular arcs (eqs. 9, 10)\n");
         for (u, entry) in &self.singular {
             let _ = writeln!(md, "### {u}\n\n{}\n", self.singular_notes[u]);

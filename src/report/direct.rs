@@ -61,6 +61,21 @@ pub struct DirectSummary {
     /// Why the start's controls were perturbed before the solve (absent when they were not).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_perturbation: Option<StartPerturbationReport>,
+    /// The terminal constraints of a target manifold at the discrete solution (absent
+    /// without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_manifold: Option<ManifoldSummary>,
+}
+
+/// The terminal constraints `g(x(T)) = 0` at the discrete solution.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ManifoldSummary {
+    /// The constraints as written.
+    pub constraints: Vec<String>,
+    /// Largest `|gⱼ(x(T))|`.
+    pub max_violation: f64,
+    /// Their multipliers for the Lagrangian `T + Σ λᵀζ + μᵀ g`.
+    pub multipliers: Vec<f64>,
 }
 
 /// The perturbation of a degenerate start, with state names (docs/numerics.md §2d).
@@ -216,6 +231,11 @@ impl SolutionReport {
                     .start_perturbation
                     .as_ref()
                     .map(|p| StartPerturbationReport::new(problem, p)),
+                target_manifold: (!problem.terminal.is_empty()).then(|| ManifoldSummary {
+                    constraints: problem.terminal.iter().map(|c| c.text.clone()).collect(),
+                    max_violation: s.terminal_violation,
+                    multipliers: s.terminal_multipliers.clone(),
+                }),
             },
             trajectory: TrajectoryReport {
                 t: traj.s.iter().map(|x| x * traj.final_time).collect(),
@@ -357,6 +377,14 @@ impl SolutionReport {
             d.iterations, d.final_mesh_iterations, d.conic_iterations, d.newton_iterations
         );
         let _ = writeln!(s, "  max defect        {:.3e}", d.max_defect);
+        if let Some(m) = &d.target_manifold {
+            let _ = writeln!(
+                s,
+                "  target manifold   max |g(x(T))| {:.3e} over {} constraint(s)",
+                m.max_violation,
+                m.constraints.len()
+            );
+        }
         let _ = writeln!(s, "  KKT residual      {:.3e}", d.kkt_residual);
         if let Some(so) = &d.second_order {
             let verdict = if so.holds() {

@@ -101,6 +101,10 @@ pub struct IndirectReport {
     /// The same, typed: `{"kind": "removed_phase" | "initial_bang" | "inserted_arc", ...}`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub repair_details: Vec<crate::shooting::repair::Repair>,
+    /// The multipliers `μ` of the terminal constraints in `λ(T) = Σ μⱼ ∇gⱼ` (λ0 = -1;
+    /// absent without a target manifold).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub terminal_multipliers: Vec<f64>,
     /// Residual of every condition, largest first.
     pub condition_residuals: Vec<ConditionReport>,
     /// Integrator statistics.
@@ -179,6 +183,7 @@ impl IndirectReport {
             free_controls,
             repairs: solution.repairs.iter().map(ToString::to_string).collect(),
             repair_details: solution.repairs.clone(),
+            terminal_multipliers: solution.terminal_multipliers.clone(),
             condition_residuals: solution
                 .conditions
                 .iter()

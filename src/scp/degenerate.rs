@@ -110,7 +110,7 @@ mod tests {
     fn a_state_moved_only_through_a_vanishing_product_is_blind() {
         let problem = Problem::parse("lever.toml", LEVER).unwrap();
         let model = Model::new(&problem);
-        let start = straight_line(&problem, &[0.0, 1.0], 2.0, ControlGuess::Zero);
+        let start = straight_line(&problem, &model, &[0.0, 1.0], 2.0, ControlGuess::Zero);
         // y is moved by w; x = ∫ y u sees neither y nor u at y = 0, u = 0.
         assert_eq!(blind_states(&problem, &model, &start), vec![0]);
         let mut moved = start.clone();
@@ -126,7 +126,7 @@ mod tests {
             [final]\nx = 0\ny = 0\nz = 1\n";
         let problem = Problem::parse("lever.toml", text).unwrap();
         let model = Model::new(&problem);
-        let start = straight_line(&problem, &[0.0, 1.0], 2.0, ControlGuess::Zero);
+        let start = straight_line(&problem, &model, &[0.0, 1.0], 2.0, ControlGuess::Zero);
         // x is blind at the start but starts and ends at 0.
         assert!(blind_states(&problem, &model, &start).is_empty());
     }

@@ -6,6 +6,7 @@
 //! up to two more rounds of SCP at 10× tighter hand-over tolerances. On a coarse mesh a point that
 //! did not converge is still passed on as the next mesh's start; only the last mesh decides.
 
+use super::carry::{carry, start_on, unpack, unscale_multipliers, Carried};
 use super::degenerate::{self, StartPerturbation};
 use super::interior::{self, InteriorOutcome, InteriorStart, InteriorStop};
 use super::nlp::Nlp;
@@ -13,8 +14,8 @@ use super::ptr::{solve_on_mesh, MeshStop};
 use super::residual::kkt_residual;
 use super::saddle;
 use super::{
-    interpolate, straight_line, DirectOptions, DirectSolution, DirectStatus, MeshStatistics, Phase,
-    ScpObserver, ScpSettings, SecondOrder, Trajectory,
+    straight_line, DirectOptions, DirectSolution, DirectStatus, MeshStatistics, Phase, ScpObserver,
+    ScpSettings, SecondOrder, Trajectory,
 };
 use crate::model::Model;
 use crate::problem::Problem;
@@ -50,23 +51,12 @@ fn mesh_sequence(intervals: usize, coarsest: usize, growth: usize) -> Vec<usize>
 }
 
 /// The point reached on one mesh.
-struct Settled {
-    status: DirectStatus,
-    y: Vec<f64>,
-    multipliers: Vec<f64>,
-    bounds: Vec<f64>,
-    second_order: Option<SecondOrder>,
-}
-
-/// What a mesh passes to the next: the solution, and the multipliers as functions of time
-/// (defect multipliers at the interval midpoints, bound multipliers per unit weight at the
-/// nodes).
-struct Carried {
-    trajectory: Trajectory,
-    midpoints: Vec<f64>,
-    defect_multipliers: Vec<Vec<f64>>,
-    bound_densities: Vec<Vec<f64>>,
-    time_bound: f64,
+pub(super) struct Settled {
+    pub(super) status: DirectStatus,
+    pub(super) y: Vec<f64>,
+    pub(super) multipliers: Vec<f64>,
+    pub(super) bounds: Vec<f64>,
+    pub(super) second_order: Option<SecondOrder>,
 }
 
 fn status_of_scp(stop: &MeshStop, intervals: usize) -> Option<DirectStatus> {
@@ -314,58 +304,6 @@ pub fn solve_direct_on_mesh(
     solve_over(problem, model, options, vec![mesh], warm, observer)
 }
 
-/// The scaled start of a mesh: the resampled trajectory and the carried multipliers.
-fn start_on(tr: &Transcription, carried: &Carried) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let mesh = &tr.mesh;
-    let l = tr.layout;
-    let traj = carried.trajectory.resample(&mesh.nodes);
-    let y = tr.pack(&traj.states, &traj.controls, traj.final_time);
-    let midpoints: Vec<f64> = (0..mesh.intervals())
-        .map(|k| 0.5 * (mesh.nodes[k] + mesh.nodes[k + 1]))
-        .collect();
-    let lambda = if carried.defect_multipliers.is_empty() {
-        vec![0.0; l.defects()]
-    } else {
-        interpolate(&carried.midpoints, &carried.defect_multipliers, &midpoints).concat()
-    };
-    let mut bounds = vec![0.0; l.len()];
-    if !carried.bound_densities.is_empty() {
-        let density = interpolate(&carried.trajectory.s, &carried.bound_densities, &mesh.nodes);
-        for k in 0..l.nodes {
-            for a in 0..l.per_node() {
-                bounds[k * l.per_node() + a] = density[k][a] * mesh.weight(k);
-            }
-        }
-    }
-    bounds[l.time()] = carried.time_bound;
-    (y, lambda, bounds)
-}
-
-/// What the next mesh inherits from `settled` on `tr`.
-fn carry(tr: &Transcription, settled: &Settled) -> Carried {
-    let l = tr.layout;
-    let mesh = &tr.mesh;
-    Carried {
-        trajectory: unpack(tr, &settled.y),
-        midpoints: (0..mesh.intervals())
-            .map(|k| 0.5 * (mesh.nodes[k] + mesh.nodes[k + 1]))
-            .collect(),
-        defect_multipliers: settled
-            .multipliers
-            .chunks(l.states.max(1))
-            .map(|c| c.to_vec())
-            .collect(),
-        bound_densities: (0..l.nodes)
-            .map(|k| {
-                (0..l.per_node())
-                    .map(|a| settled.bounds[k * l.per_node() + a] / mesh.weight(k))
-                    .collect()
-            })
-            .collect(),
-        time_bound: settled.bounds[l.time()],
-    }
-}
-
 /// The first trajectory: the user's guess, or the straight line in the guessed T.
 pub(super) fn first_trajectory(
     problem: &Problem,
@@ -377,6 +315,7 @@ pub(super) fn first_trajectory(
         Some(g) => g.clone(),
         None => straight_line(
             problem,
+            model,
             &Mesh::uniform(1).nodes,
             final_time,
             options.controls,
@@ -428,6 +367,7 @@ fn solve_over(
         trajectory: first,
         midpoints: Vec::new(),
         defect_multipliers: Vec::new(),
+        terminal_multipliers: Vec::new(),
         bound_densities: Vec::new(),
         time_bound: 0.0,
     };
@@ -501,17 +441,35 @@ fn finish(
     let trajectory = unpack(&tr, &y);
     let mut ws = tr.model.workspace();
     let mut rates = vec![0.0; tr.layout.nodes * tr.layout.states];
-    let mut defects = vec![0.0; tr.layout.defects()];
-    let max_defect = match tr.defects_into(&y, &mut ws, &mut rates, &mut defects) {
-        Ok(()) => defects
-            .iter()
-            .enumerate()
-            .map(|(r, d)| (d * tr.scaling.state_scale[r % tr.layout.states]).abs())
-            .fold(0.0, f64::max),
-        Err(_) => f64::NAN,
+    let mut defects = vec![0.0; tr.constraints()];
+    let evaluated = tr.defects_into(&y, &mut ws, &mut rates, &mut defects);
+    let (max_defect, terminal_violation) = match evaluated {
+        Ok(()) => {
+            let (rows, terminal) = defects.split_at(tr.layout.defects());
+            (
+                rows.iter()
+                    .enumerate()
+                    .map(|(r, d)| (d * tr.scaling.state_scale[r % tr.layout.states]).abs())
+                    .fold(0.0, f64::max),
+                terminal
+                    .iter()
+                    .zip(&tr.terminal_scale)
+                    .map(|(g, c)| (g * c).abs())
+                    .fold(0.0, f64::max),
+            )
+        }
+        Err(_) => (f64::NAN, f64::NAN),
     };
     let (defect_multipliers, control_bound_multipliers) =
         unscale_multipliers(&tr, &multipliers, &bounds);
+    let ts = tr.scaling.time_scale;
+    let terminal_multipliers = multipliers
+        .get(tr.layout.defects()..)
+        .unwrap_or(&[])
+        .iter()
+        .zip(&tr.terminal_scale)
+        .map(|(m, c)| m * ts / c)
+        .collect();
     let last = mesh_statistics.last().cloned().unwrap_or_default();
     DirectSolution {
         status,
@@ -519,7 +477,9 @@ fn finish(
         intervals: tr.mesh.intervals(),
         defect_multipliers,
         control_bound_multipliers,
+        terminal_multipliers,
         max_defect,
+        terminal_violation,
         kkt_residual: kkt,
         second_order,
         control_variation_weight: tr.variation_weight,
@@ -538,46 +498,6 @@ fn finish(
         perturbed_start: None,
         start_perturbation: None,
     }
-}
-
-/// The trajectory of a scaled vector.
-fn unpack(tr: &Transcription, y: &[f64]) -> Trajectory {
-    let l = tr.layout;
-    Trajectory {
-        s: tr.mesh.nodes.clone(),
-        states: (0..l.nodes)
-            .map(|k| (0..l.states).map(|i| tr.state_value(y, k, i)).collect())
-            .collect(),
-        controls: (0..l.nodes)
-            .map(|k| (0..l.controls).map(|j| tr.control_value(y, k, j)).collect())
-            .collect(),
-        final_time: tr.final_time(y),
-    }
-}
-
-/// Multipliers for the Lagrangian `T + Σ λᵀζ + Σ ν u` in the problem's units.
-fn unscale_multipliers(
-    tr: &Transcription,
-    multipliers: &[f64],
-    bounds: &[f64],
-) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-    let l = tr.layout;
-    let ts = tr.scaling.time_scale;
-    let defects = (0..l.nodes - 1)
-        .map(|k| {
-            (0..l.states)
-                .map(|i| multipliers[l.defect(k, i)] * ts / tr.scaling.state_scale[i])
-                .collect()
-        })
-        .collect();
-    let controls = (0..l.nodes)
-        .map(|k| {
-            (0..l.controls)
-                .map(|j| bounds[l.control(k, j)] * ts / tr.scaling.control_scale[j])
-                .collect()
-        })
-        .collect();
-    (defects, controls)
 }
 
 #[cfg(test)]

@@ -75,9 +75,10 @@ pub fn estimate_final_time(problem: &Problem, model: &Model) -> f64 {
         }
     }
     let mut t: f64 = 0.0;
+    let end = model.target_point(problem);
     for i in 0..n {
-        if let Some(xf) = problem.final_state[i] {
-            let distance = (xf - problem.initial[i]).abs();
+        if problem.final_state[i].is_some() || end[i] != problem.initial[i] {
+            let distance = (end[i] - problem.initial[i]).abs();
             let first = distance / rate[i];
             let second = 2.0 * (distance / acceleration[i]).sqrt();
             let ti = first.min(second);
@@ -101,20 +102,23 @@ pub fn guessed_final_time(problem: &Problem, model: &Model, given: Option<f64>) 
         .unwrap_or_else(|| estimate_final_time(problem, model))
 }
 
-/// The straight-line guess on a mesh with nodes `s`.
+/// The straight-line guess on a mesh with nodes `s`: from the initial state to
+/// [`Model::target_point`] (the fixed final values, a point of the target manifold).
 pub fn straight_line(
     problem: &Problem,
+    model: &Model,
     s: &[f64],
     final_time: f64,
     controls: ControlGuess,
 ) -> Trajectory {
+    let end = model.target_point(problem);
     let states = s
         .iter()
         .map(|&sk| {
             (0..problem.states.len())
                 .map(|i| {
                     let x0 = problem.initial[i];
-                    let x1 = problem.final_state[i].unwrap_or(x0);
+                    let x1 = end[i];
                     x0 + sk * (x1 - x0)
                 })
                 .collect()

@@ -12,7 +12,8 @@
 //! rows, so the pattern never changes within a mesh and the symbolic analysis is done once.
 //! The order is by time stage (`StageOrder`: each defect multiplier next to the state it
 //! constrains at the interval's end, the two a 2 × 2 pivot), and T̂ last; the matrix is banded
-//! with one dense last row, and the factorisation (`sparse::symmetric`: the envelope in this
+//! with one dense last row (the rows of a target manifold's terminal constraints, coupled to the
+//! final node alone, sit just before it), and the factorisation (`sparse::symmetric`: the envelope in this
 //! order, or minimum degree) costs O(N). Solves can be refined iteratively against the
 //! assembled matrix without the regularisation δ_c (the interior-point method adds δ_w to the
 //! diagonal it assembles; its directions are unrefined unless `refine_directions` is set, the
@@ -37,6 +38,9 @@ struct StageOrder {
     per_node: usize,
     unknowns: usize,
     dim: usize,
+    /// Defect rows; the terminal-constraint rows after them sit just before T̂.
+    defects: usize,
+    rows: usize,
 }
 
 impl StageOrder {
@@ -61,6 +65,9 @@ impl StageOrder {
     }
 
     fn row(&self, r: usize) -> usize {
+        if r >= self.defects {
+            return self.dim - 1 - (self.rows - r);
+        }
         let (k, i) = (r / self.states, r % self.states);
         self.per_node + k * self.stage() + 2 * i
     }
@@ -199,16 +206,18 @@ impl Kkt {
     /// The pattern of `tr`'s KKT matrix.
     pub fn new(tr: &Transcription, factorisation: Factorisation) -> Kkt {
         let l = tr.layout;
-        let (unknowns, rows) = (l.len(), l.defects());
+        let (unknowns, rows) = (l.len(), tr.constraints());
         let dim = unknowns + rows;
         let order = StageOrder {
             states: l.states,
             per_node: l.per_node(),
             unknowns,
             dim,
+            defects: l.defects(),
+            rows,
         };
         let mut pair = vec![false; dim];
-        for r in 0..rows {
+        for r in 0..l.defects() {
             pair[order.row(r) + 1] = true;
         }
         let jac = &tr.jacobian;
@@ -464,7 +473,7 @@ mod tests {
         diagonal: &[f64],
         fixed: &[bool],
     ) -> Vec<Vec<f64>> {
-        let (nv, nc) = (tr.layout.len(), tr.layout.defects());
+        let (nv, nc) = (tr.layout.len(), tr.constraints());
         let dim = nv + nc;
         let mut dense = vec![vec![0.0; dim]; dim];
         let p = tr.layout.per_node();
@@ -523,20 +532,20 @@ mod tests {
             4e-3,
         );
         tr.variation_weight = 0.1;
-        let g = straight_line(&problem, &mesh.nodes, 4.0, ControlGuess::Midpoint);
+        let g = straight_line(&problem, &model, &mesh.nodes, 4.0, ControlGuess::Midpoint);
         let y: Vec<f64> = tr
             .pack(&g.states, &g.controls, g.final_time)
             .iter()
             .enumerate()
             .map(|(i, v)| v + 0.1 * (i as f64).sin())
             .collect();
-        let lambda: Vec<f64> = (0..tr.layout.defects()).map(|r| (r as f64).cos()).collect();
+        let lambda: Vec<f64> = (0..tr.constraints()).map(|r| (r as f64).cos()).collect();
         let mut ws = model.workspace();
         let eval = tr.evaluate(&y, &mut ws).unwrap();
         let h = tr.lagrangian_hessian(&y, &lambda, &eval, &mut ws);
         let mut stored = vec![0.0; tr.jacobian.nnz()];
         tr.jacobian.scatter(&eval.jacobian, &mut stored);
-        let (nv, nc) = (tr.layout.len(), tr.layout.defects());
+        let (nv, nc) = (tr.layout.len(), tr.constraints());
         let diagonal: Vec<f64> = (0..nv).map(|v| 1.0 + 0.01 * v as f64).collect();
         let fixed: Vec<bool> = (0..nv)
             .map(|v| tr.fixed[v].is_some() || v % 7 == 3)

@@ -16,6 +16,7 @@
 //! The library never prints: every iteration is reported to a [`ScpObserver`].
 
 mod barrier;
+mod carry;
 mod crossover;
 mod degenerate;
 mod direction;
@@ -206,7 +207,7 @@ pub enum DirectStatus {
         /// Intervals of the mesh.
         intervals: usize,
     },
-    /// The dynamics are not finite at some node.
+    /// The dynamics are not finite at some node (or the terminal constraints at the last).
     NonFiniteDynamics {
         /// Node index.
         node: usize,
@@ -248,7 +249,7 @@ impl DirectStatus {
             }
             DirectStatus::LineSearchFailed { intervals } => format!("the interior-point method found no step that lowers its merit function on the mesh of {intervals} intervals"),
             DirectStatus::NewtonSystemFailed { intervals } => format!("the Newton system could not be factorised with the right inertia on the mesh of {intervals} intervals, even with the largest regularisation"),
-            DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),
+            DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics (or, at the final node, the terminal constraints) are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),
             DirectStatus::TimeCollapsed => "the final time reached its lower bound with the defects closed: the target is reached in the shortest time the transcription admits (set from the guess of T), so the minimum time may be shorter still; give a smaller [guess] final_time or --final-time".into(),
             DirectStatus::Saddle { intervals, regularisation } => format!("the iterates settled at a stationary point that is not a minimum on the mesh of {intervals} intervals: its Newton systems need a regularisation δ = {regularisation:.1e} for the inertia of a minimum (negative curvature: a saddle, typically on a symmetry of the problem that the start respects), also from a perturbed straight line; try --guess with a start off the symmetry"),
             DirectStatus::SolverError { message } => format!("the conic solver rejected the subproblem: {message}"),
@@ -307,8 +308,13 @@ pub struct DirectSolution {
     /// Multipliers of the control bounds per node and control (positive at the upper bound,
     /// negative at the lower), for the same Lagrangian.
     pub control_bound_multipliers: Vec<Vec<f64>>,
+    /// Multipliers `μ` of the terminal constraints for the Lagrangian `T + Σ λ_kᵀ ζ_k + μᵀ g`
+    /// (empty without a target manifold).
+    pub terminal_multipliers: Vec<f64>,
     /// Largest unscaled defect.
     pub max_defect: f64,
+    /// Largest `|gⱼ(x(T))|` of the terminal constraints (0 without a target manifold).
+    pub terminal_violation: f64,
     /// Discrete KKT stationarity residual (scaled, ∞-norm) built from the multipliers.
     pub kkt_residual: f64,
     /// The second-order check of the final KKT matrix (inertia), when the crossover ran.
@@ -353,7 +359,7 @@ pub fn subproblem_at(
 ) -> Result<crate::conic::QuadraticProgram, crate::transcription::NonFiniteDynamics> {
     let mut ws = tr.model.workspace();
     let eval = tr.evaluate(y, &mut ws)?;
-    let multipliers = vec![0.0; tr.layout.defects()];
+    let multipliers = vec![0.0; tr.constraints()];
     let hessian = tr.lagrangian_hessian(y, &multipliers, &eval, &mut ws);
     let mut sub = subproblem::Subproblem::new(tr);
     sub.update(tr, y, &eval, &hessian, 1.0, settings.virtual_weight);

@@ -45,8 +45,12 @@ impl<'t, 'm> Nlp<'t, 'm> {
                 weight[k * l.per_node() + a] = tr.mesh.weight(k);
             }
         }
-        let row_weight = (0..l.defects())
-            .map(|r| tr.mesh.step(r / l.states))
+        // A terminal constraint weighs as a defect of the mean interval.
+        let row_weight = (0..tr.constraints())
+            .map(|r| match r < l.defects() {
+                true => tr.mesh.step(r / l.states),
+                false => 1.0 / tr.mesh.intervals() as f64,
+            })
             .collect();
         Nlp {
             fixed: tr.fixed.iter().map(Option::is_some).collect(),
@@ -59,7 +63,7 @@ impl<'t, 'm> Nlp<'t, 'm> {
             jacobian: vec![0.0; tr.jacobian.nnz()],
             certify: true,
             rates: vec![0.0; l.nodes * l.states],
-            trial_defects: vec![0.0; l.defects()],
+            trial_defects: vec![0.0; tr.constraints()],
             tr,
         }
     }
@@ -69,9 +73,9 @@ impl<'t, 'm> Nlp<'t, 'm> {
         self.tr.layout.len()
     }
 
-    /// Number of defect rows.
+    /// Number of constraint rows (defects and terminal constraints).
     pub fn rows(&self) -> usize {
-        self.tr.layout.defects()
+        self.tr.constraints()
     }
 
     /// Evaluates defects and Jacobian at `y` (kept in `self.eval`, `self.jacobian`).

@@ -82,7 +82,7 @@ impl ConstraintRows {
     fn new(tr: &Transcription, fixed: &[usize], upper: &[usize], lower: &[usize]) -> Self {
         let l = tr.layout;
         let steps = l.len();
-        let defects = l.defects();
+        let defects = tr.constraints();
         let jac = &tr.jacobian;
         // Rebuild the Jacobian triplets from the pattern's slots (same order as evaluation).
         let mut triplet_of_slot = vec![(0, 0); jac.nnz()];
@@ -131,7 +131,7 @@ impl Subproblem {
     pub fn new(tr: &Transcription) -> Subproblem {
         let l = tr.layout;
         let steps = l.len();
-        let defects = l.defects();
+        let defects = tr.constraints();
         let objective_hessian = tr.objective_hessian();
         let p_trip = hessian_pattern(tr, &objective_hessian);
         let p_triplets = p_trip.len();

@@ -212,6 +212,8 @@ pub(super) fn condition_scale(
         Condition::Continuity { component, .. } => scale[component],
         Condition::FinalState(i) => scale[i],
         Condition::Transversality(i) => scale[n + i],
+        // Set from the constraint's normal by `ShootingProblem::scale_terminal_rows`.
+        Condition::Terminal(_) => 1.0,
         Condition::Hamiltonian => 1.0,
         Condition::Switch { control, .. } => control_scale(control),
         Condition::SingularEntry {
@@ -290,6 +292,16 @@ pub(super) fn shoot_with(
         .iter()
         .map(|c| condition_scale(problem, &shot, &scale, time_scale, c))
         .collect();
+    if let Some(z_end) = starts.last() {
+        let mut end: Vec<f64> = shot
+            .states
+            .iter()
+            .map(|&i| guess.state(i, time_scale))
+            .collect();
+        end.extend(shot.states.iter().map(|&i| guess.costate(i, time_scale)));
+        shooting.scale_terminal_rows(z_end, &scale);
+        shooting.fit_multipliers(&end);
+    }
     if let Some(i) = options.skip {
         shooting.conditions.remove(i);
         shooting.row_scale.remove(i);

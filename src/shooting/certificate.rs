@@ -6,7 +6,9 @@
 //! inside; on a singular arc `νᵏ = ν̇ᵏ = 0`, the singular control within its bounds and
 //! Kelley's `L ≤ 0` (eq. (10), for the manipulator eq. (17d)); on an interior arc
 //! `∂²H/∂u² < 0` and the control inside its bounds; and the boundary and continuity residuals
-//! of the shooting solution. Each check has a value, a tolerance and a verdict.
+//! of the shooting solution; on a target manifold `g(x(T)) = 0` and the transversality
+//! condition `λ(T) ∈ span ∇g` over the free final states. Each check has a value, a
+//! tolerance and a verdict.
 
 use super::dop853::DenseOutput;
 use super::flow::{ControlMode, Flow, FlowError, Function};
@@ -94,16 +96,80 @@ fn visit(
     Ok(())
 }
 
+/// The checks of a target manifold at the final point `z_end` of the extremal: the largest
+/// `|gⱼ(x(T))|` relative to `maxᵢ |∂gⱼ/∂xᵢ| · max_t |xᵢ|`, and the part of `λ(T)` over the
+/// free final states `free` that the normals do not span (the least-squares residual of
+/// `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ`, found afresh, not the shooting's own μ) relative to the largest
+/// free costate on the grid. Empty without a target manifold.
+fn manifold_checks(
+    flow: &mut Flow,
+    samples: &[PhaseSamples],
+    free: &[usize],
+    tolerance: f64,
+) -> Vec<Check> {
+    let n = flow.variables.n();
+    let Some(z_end) = samples.last().and_then(|s| s.values.last()).cloned() else {
+        return Vec::new();
+    };
+    let Some(target) = flow.target.as_mut() else {
+        return Vec::new();
+    };
+    let mut largest = vec![0.0f64; 2 * n];
+    for z in samples.iter().flat_map(|s| &s.values) {
+        for (m, v) in largest.iter_mut().zip(z) {
+            *m = m.max(v.abs());
+        }
+    }
+    let g = target.constraints(&z_end).values;
+    let normals = target.normals(&z_end).values;
+    let on_manifold = g
+        .iter()
+        .enumerate()
+        .map(|(j, gj)| {
+            let size = (0..n).fold(0.0f64, |m, i| {
+                m.max((normals[j * n + i] * largest[i]).abs())
+            });
+            gj.abs() / size.max(1e-300)
+        })
+        .fold(0.0f64, f64::max);
+    let mu = target.fit_multipliers(&z_end, free);
+    let costate_size = free.iter().fold(0.0f64, |m, &i| m.max(largest[n + i]));
+    let transversal = free
+        .iter()
+        .map(|&i| {
+            let spanned: f64 = (0..mu.len()).map(|j| mu[j] * normals[j * n + i]).sum();
+            (z_end[n + i] - spanned).abs()
+        })
+        .fold(0.0f64, f64::max)
+        / costate_size.max(1e-300);
+    vec![
+        Check::at_most(
+            CheckKind::TargetManifold,
+            "on the target manifold: max |g(x(T))| relative to |∇g|·|x|".into(),
+            on_manifold,
+            tolerance,
+        ),
+        Check::at_most(
+            CheckKind::ManifoldTransversality,
+            "transversality: λ(T) in the span of ∇g over the free final states (residual relative to max |λ|)".into(),
+            transversal,
+            tolerance,
+        ),
+    ]
+}
+
 /// Builds the certificate. `boundary` is the largest final-condition residual and
 /// `continuity` the largest continuity residual of the converged shooting problem;
 /// `warm_starts` are the interior-arc controls at the phase starts (continuation along the
-/// grid starts there, so that Newton's method follows the branch of the maximum).
+/// grid starts there, so that Newton's method follows the branch of the maximum); `free`
+/// are the shot states left free at T (for the checks of a target manifold).
 #[allow(clippy::too_many_arguments)]
 pub fn certify(
     flow: &mut Flow,
     sequence: &PhaseSequence,
     samples: &[PhaseSamples],
     warm_starts: &[Vec<f64>],
+    free: &[usize],
     boundary: f64,
     continuity: f64,
     tolerances: &CertificateTolerances,
@@ -148,12 +214,17 @@ pub fn certify(
             }
         }
     }
+    let final_conditions = match flow.target.is_some() {
+        true => "final conditions (x(T) targets, g(x(T)) = 0, λ(T) = Σ μ ∇g where x(T) is free): max residual",
+        false => "final conditions (x(T) targets, λ(T) = 0 where x(T) is free): max residual",
+    };
     out.push(Check::at_most(
         CheckKind::FinalConditions,
-        "final conditions (x(T) targets, λ(T) = 0 where x(T) is free): max residual".into(),
+        final_conditions.into(),
         boundary,
         tolerances.boundary,
     ));
+    out.extend(manifold_checks(flow, samples, free, tolerances.boundary));
     out.push(Check::at_most(
         CheckKind::Continuity,
         "continuity of (x, λ) at the shooting nodes: max residual".into(),

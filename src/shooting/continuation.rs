@@ -39,6 +39,8 @@ pub struct ExtremalStart {
     /// The bounds `(min, max)` of every shot control: a bang arc keeps its side of the box
     /// when the neighbour's bounds differ.
     pub bounds: Vec<(f64, f64)>,
+    /// The multipliers of the terminal constraints (empty without a target manifold).
+    pub terminal_multipliers: Vec<f64>,
 }
 
 impl IndirectSolution {
@@ -56,6 +58,7 @@ impl IndirectSolution {
             start_values: self.start_values.clone(),
             component_scale: self.component_scale.clone(),
             warm_starts: self.warm_starts.clone(),
+            terminal_multipliers: self.terminal_multipliers.clone(),
         }
     }
 }
@@ -92,6 +95,12 @@ impl ExtremalStart {
         for d in &durations[..durations.len() - 1] {
             starts.push(starts.last().copied().unwrap_or(0.0) + d);
         }
+        let terminal_multipliers = self
+            .terminal_multipliers
+            .iter()
+            .zip(&previous.terminal_multipliers)
+            .map(|(&a, &b)| line(a, b))
+            .collect();
         Some(ExtremalStart {
             sequence: PhaseSequence {
                 phases: self.sequence.phases.clone(),
@@ -99,6 +108,7 @@ impl ExtremalStart {
                 final_time: durations.iter().sum(),
             },
             start_values,
+            terminal_multipliers,
             ..self.clone()
         })
     }
@@ -168,6 +178,12 @@ pub fn continue_extremal(
             )
         })
         .collect();
+    if let Some(z) = start.start_values.last() {
+        shooting.scale_terminal_rows(z, &start.component_scale);
+    }
+    if start.terminal_multipliers.len() == shooting.targets() {
+        shooting.multiplier_guess = start.terminal_multipliers.clone();
+    }
     let w0 = shooting.pack(&start.start_values, &sequence.durations());
     let outcome = newton::solve(&mut shooting, &w0, &settings.newton, observer)?;
     if !outcome.converged {

@@ -6,6 +6,9 @@
 //! durations. λ0 = -1 fixes the costates' scale (H is homogeneous in `(λ0, λ)`). Conditions:
 //! - continuity `zⱼ - Φ_{j-1}(z_{j-1}, τ_{j-1}) = 0` at every phase boundary;
 //! - the final state `xᵢ(T) = x_{f,i}`, or transversality `λᵢ(T) = 0` where it is free;
+//!   with a target manifold `g(x(T)) = 0` (`super::target`), the constraints and
+//!   `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` with the multipliers `μ` among the unknowns (after the phase
+//!   start values, before the durations);
 //! - `H(T) = 0` (H is constant along the extremal of an autonomous problem);
 //! - at a junction where control k switches between two bang values, or between a bound and
 //!   an interior arc, `νᵏ = 0`;
@@ -35,8 +38,10 @@ pub enum Condition {
     },
     /// `xᵢ(T)` equals its target (index into the shot states).
     FinalState(usize),
-    /// `λᵢ(T) = 0` for a free final state.
+    /// `λᵢ(T) = 0` for a free final state; `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` on a target manifold.
     Transversality(usize),
+    /// `gⱼ(x(T)) = 0`: terminal constraint j of the target manifold.
+    Terminal(usize),
     /// `H(T) = 0`.
     Hamiltonian,
     /// `νᵏ = 0` at the start of phase `phase`.
@@ -78,6 +83,9 @@ pub struct ShootingProblem<'a> {
     /// Starting values of interior-arc controls at the start of each phase (from the
     /// direct solution); empty when there are none.
     pub warm_starts: Vec<Vec<f64>>,
+    /// The multipliers `μ` of the terminal constraints that [`ShootingProblem::pack`] starts
+    /// from (zeros unless set).
+    pub multiplier_guess: Vec<f64>,
 }
 
 /// The result of integrating every phase from the unknowns.
@@ -119,6 +127,8 @@ impl<'a> ShootingProblem<'a> {
                 None => Condition::Transversality(i),
             });
         }
+        let targets = flow.target.as_ref().map_or(0, |t| t.len());
+        conditions.extend((0..targets).map(Condition::Terminal));
         conditions.push(Condition::Hamiltonian);
         for (j, modes) in phases.iter().enumerate() {
             for k in 0..m {
@@ -161,14 +171,30 @@ impl<'a> ShootingProblem<'a> {
             row_scale: vec![1.0; rows],
             statistics: Statistics::default(),
             warm_starts: Vec::new(),
+            multiplier_guess: vec![0.0; targets],
         }
     }
 
-    /// Number of unknowns: `n + (P-1)·2n + P`.
+    /// Number of terminal constraints (multipliers among the unknowns).
+    pub fn targets(&self) -> usize {
+        self.multiplier_guess.len()
+    }
+
+    /// Number of unknowns: `n + (P-1)·2n + p + P`.
     pub fn unknowns(&self) -> usize {
         let n = self.initial_state.len();
         let p = self.phases.len();
-        n + (p - 1) * 2 * n + p
+        n + (p - 1) * 2 * n + self.targets() + p
+    }
+
+    /// Index of the first multiplier `μ₁` in the unknowns.
+    pub fn multiplier_offset(&self) -> usize {
+        self.duration_offset() - self.targets()
+    }
+
+    /// The multipliers `μ` of the unknowns `w`.
+    pub fn multipliers(&self, w: &[f64]) -> Vec<f64> {
+        w[self.multiplier_offset()..self.duration_offset()].to_vec()
     }
 
     /// Index of the first duration in the unknowns.
@@ -183,6 +209,7 @@ impl<'a> ShootingProblem<'a> {
         for z in &starts[1..] {
             w.extend_from_slice(z);
         }
+        w.extend_from_slice(&self.multiplier_guess);
         w.extend_from_slice(durations);
         w
     }
@@ -281,14 +308,7 @@ impl<'a> ShootingProblem<'a> {
         let tau0 = self.duration_offset();
         let mut r = vec![0.0; rows];
         let mut jac = jacobian.then(|| DMatrix::<f64>::zeros(rows, cols));
-        // Column of component c of z_j among the unknowns (None: the fixed initial state).
-        let column = |j: usize, c: usize| -> Option<usize> {
-            if j == 0 {
-                (c >= n).then(|| c - n)
-            } else {
-                Some(n + (j - 1) * d + c)
-            }
-        };
+        let column = unknown_column(n);
         let last = p - 1;
         for (row, condition) in self.conditions.clone().iter().enumerate() {
             match *condition {
@@ -307,6 +327,21 @@ impl<'a> ShootingProblem<'a> {
                     r[row] = sweep.ends[last][component] - target;
                     if let Some(jm) = jac.as_mut() {
                         self.end_row(jm, row, &sweep, last, component, 1.0, &column, tau0);
+                    }
+                    if matches!(condition, Condition::Transversality(_)) {
+                        r[row] -=
+                            self.manifold_normal(w, &sweep, i, jac.as_mut().map(|j| (j, row)));
+                    }
+                }
+                Condition::Terminal(j) => {
+                    let Some(target) = self.flow.target.as_mut() else {
+                        continue;
+                    };
+                    let g = target.constraints(&sweep.ends[last]);
+                    r[row] = g.values[j];
+                    if let Some(jm) = jac.as_mut() {
+                        let grad = &g.gradient[j * d..(j + 1) * d];
+                        self.end_function_row(jm, row, &sweep, grad, 1.0, &column, tau0);
                     }
                 }
                 Condition::Hamiltonian => {
@@ -432,9 +467,14 @@ impl<'a> ShootingProblem<'a> {
                 )
             }
             Condition::FinalState(s) => format!("{}(T) = target", state_names[s]),
+            Condition::Transversality(s) if self.targets() > 0 => format!(
+                "{}(T) = Σ μ ∂g/∂{} (transversality on the target manifold)",
+                costate_names[s], state_names[s]
+            ),
             Condition::Transversality(s) => {
                 format!("{}(T) = 0 (free {})", costate_names[s], state_names[s])
             }
+            Condition::Terminal(j) => format!("g{}(x(T)) = 0 (terminal constraint)", j + 1),
             Condition::Hamiltonian => "H(T) = 0".into(),
             Condition::Switch { control: k, phase } => {
                 format!(
@@ -464,6 +504,17 @@ impl<'a> ShootingProblem<'a> {
                     )
                 }
             }
+        }
+    }
+}
+
+/// The column of component c of `z_j` among the unknowns (`None`: the fixed initial state).
+pub(super) fn unknown_column(n: usize) -> impl Fn(usize, usize) -> Option<usize> {
+    move |j, c| {
+        if j == 0 {
+            (c >= n).then(|| c - n)
+        } else {
+            Some(n + (j - 1) * 2 * n + c)
         }
     }
 }

@@ -55,6 +55,8 @@ pub enum TapeRole {
     EntryConditions(String),
     /// Kelley's quantity of a control.
     Kelley(String),
+    /// The terminal constraints of the target manifold and their normals `∂g/∂x`.
+    TargetManifold,
 }
 
 impl std::fmt::Display for TapeRole {
@@ -68,6 +70,7 @@ impl std::fmt::Display for TapeRole {
                 write!(f, "the entry conditions of a singular arc of {c}")
             }
             TapeRole::Kelley(c) => write!(f, "Kelley's quantity of {c}"),
+            TapeRole::TargetManifold => write!(f, "the terminal constraints"),
         }
     }
 }

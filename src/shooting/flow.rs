@@ -82,6 +82,8 @@ pub struct Flow {
     pub control_names: Vec<String>,
     /// Bounds of the shot controls.
     pub bounds: Vec<(f64, f64)>,
+    /// The terminal constraints of the shot states (`None`: the target is a point).
+    pub target: Option<super::target::TargetTapes>,
     field: GradientTape,
     switching: GradientTape,
     hamiltonian: GradientTape,
@@ -264,6 +266,7 @@ impl Flow {
         for (&k, name) in variables.controls.iter().zip(&control_names) {
             singular.push(&mut context, system, &variables, k, name)?;
         }
+        let target = super::target::TargetTapes::new(&mut context, system, &variables)?;
         let m = variables.m();
         Ok(Flow {
             warm: bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect(),
@@ -275,6 +278,7 @@ impl Flow {
             scratch_grad: vec![0.0; m * (2 * n + m)],
             control_names,
             bounds,
+            target,
             variables,
             lambda0: -1.0,
             field,

@@ -29,6 +29,7 @@ pub mod reference;
 pub mod repair;
 pub mod sequence;
 pub mod source;
+pub mod target;
 
 pub use attempt::{DirectGuess, ShootingSettings};
 pub use continuation::{continue_extremal, Continued, ExtremalStart};
@@ -105,6 +106,9 @@ pub struct IndirectSolution {
     pub component_scale: Vec<f64>,
     /// Interior-arc starting values of the controls per phase.
     pub warm_starts: Vec<Vec<f64>>,
+    /// The multipliers `μ` of the terminal constraints in `λ(T) = Σ μⱼ ∇gⱼ` (λ0 = -1; empty
+    /// without a target manifold).
+    pub terminal_multipliers: Vec<f64>,
     /// Wall time in seconds.
     pub wall_time: f64,
 }
@@ -238,6 +242,7 @@ fn finish(
 ) -> Result<IndirectSolution, ShootingError> {
     let shot = flow.variables.clone();
     let (x0, xf) = shot_boundary(problem, &shot);
+    let free: Vec<usize> = (0..xf.len()).filter(|&i| xf[i].is_none()).collect();
     let mut integrator = settings.integrator.clone();
     integrator.scale = attempt.component_scale.clone();
     let mut shooting =
@@ -260,7 +265,12 @@ fn finish(
         .conditions
         .iter()
         .zip(&attempt.residuals)
-        .filter(|(c, _)| matches!(c, Condition::FinalState(_) | Condition::Transversality(_)))
+        .filter(|(c, _)| {
+            matches!(
+                c,
+                Condition::FinalState(_) | Condition::Transversality(_) | Condition::Terminal(_)
+            )
+        })
         .fold(0.0f64, |m, (_, r)| m.max(r.abs()));
     let continuity = shooting
         .conditions
@@ -269,6 +279,7 @@ fn finish(
         .filter(|(c, _)| matches!(c, Condition::Continuity { .. }))
         .fold(0.0f64, |m, (_, r)| m.max(r.abs()));
     let size = (shooting.unknowns(), shooting.conditions.len());
+    let terminal_multipliers = shooting.multipliers(&attempt.unknowns);
     drop(shooting);
     conditions.sort_by(|a, b| b.residual.abs().total_cmp(&a.residual.abs()));
     // The dense grid: points in proportion to each phase's length, at least 8 per phase.
@@ -304,6 +315,7 @@ fn finish(
             &attempt.sequence,
             &samples,
             &attempt.warm_starts,
+            &free,
             boundary,
             continuity,
             &settings.tolerances,
@@ -334,6 +346,7 @@ fn finish(
         reference_structure: None,
         component_scale: attempt.component_scale,
         warm_starts: attempt.warm_starts,
+        terminal_multipliers,
         wall_time: started.elapsed().as_secs_f64(),
     })
 }

@@ -25,7 +25,8 @@ use serde::{Deserialize, Serialize};
 pub struct DroppedCondition {
     /// The condition, in words.
     pub condition: String,
-    /// Its kind: `final_state`, `transversality`, `hamiltonian`, `switch` or `singular_entry`.
+    /// Its kind: `final_state`, `transversality`, `terminal`, `hamiltonian`, `switch` or
+    /// `singular_entry`.
     pub kind: String,
     /// Whether the others could be met exactly.
     pub converged: bool,
@@ -237,6 +238,7 @@ fn run(
         let kind = match condition {
             Condition::FinalState(_) => "final_state",
             Condition::Transversality(_) => "transversality",
+            Condition::Terminal(_) => "terminal",
             Condition::Hamiltonian => "hamiltonian",
             Condition::Switch { .. } => "switch",
             Condition::SingularEntry { .. } => "singular_entry",

@@ -61,6 +61,10 @@ pub enum CheckKind {
     FinalConditions,
     /// Continuity of (x, λ) at the shooting nodes.
     Continuity,
+    /// `g(x(T)) = 0`: the final state lies on the target manifold.
+    TargetManifold,
+    /// `λ(T)` in the span of the constraints' normals over the free final states.
+    ManifoldTransversality,
 }
 
 /// One verified condition.

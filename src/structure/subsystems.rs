@@ -74,6 +74,19 @@ pub fn restrict(problem: &Problem, model: &Model, group: &Subsystem) -> Problem 
             .iter()
             .map(|&i| problem.final_state[i])
             .collect(),
+        // Each constraint's states lie in one group (`pmp::subsystems::split`).
+        terminal: problem
+            .terminal
+            .iter()
+            .filter(|c| {
+                let free = model.context.free_symbols(c.expr);
+                group
+                    .states
+                    .iter()
+                    .any(|&i| free.contains(&problem.states[i].symbol))
+            })
+            .cloned()
+            .collect(),
         guess_final_time: problem.guess_final_time,
         guess_controls: group
             .controls
@@ -178,7 +191,8 @@ fn solve_group(
     whole: &Trajectory,
     observer: &mut Forward<'_>,
 ) -> SubsystemTime {
-    let any_fixed = g.states.iter().any(|&i| problem.final_state[i].is_some());
+    let any_fixed = g.states.iter().any(|&i| problem.final_state[i].is_some())
+        || !restrict(problem, model, g).terminal.is_empty();
     let mut out = SubsystemTime {
         states: g.states.clone(),
         controls: g.controls.clone(),

@@ -8,7 +8,9 @@
 //! For multipliers `y` of the scaled defects, the Lagrangian `T̂ + Σ yᵀζ̂` has at node j the
 //! block `-(T/2) Σᵢ ωⱼᵢ ∇²fᵢ(z_j)` and the cross term with T `-(1/2) Σᵢ ωⱼᵢ ∇fᵢ(z_j)`, where
 //! `ωⱼᵢ = (h_{j-1} y_{j-1,i} + h_j y_{j,i}) / sᵢ` (then scaled by the variable scales). The
-//! defects are linear in T, so `∂²L/∂T̂² = 0`.
+//! defects are linear in T, so `∂²L/∂T̂² = 0`. The terminal constraints `ĝ = g(X_N)/c` of a
+//! target manifold follow the defects as rows `n·N + j`; their multipliers add
+//! `Σⱼ (μⱼ/cⱼ) ∇²gⱼ` to the final node's block.
 
 use super::{Layout, Transcription};
 use crate::model::{Model, ModelWorkspace};
@@ -86,6 +88,10 @@ pub(super) fn jacobian_triplets(model: &Model, layout: &Layout) -> Vec<(usize, u
             t.push((layout.defect(k, i), layout.time()));
         }
     }
+    let target = &model.target.jacobian;
+    for (&j, &i) in target.rows.iter().zip(&target.cols) {
+        t.push((layout.defects() + j, layout.state(layout.nodes - 1, i)));
+    }
     t
 }
 
@@ -107,7 +113,7 @@ impl Transcription<'_> {
             f: vec![0.0; nodes * self.layout.states],
             jx: vec![0.0; nodes * self.model.jacobian_states.entries.len()],
             ju: vec![0.0; nodes * self.model.jacobian_controls.entries.len()],
-            defects: vec![0.0; self.layout.defects()],
+            defects: vec![0.0; self.constraints()],
             jacobian: vec![0.0; self.jacobian.slot.len()],
         }
     }
@@ -153,7 +159,11 @@ impl Transcription<'_> {
         }
         let (f, defects) = (&out.f, &mut out.defects);
         self.defects_from_rates(y, f, defects);
+        self.terminal_into(y, defects)?;
         self.jacobian_values(y, out);
+        if out.jacobian.iter().any(|v| !v.is_finite()) {
+            return Err(self.non_finite(y, self.layout.nodes - 1));
+        }
         Ok(())
     }
 
@@ -195,6 +205,32 @@ impl Transcription<'_> {
             }
         }
         self.defects_from_rates(y, rates, defects);
+        self.terminal_into(y, defects)
+    }
+
+    /// Unscaled states of the final node.
+    fn final_states(&self, y: &[f64]) -> Vec<f64> {
+        let last = self.layout.nodes - 1;
+        (0..self.layout.states)
+            .map(|i| self.state_value(y, last, i))
+            .collect()
+    }
+
+    /// The scaled terminal constraints `ĝⱼ = gⱼ(X_N) / cⱼ` into the rows after the defects;
+    /// a value that is not finite (the final state outside a constraint's domain) is reported
+    /// as the final node's.
+    fn terminal_into(&self, y: &[f64], rows: &mut [f64]) -> Result<(), NonFiniteDynamics> {
+        if self.model.target.is_empty() {
+            return Ok(());
+        }
+        let (g, _) = self.model.target.evaluate(&self.final_states(y));
+        let at = self.layout.defects();
+        for (j, gj) in g.iter().enumerate() {
+            if !gj.is_finite() {
+                return Err(self.non_finite(y, self.layout.nodes - 1));
+            }
+            rows[at + j] = gj / self.terminal_scale[j];
+        }
         Ok(())
     }
 
@@ -249,6 +285,14 @@ impl Transcription<'_> {
             for i in 0..n {
                 let sum = e.f[k * n + i] + e.f[(k + 1) * n + i];
                 push(-0.5 * self.mesh.step(k) * sum * sc.time_scale / sc.state_scale[i]);
+            }
+        }
+        let target = &model.target;
+        if !target.is_empty() {
+            let (_, entries) = target.evaluate(&self.final_states(y));
+            let jac = &target.jacobian;
+            for ((&j, &i), d) in jac.rows.iter().zip(&jac.cols).zip(entries) {
+                push(d * sc.state_scale[i] / self.terminal_scale[j]);
             }
         }
     }
@@ -334,6 +378,30 @@ impl Transcription<'_> {
             let jc = &model.jacobian_controls;
             for (e, (&i, &jj)) in jc.rows.iter().zip(&jc.cols).enumerate() {
                 c[n + jj] += -0.5 * w[i] * eval.ju[j * nu + e] * self.node_scale(n + jj) * ts;
+            }
+        }
+        self.terminal_curvature(y, multipliers, blocks);
+    }
+
+    /// `Σⱼ (μⱼ / cⱼ) ∇²gⱼ` of the terminal rows, in scaled states, into the final node's block.
+    fn terminal_curvature(&self, y: &[f64], multipliers: &[f64], blocks: &mut [f64]) {
+        let target = &self.model.target;
+        let at = self.layout.defects();
+        if target.is_empty() || multipliers.len() < at + target.len() {
+            return;
+        }
+        let p = self.layout.per_node();
+        let last = self.layout.nodes - 1;
+        let block = &mut blocks[last * p * p..(last + 1) * p * p];
+        let values = target.curvature_values(&self.final_states(y));
+        for (c, v) in target.curvature.iter().zip(values) {
+            let w = multipliers[at + c.constraint] / self.terminal_scale[c.constraint]
+                * v
+                * self.scaling.state_scale[c.a]
+                * self.scaling.state_scale[c.b];
+            block[c.a * p + c.b] += w;
+            if c.a != c.b {
+                block[c.b * p + c.a] += w;
             }
         }
     }

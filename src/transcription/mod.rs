@@ -176,6 +176,10 @@ pub struct Transcription<'m> {
     pub jacobian: Pattern,
     /// Weight γ of the control-variation penalty in the objective (see [`Transcription::objective`]).
     pub variation_weight: f64,
+    /// Scale `cⱼ` of terminal constraint j: row `n·N + j` is `gⱼ(X_N) / cⱼ`, with `cⱼ` the
+    /// largest `|∂gⱼ/∂xᵢ| · (scale of xᵢ)` at the straight line's end (1 when that is not
+    /// positive), so the row changes with the units as little as the defects do.
+    pub terminal_scale: Vec<f64>,
 }
 
 impl<'m> Transcription<'m> {
@@ -221,8 +225,9 @@ impl<'m> Transcription<'m> {
             }
         }
         lower[layout.time()] = minimum_time / scaling.time_scale;
+        let terminal_scale = terminal_scales(problem, model, &scaling);
         let jacobian = Pattern::new(
-            layout.defects(),
+            layout.defects() + model.target.len(),
             layout.len(),
             &evaluate::jacobian_triplets(model, &layout),
         );
@@ -236,7 +241,13 @@ impl<'m> Transcription<'m> {
             fixed,
             jacobian,
             variation_weight: 0.0,
+            terminal_scale,
         }
+    }
+
+    /// Number of constraint rows: the defects, then the terminal constraints.
+    pub fn constraints(&self) -> usize {
+        self.layout.defects() + self.model.target.len()
     }
 
     /// Unscaled state i at node k of the scaled vector `y`.
@@ -271,6 +282,27 @@ impl<'m> Transcription<'m> {
         y[self.layout.time()] = final_time / self.scaling.time_scale;
         y
     }
+}
+
+/// The row scales `cⱼ` of the terminal constraints (see [`Transcription::terminal_scale`]).
+fn terminal_scales(problem: &Problem, model: &Model, scaling: &Scaling) -> Vec<f64> {
+    let end = model.target_point(problem);
+    model
+        .target
+        .gradients(&end)
+        .iter()
+        .map(|row| {
+            let c = row
+                .iter()
+                .zip(&scaling.state_scale)
+                .fold(0.0f64, |m, (d, s)| m.max((d * s).abs()));
+            if c.is_finite() && c > 0.0 {
+                c
+            } else {
+                1.0
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -161,9 +161,7 @@ impl Scaling {
         } else {
             (1.0, ScaleSource::Unit)
         };
-        let end: Vec<f64> = (0..n)
-            .map(|i| problem.final_state[i].unwrap_or(problem.initial[i]))
-            .collect();
+        let end = model.target_point(problem);
         let start_rates = corner_rates(problem, model, &problem.initial);
         let end_rates = corner_rates(problem, model, &end);
         let mut drive = driven_travel(problem, model, &problem.initial, &end);

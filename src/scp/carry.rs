@@ -1,0 +1,118 @@
+//! What a mesh hands to the next (the solution and its multipliers as functions of time) and
+//! the unscaling of a mesh's solution into the problem's units.
+
+use super::driver::Settled;
+use super::guess::{interpolate, Trajectory};
+use crate::transcription::Transcription;
+
+/// What a mesh passes to the next: the solution, and the multipliers as functions of time
+/// (defect multipliers at the interval midpoints, bound multipliers per unit weight at the
+/// nodes).
+pub(super) struct Carried {
+    pub(super) trajectory: Trajectory,
+    pub(super) midpoints: Vec<f64>,
+    pub(super) defect_multipliers: Vec<Vec<f64>>,
+    /// Scaled multipliers of the terminal constraints (the same rows on every mesh).
+    pub(super) terminal_multipliers: Vec<f64>,
+    pub(super) bound_densities: Vec<Vec<f64>>,
+    pub(super) time_bound: f64,
+}
+
+/// The scaled start of a mesh: the resampled trajectory and the carried multipliers.
+pub(super) fn start_on(tr: &Transcription, carried: &Carried) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mesh = &tr.mesh;
+    let l = tr.layout;
+    let traj = carried.trajectory.resample(&mesh.nodes);
+    let y = tr.pack(&traj.states, &traj.controls, traj.final_time);
+    let midpoints: Vec<f64> = (0..mesh.intervals())
+        .map(|k| 0.5 * (mesh.nodes[k] + mesh.nodes[k + 1]))
+        .collect();
+    let lambda = if carried.defect_multipliers.is_empty() {
+        vec![0.0; tr.constraints()]
+    } else {
+        let mut lambda =
+            interpolate(&carried.midpoints, &carried.defect_multipliers, &midpoints).concat();
+        lambda.extend(&carried.terminal_multipliers);
+        lambda
+    };
+    let mut bounds = vec![0.0; l.len()];
+    if !carried.bound_densities.is_empty() {
+        let density = interpolate(&carried.trajectory.s, &carried.bound_densities, &mesh.nodes);
+        for k in 0..l.nodes {
+            for a in 0..l.per_node() {
+                bounds[k * l.per_node() + a] = density[k][a] * mesh.weight(k);
+            }
+        }
+    }
+    bounds[l.time()] = carried.time_bound;
+    (y, lambda, bounds)
+}
+
+/// What the next mesh inherits from `settled` on `tr`.
+pub(super) fn carry(tr: &Transcription, settled: &Settled) -> Carried {
+    let l = tr.layout;
+    let mesh = &tr.mesh;
+    Carried {
+        trajectory: unpack(tr, &settled.y),
+        midpoints: (0..mesh.intervals())
+            .map(|k| 0.5 * (mesh.nodes[k] + mesh.nodes[k + 1]))
+            .collect(),
+        defect_multipliers: settled.multipliers[..l.defects().min(settled.multipliers.len())]
+            .chunks(l.states.max(1))
+            .map(|c| c.to_vec())
+            .collect(),
+        terminal_multipliers: settled
+            .multipliers
+            .get(l.defects()..)
+            .unwrap_or(&[])
+            .to_vec(),
+        bound_densities: (0..l.nodes)
+            .map(|k| {
+                (0..l.per_node())
+                    .map(|a| settled.bounds[k * l.per_node() + a] / mesh.weight(k))
+                    .collect()
+            })
+            .collect(),
+        time_bound: settled.bounds[l.time()],
+    }
+}
+
+/// The trajectory of a scaled vector.
+pub(super) fn unpack(tr: &Transcription, y: &[f64]) -> Trajectory {
+    let l = tr.layout;
+    Trajectory {
+        s: tr.mesh.nodes.clone(),
+        states: (0..l.nodes)
+            .map(|k| (0..l.states).map(|i| tr.state_value(y, k, i)).collect())
+            .collect(),
+        controls: (0..l.nodes)
+            .map(|k| (0..l.controls).map(|j| tr.control_value(y, k, j)).collect())
+            .collect(),
+        final_time: tr.final_time(y),
+    }
+}
+
+/// Multipliers for the Lagrangian `T + Σ λᵀζ + Σ ν u` in the problem's units.
+pub(super) fn unscale_multipliers(
+    tr: &Transcription,
+    multipliers: &[f64],
+    bounds: &[f64],
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let l = tr.layout;
+    let ts = tr.scaling.time_scale;
+    let defects = (0..l.nodes - 1)
+        .map(|k| {
+            (0..l.states)
+                .map(|i| multipliers[l.defect(k, i)] * ts / tr.scaling.state_scale[i])
+                .collect()
+        })
+        .collect();
+    let controls = (0..l.nodes)
+        .map(|k| {
+            (0..l.controls)
+                .map(|j| bounds[l.control(k, j)] * ts / tr.scaling.control_scale[j])
+                .collect()
+        })
+        .collect();
+    (defects, controls)
+}
