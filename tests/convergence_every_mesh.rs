@@ -1,7 +1,10 @@
 //! Every catalogue problem converges from its file's default guess on every mesh
 //! N = 10, 25, 50, 100, 200, …, 6400, to a KKT residual of 1e-11 (the direct stage's
 //! tolerance); and T(N) decreases towards the catalogue's reference as N grows (the
-//! trapezoid's O(h²) from above, once the mesh resolves the structure).
+//! trapezoid's O(h²) from above, once the mesh resolves the structure). A problem with
+//! norm-bounded controls is solved by SCP alone (its cones are not in the interior-point
+//! method): to a KKT residual of 1e-7 (its step tolerance is 1e-6), on the meshes up to N = 800 (SCP with a cone per node
+//! costs seconds per mesh beyond; the bench measures those).
 
 use rigid_tmin::model::Model;
 use rigid_tmin::problem::Problem;
@@ -14,10 +17,14 @@ fn sweep(path: &str) -> Vec<String> {
     let model = Model::new(&problem);
     let mut failures = Vec::new();
     let mut times = Vec::new();
-    for n in MESHES {
+    let conic = !problem.norm_groups.is_empty();
+    let tolerance = if conic { 1e-7 } else { 1e-11 };
+    for n in MESHES.into_iter().filter(|&n| !conic || n <= 800) {
         let options = DirectOptions::straight_line(n, ScpSettings::default());
         let s = solve_direct(&problem, &model, &options, &mut Silent);
-        if s.status != DirectStatus::Converged || s.kkt_residual.is_nan() || s.kkt_residual > 1e-11
+        if s.status != DirectStatus::Converged
+            || s.kkt_residual.is_nan()
+            || s.kkt_residual > tolerance
         {
             failures.push(format!(
                 "{} N = {n}: {} (KKT residual {:e})",

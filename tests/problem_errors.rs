@@ -93,7 +93,7 @@ fn unknown_key_inside_a_control_entry() {
     rejects(
         UNKNOWN_CONTROL_KEY,
         Some((6, 26)),
-        "unknown field `step`, expected `min` or `max`",
+        "unknown field `step`, expected one of `min`, `max`, `norm`",
     );
 }
 

@@ -158,3 +158,24 @@ constraints = ["x*y + sin(x) - 0.5", "x + vx^2*y - 1"]
     assert_eq!(shooting.conditions.len(), shooting.unknowns());
     check(&mut shooting, &w);
 }
+
+#[test]
+fn a_saturated_arc_of_a_norm_group_jacobian_matches_differences() {
+    // u = F ν/‖ν‖ turns with ν = (λ_vx, λ_vy): ∂u/∂z = (F/‖ν‖)(I − n nᵀ) ∂ν/∂z in Φ.
+    let (_problem, system) = system("planar_intercept");
+    let shot = ShotVariables {
+        states: vec![0, 1, 2, 3],
+        controls: vec![0, 1],
+    };
+    let bounds = vec![(-1.0, 1.0), (-1.0, 1.0)];
+    let mut flow =
+        Flow::new(&system, shot, vec!["ux".into(), "uy".into()], bounds).expect("compiles");
+    let phases = vec![vec![ControlMode::Saturated, ControlMode::Saturated]];
+    let x0 = vec![0.0, 0.0, 0.0, 1.0];
+    let xf = vec![Some(2.0), Some(0.0), None, None];
+    let mut shooting = ShootingProblem::new(&mut flow, phases, x0, xf, Settings::default());
+    // λ(0) with λ_v(0) and λ_x not parallel, so that the thrust turns along the arc.
+    let w = vec![0.4, -0.3, 0.6, 0.9, 2.4];
+    assert_eq!(shooting.conditions.len(), shooting.unknowns());
+    check(&mut shooting, &w);
+}

@@ -204,3 +204,40 @@ fn an_array_for_a_state_and_an_unreached_start_are_refused() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("the target equals the start"), "{err}");
 }
+
+#[test]
+fn a_fixed_final_coordinate_written_as_a_constraint_gives_the_same_time() {
+    // Mechanics form: the seed with q1(T) = 2 given as the constraint q1 - 2 = 0 instead.
+    let seed = std::fs::read_to_string("problems/manipulator3.toml").unwrap();
+    let fixed = "[final]\nq1 = 2.0\n";
+    assert!(seed.contains(fixed));
+    let text = seed.replace(fixed, "[final]\nconstraints = [\"q1 - 2\"]\n");
+    let path = scratch("manifold-seed").join("seed.toml");
+    std::fs::write(&path, text).unwrap();
+    let v = transcribe_json(path.to_str().unwrap(), &[]);
+    let base = transcribe_json("problems/manipulator3.toml", &[]);
+    assert!(certified(&v), "{}", v["certificate"]);
+    let (a, b) = (
+        v["indirect"]["final_time"].as_f64().unwrap(),
+        base["indirect"]["final_time"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() < 1e-12 * b, "{a} against {b}");
+    // λ_q1(T) = μ: the direct and the polished multiplier agree in sign and size.
+    let direct = v["direct"]["target_manifold"]["multipliers"][0]
+        .as_f64()
+        .unwrap();
+    let polished = v["indirect"]["terminal_multipliers"][0].as_f64().unwrap();
+    assert!(
+        (direct - polished).abs() < 1e-2 * polished.abs(),
+        "{direct} against {polished}"
+    );
+}
+
+#[test]
+fn a_constraint_undefined_at_the_start_is_accepted() {
+    // ∂/∂x sqrt(x² + y²) is not finite at the origin, but g is evaluated at x(T) only.
+    let text = CIRCLE
+        .replace("x = 2.0\ny = 2.0", "x = 0.0\ny = 0.0")
+        .replace("\"x^2 + y^2 - 1\"]", "\"sqrt(x^2 + y^2) - 1\"]");
+    assert!(Problem::parse("origin.toml", &text).is_ok());
+}

@@ -31,6 +31,9 @@ pub struct QuadraticProgram {
     pub b: Vec<f64>,
     /// Number of leading equality rows.
     pub equalities: usize,
+    /// Dimensions of the second-order cones `{(t, s) : ‖s‖ ≤ t}` of the last rows, in order
+    /// (the rows between the equalities and them are `≥ 0`).
+    pub second_order: Vec<usize>,
 }
 
 /// Which sparse LDLᵀ Clarabel factorises its KKT systems with.
@@ -184,7 +187,7 @@ impl std::error::Error for ConicError {}
 pub struct ConicSolver {
     settings: ConicSettings,
     solver: Option<DefaultSolver<f64>>,
-    shape: Option<(usize, usize, usize, usize, usize)>,
+    shape: Option<(usize, usize, usize, usize, usize, Vec<usize>)>,
 }
 
 fn csc(pattern: &Pattern, values: &[f64]) -> CscMatrix<f64> {
@@ -248,9 +251,10 @@ impl ConicSolver {
             qp.p_pattern.nnz(),
             qp.a_pattern.nnz(),
             qp.equalities,
+            qp.second_order.clone(),
         );
         let start = std::time::Instant::now();
-        let reuse = self.shape == Some(shape) && self.solver.is_some();
+        let reuse = self.shape.as_ref() == Some(&shape) && self.solver.is_some();
         if reuse {
             let solver = self.solver.as_mut().expect("checked above");
             solver
@@ -260,10 +264,16 @@ impl ConicSolver {
                 .and_then(|_| solver.update_b(&qp.b))
                 .map_err(|e| ConicError(e.to_string()))?;
         } else {
-            let cones = [
+            let conic_rows: usize = qp.second_order.iter().sum();
+            let mut cones = vec![
                 SupportedConeT::ZeroConeT(qp.equalities),
-                SupportedConeT::NonnegativeConeT(qp.a_pattern.rows - qp.equalities),
+                SupportedConeT::NonnegativeConeT(qp.a_pattern.rows - qp.equalities - conic_rows),
             ];
+            cones.extend(
+                qp.second_order
+                    .iter()
+                    .map(|&d| SupportedConeT::SecondOrderConeT(d)),
+            );
             let p = csc(&qp.p_pattern, &qp.p_values);
             let a = csc(&qp.a_pattern, &qp.a_values);
             let solver =
@@ -305,7 +315,38 @@ mod tests {
             a_pattern,
             b: vec![1.0, 0.8],
             equalities: 1,
+            second_order: Vec::new(),
         }
+    }
+
+    /// min -x₀ - x₁ s.t. ‖(x₀, x₁)‖ ≤ 1: x = (1/√2, 1/√2), a second-order cone
+    /// `(1, x₀, x₁) ∈ SOC(3)` written as `s = b - A x` with `b = (1, 0, 0)`, `A = [0; -I]`.
+    #[test]
+    fn a_second_order_cone_bounds_a_norm() {
+        let p_pattern = Pattern::new(2, 2, &[]);
+        let a_pattern = Pattern::new(3, 2, &[(1, 0), (2, 1)]);
+        let mut a_values = vec![0.0; a_pattern.nnz()];
+        a_pattern.scatter(&[-1.0, -1.0], &mut a_values);
+        let qp = QuadraticProgram {
+            p_values: vec![],
+            q: vec![-1.0, -1.0],
+            a_values,
+            p_pattern,
+            a_pattern,
+            b: vec![1.0, 0.0, 0.0],
+            equalities: 0,
+            second_order: vec![3],
+        };
+        let s = ConicSolver::new(ConicSettings::default())
+            .solve(&qp)
+            .unwrap();
+        assert_eq!(s.status, ConicStatus::Solved);
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(
+            (s.x[0] - r).abs() < 1e-7 && (s.x[1] - r).abs() < 1e-7,
+            "{:?}",
+            s.x
+        );
     }
 
     #[test]

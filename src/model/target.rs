@@ -149,6 +149,20 @@ impl TargetManifold {
         h
     }
 
+    /// Whether every constraint holds at `x` up to rounding: `|gⱼ(x)|` at most 1e-12 of its
+    /// terms' size `maxᵢ |∂gⱼ/∂xᵢ · xᵢ|` (a test without units), or exactly 0.
+    pub fn holds_at(&self, x: &[f64]) -> bool {
+        let (g, _) = self.evaluate(x);
+        let normals = self.gradients(x);
+        g.iter().zip(&normals).all(|(gj, row)| {
+            let size = row
+                .iter()
+                .zip(x)
+                .fold(0.0f64, |m, (d, xi)| m.max((d * xi).abs()));
+            *gj == 0.0 || gj.abs() <= 1e-12 * size
+        })
+    }
+
     /// The point of the manifold nearest `x` in the components that `fixed` leaves free (the
     /// fixed ones set to their values): Gauss–Newton with minimum-norm steps, in the metric of
     /// `scale` (one typical magnitude per state), each step halved until it lowers `‖g‖∞`.
@@ -172,14 +186,14 @@ impl TargetManifold {
         for _ in 0..50 {
             let (g, _) = self.evaluate(&z);
             residual = norm(&g);
-            let size = free.iter().fold(1.0f64, |m, &i| m.max(z[i].abs()));
-            if residual <= 1e-14 * size {
+            if self.holds_at(&z) {
                 return Ok(z);
             }
             if !residual.is_finite() {
                 break;
             }
-            // Minimum-norm step: A = G_free·S, solve (A Aᵀ) w = -g, dx = S Aᵀ w.
+            // Minimum-norm step: A = G_free·S, solve (A Aᵀ + δI) w = -g, dx = S Aᵀ w (δ only
+            // when A Aᵀ is singular: a point where the normals are dependent).
             let grads = self.gradients(&z);
             let p = self.len();
             let a: Vec<Vec<f64>> = grads
@@ -190,7 +204,13 @@ impl TargetManifold {
                 a[r].iter().zip(&a[c]).map(|(x, y)| x * y).sum::<f64>()
             });
             let rhs = nalgebra::DVector::from_iterator(p, g.iter().map(|v| -v));
-            let Some(w) = gram.clone().cholesky().map(|c| c.solve(&rhs)) else {
+            let largest = gram.diagonal().iter().fold(0.0f64, |m, v| m.max(*v));
+            let damped = gram.clone() + nalgebra::DMatrix::identity(p, p) * (1e-12 * largest);
+            let Some(w) = gram
+                .cholesky()
+                .or_else(|| damped.cholesky())
+                .map(|c| c.solve(&rhs))
+            else {
                 break;
             };
             let step: Vec<f64> = free

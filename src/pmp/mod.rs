@@ -69,6 +69,9 @@ pub struct PontryaginSystem {
     /// `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` (0 when no constraint involves it); `None` for a fixed final
     /// state, whose costate is free at T.
     pub transversality: Vec<Option<ExprId>>,
+    /// The norm-bounded groups of controls: the indices of their components and the bound F
+    /// (`‖u_g‖ ≤ F`; on a regular arc `u_g = F ν_g / ‖ν_g‖`).
+    pub norm_groups: Vec<(Vec<usize>, f64)>,
     /// Independent subsystems.
     pub subsystems: Vec<Subsystem>,
     /// Per state, the interval where the singular analysis samples it (around the boundary
@@ -136,13 +139,13 @@ fn transversality_conditions(
 }
 
 /// Sampling intervals of the states: from the initial to the final value (the initial value
-/// for a free final state), widened by a quarter of the distance (at least 0.25), within the
+/// for a free final state, the nearest point of a target manifold where there is one), widened by a quarter of the distance (at least 0.25), within the
 /// state bounds.
-fn sample_box(problem: &Problem) -> Vec<(f64, f64)> {
+fn sample_box(problem: &Problem, end: &[f64]) -> Vec<(f64, f64)> {
     (0..problem.states.len())
         .map(|i| {
             let a = problem.initial[i];
-            let b = problem.final_state[i].unwrap_or(a);
+            let b = end[i];
             let margin = 0.25 * (b - a).abs().max(1.0);
             let bound = problem.state_bounds[i];
             let lo = (a.min(b) - margin).max(bound.min.unwrap_or(f64::NEG_INFINITY));
@@ -234,8 +237,13 @@ impl PontryaginSystem {
             terminal,
             terminal_multipliers,
             transversality,
+            norm_groups: problem
+                .norm_groups
+                .iter()
+                .map(|g| (g.controls.clone(), g.max))
+                .collect(),
             subsystems: Vec::new(),
-            sample_box: sample_box(problem),
+            sample_box: sample_box(problem, &model.target_point(problem)),
             control_box: problem
                 .controls
                 .iter()

@@ -4,7 +4,8 @@
 //! appears in both `fᵢ` and `fⱼ`. The connected components of this graph are the independent
 //! subsystems: their costate equations decouple too (`λ̇ᵢ = -Σⱼ λⱼ ∂fⱼ/∂xᵢ` only involves
 //! states of the same group). States that appear in one terminal constraint `g(x(T)) = 0` are
-//! coupled too (their costates meet in its transversality condition). The minimum time of the whole problem is the largest of the
+//! coupled too (their costates meet in its transversality condition), and so are the states
+//! driven by the components of one norm-bounded group of controls. The minimum time of the whole problem is the largest of the
 //! groups' own minimum times; the others are not critical and their controls are not unique.
 
 use super::PontryaginSystem;
@@ -52,6 +53,16 @@ pub fn split(system: &PontryaginSystem) -> Vec<Subsystem> {
                     None => control_owner[k] = Some(i),
                 }
             }
+        }
+    }
+    // The components of a norm group share their bound: one subsystem.
+    for (components, _) in &system.norm_groups {
+        let owners: Vec<usize> = components
+            .iter()
+            .filter_map(|&k| control_owner[k])
+            .collect();
+        for w in owners.windows(2) {
+            union(&mut parent, w[0], w[1]);
         }
     }
     for &g in &system.terminal {

@@ -85,6 +85,12 @@ pub(super) fn final_state(
                     ),
                 ))
             }
+            FinalEntry::Value(_) if name.get_ref() == "constraints" && v.role_of("constraints").is_none() => {
+                return Err(v.src.error(
+                    value.span(),
+                    "final.constraints must be an array of expression strings, e.g. constraints = [\"x^2 + y^2 - 1\"]",
+                ))
+            }
             FinalEntry::Value(scalar) => {
                 let i = state_named(v, name, "[final]", states)?;
                 let spanned = Spanned::new(value.span(), scalar.clone());
@@ -137,7 +143,16 @@ fn terminal_constraints(
     for (j, text) in list.iter().enumerate() {
         let what = format!("final.constraints[{}]", j + 1);
         let value = Spanned::new(text.span(), Scalar::Expression(text.get_ref().clone()));
-        let expr = v.expression(&value, &what, &[Role::State, Role::Parameter])?;
+        let roles = [
+            Role::State,
+            Role::Coordinate,
+            Role::Momentum,
+            Role::Parameter,
+        ];
+        let expr = v.expression(&value, &what, &roles)?;
+        if let Some(last) = v.located.last_mut() {
+            last.at_start = false;
+        }
         // With the fixed final values put in, a constraint must still depend on a free state.
         let mut with_fixed = std::collections::HashMap::new();
         for (s, x) in states.iter().zip(fin) {
@@ -202,9 +217,10 @@ pub(super) fn check_target_differs_from_start(
     }
     let mut values = v.values.clone();
     values.extend(states.iter().map(|s| s.symbol).zip(initial.iter().copied()));
+    // The derivatives are within the size limit: `check_derivatives` ran first.
+    let mut ctx = v.ctx.clone();
     for (j, c) in terminal.iter().enumerate() {
         // Met up to rounding: |g| within 1e-12 of its terms' size, `|∂g/∂xᵢ · xᵢ|` at x(0).
-        let mut ctx = v.ctx.clone();
         let mut size = 0.0f64;
         for (s, &x0) in states.iter().zip(initial) {
             let d = ctx.derivative(c.expr, s.symbol);
@@ -277,6 +293,12 @@ pub(super) fn state_bounds(
     let mut bounds = vec![StateBound::default(); states.len()];
     for (name, bound) in table {
         let i = state_named(v, name, "[state_bounds]", states)?;
+        if let Some(norm) = &bound.get_ref().norm {
+            return Err(v.src.error(
+                norm.span(),
+                format!("state_bounds.{}: `norm` bounds a group of controls in [controls]; a state bound is {{ min, max }}", name.get_ref()),
+            ));
+        }
         let (min, max) = bound_pair(v, bound, &format!("state_bounds.{}", name.get_ref()))?;
         if min.is_none() && max.is_none() {
             return Err(v.src.error(

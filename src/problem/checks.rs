@@ -1,7 +1,7 @@
 //! Consistency checks of the dynamics: symmetry and positive definiteness of `a^{ij}`, every
 //! control entering the dynamics, and finiteness of every expression at the initial state.
 
-use super::schema::{NamedTable, RawBound, RawMatrix, RawProblem};
+use super::schema::{RawMatrix, RawProblem};
 use super::validate::Validator;
 use super::*;
 use crate::expr::NonFinite;
@@ -16,7 +16,7 @@ use toml::Spanned;
 /// ([`crate::expr::Context::vanishes_numerically`]).
 pub(super) fn check_controls_used(
     v: &mut Validator,
-    table: &Spanned<NamedTable<RawBound>>,
+    names: &[Spanned<String>],
     form: &Form,
     controls: &[Control],
 ) -> Result<(), ProblemError> {
@@ -28,7 +28,7 @@ pub(super) fn check_controls_used(
         .iter()
         .flat_map(|&e| v.ctx.free_symbols(e))
         .collect();
-    for (control, name) in controls.iter().zip(table.get_ref().keys()) {
+    for (control, name) in controls.iter().zip(names) {
         if !used.contains(&control.symbol) {
             return Err(v.src.error(
                 name.span(),
@@ -147,7 +147,7 @@ pub(super) fn check_finite_at_initial_state(
     for c in controls {
         values.insert(c.symbol, 0.5 * (c.min + c.max));
     }
-    for item in &v.located {
+    for item in v.located.iter().filter(|item| item.at_start) {
         let value = v
             .ctx
             .evaluate(item.expr, &|s| values.get(&s).copied().unwrap_or(f64::NAN));

@@ -84,7 +84,7 @@ pub(super) fn check_derivatives(
                 ))
             })?;
             // ∂f/∂(x, u): first derivatives, and second ones of what eq. (1) differentiates.
-            if k < order {
+            if k < order && v.located[item].at_start {
                 check_finite(v, item, &level, &variables, &values, &point)?;
             }
         }

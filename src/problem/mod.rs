@@ -9,6 +9,7 @@
 
 mod boundary;
 mod checks;
+mod controls;
 mod derivatives;
 mod error;
 pub mod inverse;
@@ -65,6 +66,19 @@ pub struct Control {
     /// Lower bound.
     pub min: f64,
     /// Upper bound.
+    pub max: f64,
+}
+
+/// `name = { norm = ["ux", "uy"], max = F }` of `[controls]`: controls bounded together in
+/// Euclidean norm, `‖(u_a, u_b, …)‖ ≤ F`. Each component is also a [`Control`] with the box
+/// `[-F, F]` the norm implies.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormGroup {
+    /// The group's name in the file.
+    pub name: String,
+    /// Indices of its components among the controls, in the file's order.
+    pub controls: Vec<usize>,
+    /// The bound F of the norm.
     pub max: f64,
 }
 
@@ -248,8 +262,10 @@ pub struct Problem {
     pub parameters: Vec<Parameter>,
     /// States, in order (mechanics form: coordinates then momenta).
     pub states: Vec<State>,
-    /// Controls, in file order.
+    /// Controls, in file order (the components of a norm group in their group's place).
     pub controls: Vec<Control>,
+    /// The norm-bounded groups of `[controls]` (empty: every control is boxed on its own).
+    pub norm_groups: Vec<NormGroup>,
     /// The dynamics as given.
     pub form: Form,
     /// Per state, optional bounds.

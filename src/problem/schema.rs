@@ -191,14 +191,20 @@ pub struct RawMechanics {
     pub forces: Spanned<Vec<Spanned<Scalar>>>,
 }
 
-/// `{ min = ..., max = ... }`.
+/// `{ min = ..., max = ... }`; in `[controls]` also `{ norm = ["ux", "uy"], max = ... }`, a
+/// group of controls bounded in Euclidean norm.
 #[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a table { min = ..., max = ... }")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table { min = ..., max = ... } (or, for a norm-bounded group of controls, { norm = [...], max = ... })"
+)]
 pub struct RawBound {
     #[serde(default)]
     pub min: Option<Spanned<Scalar>>,
     #[serde(default)]
     pub max: Option<Spanned<Scalar>>,
+    #[serde(default)]
+    pub norm: Option<Spanned<Vec<Spanned<String>>>>,
 }
 
 /// `[guess]`.

@@ -11,7 +11,7 @@ use super::checks::{
 use super::derivatives::check_derivatives;
 use super::error::shown;
 use super::inverse::symbolic_inverse;
-use super::schema::{NamedTable, RawBound, RawMatrix, RawMechanics, RawProblem, Scalar};
+use super::schema::{RawBound, RawMatrix, RawMechanics, RawProblem, Scalar};
 use super::toml_errors::toml_error;
 use super::*;
 use crate::expr::{parse, ExprError, Func, NonFinite};
@@ -66,6 +66,9 @@ pub(super) struct Located {
     pub(super) label: String,
     /// How often the model differentiates it (see [`super::derivatives`]).
     pub(super) order: usize,
+    /// Whether it (and its derivatives) must be finite at the initial state: false for a
+    /// terminal constraint, which is evaluated only at x(T).
+    pub(super) at_start: bool,
 }
 
 pub(super) struct Validator<'a> {
@@ -182,6 +185,7 @@ impl<'a> Validator<'a> {
             span: value.span(),
             label: what.to_string(),
             order: if of_configuration { 3 } else { 2 },
+            at_start: true,
         });
         Ok(expr)
     }
@@ -322,7 +326,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     }
 
     let states = declare_states(&mut v, &raw)?;
-    let controls = declare_controls(&mut v, &raw.controls)?;
+    let (controls, norm_groups, control_names) = super::controls::declare(&mut v, &raw.controls)?;
 
     let form = match (&raw.mechanics, &raw.dynamics) {
         (Some(m), None) => Form::Mechanics(mechanics_form(&mut v, m)?),
@@ -340,11 +344,17 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         }
         _ => unreachable!("declare_states checked that exactly one form is given"),
     };
-    check_controls_used(&mut v, &raw.controls, &form, &controls)?;
+    check_controls_used(&mut v, &control_names, &form, &controls)?;
+    super::controls::check_norm_groups_affine(
+        &mut v,
+        &norm_groups,
+        &controls,
+        &control_names,
+        &form,
+    )?;
 
     let initial = initial_state(&mut v, &raw, &states)?;
     let (final_state, terminal) = final_state(&mut v, &raw, &states)?;
-    check_target_differs_from_start(&v, &raw, &states, &initial, &final_state, &terminal)?;
     let state_bounds = state_bounds(&mut v, &raw.state_bounds, &states)?;
     check_boundary_within_bounds(src, &raw, &states, &state_bounds, &initial, &final_state)?;
 
@@ -387,6 +397,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;
     check_derivatives(&mut v, &states, &controls, &initial)?;
+    check_target_differs_from_start(&v, &raw, &states, &initial, &final_state, &terminal)?;
     if let Form::Mechanics(m) = &form {
         check_positive_definite(&v, &raw, m, &states, &initial)?;
     }
@@ -399,6 +410,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         parameters,
         states,
         controls,
+        norm_groups,
         form,
         state_bounds,
         initial,
@@ -500,37 +512,6 @@ pub(super) fn bound_pair(
         }
     }
     Ok((min, max))
-}
-
-fn declare_controls(
-    v: &mut Validator,
-    table: &Spanned<NamedTable<RawBound>>,
-) -> Result<Vec<Control>, ProblemError> {
-    if table.get_ref().is_empty() {
-        return Err(v.src.error(
-            table.span(),
-            "[controls] needs at least one control with its bounds",
-        ));
-    }
-    let mut controls = Vec::new();
-    for (name, bound) in table.get_ref() {
-        let symbol = v.declare(name, Role::Control)?;
-        let what = format!("controls.{}", name.get_ref());
-        let (min, max) = bound_pair(v, bound, &what)?;
-        let (Some(min), Some(max)) = (min, max) else {
-            return Err(v.src.error(
-                bound.span(),
-                format!("{what} needs both `min` and `max` (controls are box-bounded)"),
-            ));
-        };
-        controls.push(Control {
-            name: name.get_ref().clone(),
-            symbol,
-            min,
-            max,
-        });
-    }
-    Ok(controls)
 }
 
 fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechanics, ProblemError> {

@@ -46,6 +46,20 @@ pub struct FinalConditions {
     pub transversality: IndexMap<String, String>,
 }
 
+/// A norm-bounded group `‖u_g‖ ≤ F` and the maximum of H over its ball: on a saturated arc
+/// `u_g = F ν_g/‖ν_g‖` (where `ν_g ≠ 0`), on a singular arc `ν_g ≡ 0`.
+#[derive(Clone, Debug, Serialize)]
+pub struct NormGroupReport {
+    /// The group's name.
+    pub name: String,
+    /// Its components.
+    pub components: Vec<String>,
+    /// The bound F.
+    pub max: f64,
+    /// The law of a saturated arc, in words and symbols.
+    pub law: String,
+}
+
 /// The whole analysis, as `--json` prints it.
 #[derive(Clone, Debug, Serialize)]
 pub struct AnalysisReport {
@@ -69,6 +83,8 @@ pub struct AnalysisReport {
     /// The final conditions: the fixed final states, the terminal constraints and the
     /// transversality condition of every free final state.
     pub final_conditions: FinalConditions,
+    /// The norm-bounded groups of controls with the law of their saturated arcs.
+    pub norm_groups: Vec<NormGroupReport>,
     /// `ẋ = f(x, u)` per state.
     pub dynamics: IndexMap<String, String>,
     /// `H = λ0 + λᵀ f`.
@@ -301,6 +317,33 @@ impl AnalysisReport {
                     .filter_map(|(l, e)| e.map(|e| (l.clone(), printer.show(e))))
                     .collect(),
             },
+            norm_groups: problem
+                .norm_groups
+                .iter()
+                .map(|g| {
+                    let names: Vec<&str> = g
+                        .controls
+                        .iter()
+                        .map(|&k| control_names[k].as_str())
+                        .collect();
+                    let nus: Vec<String> = g
+                        .controls
+                        .iter()
+                        .map(|&k| printer.show(system.switching_functions[k]))
+                        .collect();
+                    NormGroupReport {
+                        name: g.name.clone(),
+                        components: names.iter().map(|n| n.to_string()).collect(),
+                        max: g.max,
+                        law: format!(
+                            "({}) = {} * nu/|nu| with nu = ({}) wherever nu != 0 (saturated); singular where nu = 0 identically",
+                            names.join(", "),
+                            g.max,
+                            nus.join(", ")
+                        ),
+                    }
+                })
+                .collect(),
             dynamics: state_names
                 .iter()
                 .cloned()
@@ -429,6 +472,23 @@ impl AnalysisReport {
             let _ = writeln!(md, "On bang arcs of the affine controls (eq. 7): u_k = max where nu^k > 0, u_k = min where nu^k < 0.\n");
         }
         self.final_conditions_markdown(&mut md);
+        if !self.norm_groups.is_empty() {
+            let _ = writeln!(
+                md,
+                "## Norm-bounded controls: the maximum of H over the ball\n\n```"
+            );
+            for g in &self.norm_groups {
+                let _ = writeln!(
+                    md,
+                    "{}: |({})| <= {}",
+                    g.name,
+                    g.components.join(", "),
+                    g.max
+                );
+                let _ = writeln!(md, "  {}", g.law);
+            }
+            let _ = writeln!(md, "```\n");
+        }
         let _ = writeln!(md, "## Singular arcs (eqs. 9, 10)\n");
         for (u, entry) in &self.singular {
             let _ = writeln!(md, "### {u}\n\n{}\n", self.singular_notes[u]);

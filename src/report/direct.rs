@@ -74,7 +74,7 @@ pub struct ManifoldSummary {
     pub constraints: Vec<String>,
     /// Largest `|gⱼ(x(T))|`.
     pub max_violation: f64,
-    /// Their multipliers for the Lagrangian `T + Σ λᵀζ + μᵀ g`.
+    /// Their multipliers in the sign of the transversality condition `λ(T) = Σ μⱼ ∇gⱼ`.
     pub multipliers: Vec<f64>,
 }
 

@@ -78,9 +78,10 @@ pub fn blind_states(problem: &Problem, model: &Model, start: &Trajectory) -> Vec
             break;
         }
     }
+    let target = model.target_point(problem);
     (0..n)
         .filter(|&i| !driven[i])
-        .filter(|&i| problem.final_state[i].is_some_and(|xf| xf != problem.initial[i]))
+        .filter(|&i| target[i] != problem.initial[i])
         .collect()
 }
 

@@ -10,7 +10,7 @@ use super::carry::{carry, start_on, unpack, unscale_multipliers, Carried};
 use super::degenerate::{self, StartPerturbation};
 use super::interior::{self, InteriorOutcome, InteriorStart, InteriorStop};
 use super::nlp::Nlp;
-use super::ptr::{solve_on_mesh, MeshStop};
+use super::ptr::{solve_on_mesh, MeshOutcome, MeshStop};
 use super::residual::kkt_residual;
 use super::saddle;
 use super::{
@@ -146,6 +146,9 @@ fn settle(
 ) -> Settled {
     let tr = nlp.tr;
     let intervals = tr.mesh.intervals();
+    if !tr.norm_groups.is_empty() {
+        return settle_by_scp(tr, settings, y0, multipliers0, stats, observer);
+    }
     let mut handover = settings.handover_defect;
     let mut trust_weight = settings.trust_weight;
     let (mut y, mut multipliers) = (y0, multipliers0);
@@ -163,13 +166,7 @@ fn settle(
         stats.scp_iterations += scp.iterations;
         stats.conic_iterations += scp.conic_iterations;
         if let Some(status) = status_of_scp(&scp.stop, intervals) {
-            return Settled {
-                status,
-                y: scp.y,
-                multipliers: scp.multipliers,
-                bounds: scp.bound_multipliers,
-                second_order: None,
-            };
+            return settled_by_scp(scp, status);
         }
         let start = InteriorStart {
             y: scp.y.clone(),
@@ -196,6 +193,45 @@ fn settle(
     failed.y = y_scp;
     failed.multipliers = multipliers_scp;
     failed
+}
+
+/// SCP to its own convergence (step, defects and virtual controls within the SCP tolerances):
+/// the settling of a problem with norm-bounded controls, whose second-order cones the convex
+/// subproblem holds natively but the interior-point method and the crossover (box bounds only)
+/// do not. No inertia is computed (`second_order` is `None`).
+fn settle_by_scp(
+    tr: &Transcription,
+    settings: &ScpSettings,
+    y0: Vec<f64>,
+    multipliers0: Vec<f64>,
+    stats: &mut MeshStatistics,
+    observer: &mut dyn ScpObserver,
+) -> Settled {
+    let intervals = tr.mesh.intervals();
+    let scp = solve_on_mesh(
+        tr,
+        settings,
+        y0,
+        multipliers0,
+        settings.trust_weight,
+        None,
+        observer,
+    );
+    stats.scp_iterations += scp.iterations;
+    stats.conic_iterations += scp.conic_iterations;
+    let status = status_of_scp(&scp.stop, intervals).unwrap_or(DirectStatus::Converged);
+    settled_by_scp(scp, status)
+}
+
+/// The point where SCP stopped, with `status` (no inertia: the interior point did not run).
+fn settled_by_scp(scp: MeshOutcome, status: DirectStatus) -> Settled {
+    Settled {
+        status,
+        y: scp.y,
+        multipliers: scp.multipliers,
+        bounds: scp.bound_multipliers,
+        second_order: None,
+    }
 }
 
 /// Solves the discrete minimum-time problem on a uniform mesh of `options.intervals`. When
@@ -334,7 +370,7 @@ fn settle_mesh(
     observer: &mut dyn ScpObserver,
 ) -> Settled {
     let (y0, lambda0, bounds0) = start;
-    if warm {
+    if warm && nlp.tr.norm_groups.is_empty() {
         let start = InteriorStart {
             y: y0.clone(),
             lambda: lambda0.clone(),
@@ -428,7 +464,7 @@ fn finish(
     let target_is_start = (0..problem.states.len()).all(|i| {
         problem.final_state[i]
             .is_none_or(|xf| (xf - problem.initial[i]).abs() <= 1e-12 * tr.scaling.state_scale[i])
-    });
+    }) && tr.model.target.holds_at(&problem.initial);
     if status == DirectStatus::TimeCollapsed && !target_is_start {
         status = DirectStatus::Unreachable {
             virtual_control: None,
@@ -468,7 +504,8 @@ fn finish(
         .unwrap_or(&[])
         .iter()
         .zip(&tr.terminal_scale)
-        .map(|(m, c)| m * ts / c)
+        // The Lagrangian's multipliers are −μ of the transversality condition λ(T) = Σ μ ∇g.
+        .map(|(m, c)| -m * ts / c)
         .collect();
     let last = mesh_statistics.last().cloned().unwrap_or_default();
     DirectSolution {

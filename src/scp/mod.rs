@@ -308,8 +308,9 @@ pub struct DirectSolution {
     /// Multipliers of the control bounds per node and control (positive at the upper bound,
     /// negative at the lower), for the same Lagrangian.
     pub control_bound_multipliers: Vec<Vec<f64>>,
-    /// Multipliers `μ` of the terminal constraints for the Lagrangian `T + Σ λ_kᵀ ζ_k + μᵀ g`
-    /// (empty without a target manifold).
+    /// Multipliers `μ` of the terminal constraints in the sign of the transversality condition
+    /// `λ(T) = Σ μⱼ ∇gⱼ` (the discrete Lagrangian `T + Σ λ_kᵀ ζ_k − μᵀ g`; empty without a
+    /// target manifold).
     pub terminal_multipliers: Vec<f64>,
     /// Largest unscaled defect.
     pub max_defect: f64,

@@ -167,7 +167,11 @@ fn stop_test(
     } else {
         w.at_minimum_time = 0;
     }
-    let done = step_norm <= settings.step_tolerance
+    let step_tolerance = match tr.norm_groups.is_empty() {
+        true => settings.step_tolerance,
+        false => settings.cone_step_tolerance,
+    };
+    let done = step_norm <= step_tolerance
         && max_defect <= settings.defect_tolerance
         && step.virtual_control <= settings.virtual_control_tolerance
         && solved;

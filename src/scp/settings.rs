@@ -39,6 +39,10 @@ pub struct ScpSettings {
     pub defect_tolerance: f64,
     /// ...and the virtual control is at most this.
     pub virtual_control_tolerance: f64,
+    /// The step tolerance instead of `step_tolerance` when norm-bounded controls make SCP the
+    /// last stage on a mesh: the conic solver places a point on a cone's boundary only to
+    /// about the square root of its tolerance, so smaller steps are the subproblem's noise.
+    pub cone_step_tolerance: f64,
     /// SCP hands over to the interior-point Newton method once an accepted step leaves the
     /// largest scaled defect at most this.
     pub handover_defect: f64,
@@ -130,6 +134,7 @@ impl Default for ScpSettings {
             step_tolerance: 1e-8,
             defect_tolerance: 1e-9,
             virtual_control_tolerance: 1e-10,
+            cone_step_tolerance: 1e-6,
             handover_defect: 1e-3,
             kkt_tolerance: 1e-11,
             trust_weight: 1e-2,
@@ -431,6 +436,7 @@ impl ScpSettings {
             ("step_tolerance", self.step_tolerance),
             ("defect_tolerance", self.defect_tolerance),
             ("virtual_control_tolerance", self.virtual_control_tolerance),
+            ("cone_step_tolerance", self.cone_step_tolerance),
             ("handover_defect", self.handover_defect),
             ("kkt_tolerance", self.kkt_tolerance),
             ("trust_weight", self.trust_weight),

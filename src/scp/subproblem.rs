@@ -30,6 +30,10 @@ pub(super) struct Subproblem {
     objective_hessian: Vec<f64>,
     a_triplet_values: Vec<f64>,
     jacobian_triplets: usize,
+    /// The first row of the norm groups' second-order cones.
+    cone_start: usize,
+    /// `(row, unknown, coefficient of A)` of every cone entry, for their multipliers.
+    cone_entries: Vec<(usize, usize, f64)>,
 }
 
 /// What the caller reads back from a solved subproblem.
@@ -76,6 +80,10 @@ struct ConstraintRows {
     values: Vec<f64>,
     jacobian_triplets: usize,
     rows: usize,
+    /// The first row of the second-order cones, their dimensions and entries.
+    cone_start: usize,
+    cones: Vec<usize>,
+    cone_entries: Vec<(usize, usize, f64)>,
 }
 
 impl ConstraintRows {
@@ -117,11 +125,35 @@ impl ConstraintRows {
             triplets.push((row + defects + r, steps + defects + r));
             values.extend([-1.0, -1.0]);
         }
+        row += 2 * defects;
+        // ‖u_{k,g}‖ ≤ F as the cone (1, (u + du)/F) at every node: `s = b - A dŷ` with
+        // b = (1, u/F) and A = (0, -(scale/F) I) on the group's controls.
+        let cone_start = row;
+        let (mut cones, mut cone_entries) = (Vec::new(), Vec::new());
+        for k in 0..l.nodes {
+            for (components, f) in &tr.norm_groups {
+                for (i, &j) in components.iter().enumerate() {
+                    let entry = (
+                        row + 1 + i,
+                        l.control(k, j),
+                        -tr.scaling.control_scale[j] / f,
+                    );
+                    triplets.push((entry.0, entry.1));
+                    values.push(entry.2);
+                    cone_entries.push(entry);
+                }
+                row += 1 + components.len();
+                cones.push(1 + components.len());
+            }
+        }
         ConstraintRows {
             triplets,
             values,
             jacobian_triplets,
-            rows: row + 2 * defects,
+            rows: row,
+            cone_start,
+            cones,
+            cone_entries,
         }
     }
 }
@@ -151,6 +183,7 @@ impl Subproblem {
             a_values: vec![0.0; a_pattern.nnz()],
             b: vec![0.0; rows.rows],
             equalities: defects + fixed.len(),
+            second_order: rows.cones.clone(),
             p_pattern,
             a_pattern,
         };
@@ -165,6 +198,8 @@ impl Subproblem {
             objective_hessian: objective_hessian.iter().map(|e| e.2).collect(),
             a_triplet_values: rows.values,
             jacobian_triplets: rows.jacobian_triplets,
+            cone_start: rows.cone_start,
+            cone_entries: rows.cone_entries,
         }
     }
 
@@ -247,6 +282,16 @@ impl Subproblem {
         for v in &mut b[row..] {
             *v = 0.0;
         }
+        let mut row = self.cone_start;
+        for k in 0..tr.layout.nodes {
+            for (components, f) in &tr.norm_groups {
+                b[row] = 1.0;
+                for (i, &j) in components.iter().enumerate() {
+                    b[row + 1 + i] = tr.control_value(y, k, j) / f;
+                }
+                row += 1 + components.len();
+            }
+        }
     }
 
     /// Reads the step, virtual control and multipliers from a solution.
@@ -265,6 +310,10 @@ impl Subproblem {
         for &v in &self.lower {
             bound_multipliers[v] -= s.z[row];
             row += 1;
+        }
+        // A norm bound acts on its controls as a bound does: its part of Aᵀz.
+        for &(r, v, a) in &self.cone_entries {
+            bound_multipliers[v] += a * s.z[r];
         }
         SubproblemStep {
             step,

@@ -292,16 +292,15 @@ pub(super) fn shoot_with(
         .iter()
         .map(|c| condition_scale(problem, &shot, &scale, time_scale, c))
         .collect();
-    if let Some(z_end) = starts.last() {
-        let mut end: Vec<f64> = shot
-            .states
-            .iter()
-            .map(|&i| guess.state(i, time_scale))
-            .collect();
-        end.extend(shot.states.iter().map(|&i| guess.costate(i, time_scale)));
-        shooting.scale_terminal_rows(z_end, &scale);
-        shooting.fit_multipliers(&end);
-    }
+    // z(T) of the direct guess: where the terminal rows are scaled and μ is fitted.
+    let mut end: Vec<f64> = shot
+        .states
+        .iter()
+        .map(|&i| guess.state(i, time_scale))
+        .collect();
+    end.extend(shot.states.iter().map(|&i| guess.costate(i, time_scale)));
+    shooting.scale_terminal_rows(&end, &scale);
+    shooting.fit_multipliers(&end);
     if let Some(i) = options.skip {
         shooting.conditions.remove(i);
         shooting.row_scale.remove(i);

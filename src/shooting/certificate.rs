@@ -211,6 +211,7 @@ pub fn certify(
                 ControlMode::Fixed(bound) => out.push(visitor.bang(&arc, bound, tolerances)?),
                 ControlMode::Singular => out.extend(visitor.singular(&arc, tolerances)?),
                 ControlMode::Interior => out.extend(visitor.interior(&arc)?),
+                ControlMode::Saturated => out.extend(visitor.saturated(&arc, tolerances)?),
             }
         }
     }
@@ -312,6 +313,67 @@ struct Visitor<'a> {
 impl Visitor<'_> {
     fn visit(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), FlowError> {
         visit(self.flow, &arc.inside, self.warm_starts, f)
+    }
+
+    /// A saturated arc of a norm group (checked once, at its first component): the smallest
+    /// `‖ν_g‖` on the arc (away from the junctions of its phases) relative to the largest there
+    /// must exceed the sign
+    /// tolerance, so that the direction `ν_g/‖ν_g‖` of the maximum is defined throughout.
+    fn saturated(
+        &mut self,
+        arc: &ArcSamples,
+        tolerances: &CertificateTolerances,
+    ) -> Result<Option<Check>, FlowError> {
+        let Some(g) = self
+            .flow
+            .norm_groups
+            .iter()
+            .position(|(components, _)| components.first() == Some(&arc.control))
+        else {
+            return Ok(None);
+        };
+        let components = self.flow.norm_groups[g].0.clone();
+        let phases = &self.sequence.phases;
+        let norm = |nu: &[f64]| {
+            components
+                .iter()
+                .map(|&k| nu[k] * nu[k])
+                .sum::<f64>()
+                .sqrt()
+        };
+        // The samples at a junction inside the arc are left out: two saturated phases meet
+        // where ν_g passes through 0 (the direction turns over there).
+        let inside = &arc.inside;
+        let kept: Vec<(usize, Vec<f64>)> = (0..inside.len())
+            .filter(|&i| {
+                let first = i > 0 && inside[i - 1].0 != inside[i].0;
+                let last = i + 1 < inside.len() && inside[i + 1].0 != inside[i].0;
+                !(first || last)
+            })
+            .map(|i| inside[i].clone())
+            .collect();
+        let (mut smallest, mut largest) = (f64::INFINITY, 0.0f64);
+        visit(self.flow, &kept, self.warm_starts, &mut |flow, j, z| {
+            let (nu, _) = flow.function(Function::Switching, z, &phases[j])?;
+            let r = norm(&nu);
+            smallest = smallest.min(r);
+            largest = largest.max(r);
+            Ok(())
+        })?;
+        let relative = smallest / largest.max(1e-300);
+        Ok(Some(Check {
+            kind: CheckKind::SaturatedDirection {
+                group: self.flow.norm_group_names[g].clone(),
+            },
+            check: format!(
+                "ν of {} ≠ 0 on saturated {}: min ‖ν‖ / max ‖ν‖",
+                self.flow.norm_group_names[g], arc.span
+            ),
+            value: relative,
+            tolerance: tolerances.sign,
+            passed: relative > tolerances.sign,
+            note: String::new(),
+        }))
     }
 
     /// A bang arc: the switching function has the sign of the bound.

@@ -41,6 +41,8 @@ pub struct ExtremalStart {
     pub bounds: Vec<(f64, f64)>,
     /// The multipliers of the terminal constraints (empty without a target manifold).
     pub terminal_multipliers: Vec<f64>,
+    /// `z(T)` of the extremal (where a neighbour's terminal rows are scaled).
+    pub final_value: Vec<f64>,
 }
 
 impl IndirectSolution {
@@ -59,6 +61,12 @@ impl IndirectSolution {
             component_scale: self.component_scale.clone(),
             warm_starts: self.warm_starts.clone(),
             terminal_multipliers: self.terminal_multipliers.clone(),
+            final_value: self
+                .samples
+                .last()
+                .and_then(|s| s.values.last())
+                .cloned()
+                .unwrap_or_default(),
         }
     }
 }
@@ -178,8 +186,8 @@ pub fn continue_extremal(
             )
         })
         .collect();
-    if let Some(z) = start.start_values.last() {
-        shooting.scale_terminal_rows(z, &start.component_scale);
+    if !start.final_value.is_empty() {
+        shooting.scale_terminal_rows(&start.final_value, &start.component_scale);
     }
     if start.terminal_multipliers.len() == shooting.targets() {
         shooting.multiplier_guess = start.terminal_multipliers.clone();

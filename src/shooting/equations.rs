@@ -11,7 +11,8 @@
 //!   start values, before the durations);
 //! - `H(T) = 0` (H is constant along the extremal of an autonomous problem);
 //! - at a junction where control k switches between two bang values, or between a bound and
-//!   an interior arc, `νᵏ = 0`;
+//!   an interior arc, `νᵏ = 0`; where two saturated phases of a norm group meet (every mode
+//!   unchanged), `νᵏ = 0` for each component: the direction turns over at `ν_g = 0`;
 //! - where a singular arc of order q begins (t = 0 included), `d^jνᵏ/dt^j = 0` for j < 2q
 //!   (paper eq. (8) and the derivatives of eq. (9)); leaving a singular arc needs no condition.
 //!
@@ -150,6 +151,11 @@ impl<'a> ShootingProblem<'a> {
                     (Some(ControlMode::Fixed(a)), ControlMode::Fixed(b)) => a != b,
                     (Some(ControlMode::Fixed(_)), ControlMode::Interior) => true,
                     (Some(ControlMode::Interior), ControlMode::Fixed(_)) => true,
+                    // Two saturated phases with every mode unchanged meet where ν_g passes
+                    // through 0 and the direction of the group turns over.
+                    (Some(ControlMode::Saturated), ControlMode::Saturated) => {
+                        phases[j - 1] == phases[j]
+                    }
                     _ => false,
                 };
                 if switch {
@@ -474,7 +480,10 @@ impl<'a> ShootingProblem<'a> {
             Condition::Transversality(s) => {
                 format!("{}(T) = 0 (free {})", costate_names[s], state_names[s])
             }
-            Condition::Terminal(j) => format!("g{}(x(T)) = 0 (terminal constraint)", j + 1),
+            Condition::Terminal(j) => {
+                let index = self.flow.target.as_ref().map_or(j, |t| t.indices[j]);
+                format!("g{}(x(T)) = 0 (terminal constraint)", index + 1)
+            }
             Condition::Hamiltonian => "H(T) = 0".into(),
             Condition::Switch { control: k, phase } => {
                 format!(

@@ -14,6 +14,9 @@ pub enum SetupError {
     /// A free control cannot be shot.
     #[error("{0} is free: it belongs to no critical subsystem and is not shot")]
     FreeControl(String),
+    /// A coast arc of a norm-bounded group (`u_g ≡ 0`) is not shot by the polish.
+    #[error("{0} has a coast arc (its norm group at 0): the polish shoots saturated arcs of a norm group only, not its coasts or singular arcs")]
+    CoastArc(String),
     /// A published structure to shoot without a `[reference]` T.
     #[error("[reference] has no final_time")]
     NoReferenceTime,
@@ -107,4 +110,60 @@ pub enum ShootingError {
     /// The Levenberg–Marquardt system could not be solved.
     #[error("the shooting Jacobian is rank deficient")]
     RankDeficient,
+}
+
+/// Why the canonical system cannot be evaluated at a point.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FlowError {
+    /// `∂²H/∂u²` is singular on an interior arc: the control is not determined there.
+    #[error("∂²H/∂u² is singular on an interior arc")]
+    SingularCurvature,
+    /// Newton's method on `∂H/∂u = 0` found no root near the previous value.
+    #[error("∂H/∂u = 0 has no root near the previous value of {controls} (interior arc)")]
+    NoInteriorRoot {
+        /// The interior controls.
+        controls: String,
+    },
+    /// The structure has a singular arc of a control without a singular law.
+    #[error("the structure has a singular arc of {control}, but the analysis finds no singular arc of finite order for it (a mesh too coarse to resolve its switches, or an active state bound, which the indirect polish does not handle)")]
+    NoSingularLaw {
+        /// The control.
+        control: String,
+    },
+    /// The singular law's tapes (with their gradients) grow past the derivation bound.
+    #[error("the structure has a singular arc of {control}, but the gradient of its singular law grows past {limit} nodes (a long product or a deep composition in the dynamics): the indirect polish cannot shoot it")]
+    SingularLawTooLarge {
+        /// The control.
+        control: String,
+        /// The bound ([`crate::expr::DERIVED_SIZE_LIMIT`]).
+        limit: usize,
+    },
+    /// The singular law is not finite (its coefficient B vanishes).
+    #[error("the singular law of {control} is not finite (its coefficient B vanishes)")]
+    SingularLawNotFinite {
+        /// The control.
+        control: String,
+    },
+    /// A function of a singular arc asked of a control that has none.
+    #[error("{control} has no singular arc")]
+    NoSingularArc {
+        /// The control.
+        control: String,
+    },
+    /// The canonical system is not finite at the point.
+    #[error("the canonical system is not finite")]
+    NotFinite,
+    /// On a saturated arc of a norm group its switching functions all vanish: the direction
+    /// `ν_g/‖ν_g‖` of the control is not defined (a singular arc or a coast, not a saturated one).
+    #[error("the switching functions of the norm group {group} vanish together on a saturated arc: the control's direction is not defined there")]
+    SaturatedDirectionUndefined {
+        /// The group.
+        group: String,
+    },
+    /// A singular arc of a norm-bounded group (`ν_g ≡ 0`) is not shot.
+    #[error("the structure has a singular arc of the norm group {group} (ν ≡ 0 with the norm inside its bound): the polish shoots saturated arcs of a norm group only")]
+    NormGroupSingular {
+        /// The group.
+        group: String,
+    },
 }

@@ -10,7 +10,11 @@
 //! theorem). [`PhaseField`] integrates `z` and, optionally, the variational equations
 //! `Φ̇ = (∂F/∂z) Φ`, `Φ(0) = I`, alongside.
 
+#[path = "saturated.rs"]
+mod saturated;
+
 use super::dop853::VectorField;
+pub use super::error::FlowError;
 use super::error::{SetupError, TapeRole};
 use super::functions::{GradientTape, ShotVariables};
 use crate::expr::{Context, ExprId};
@@ -25,6 +29,8 @@ pub enum ControlMode {
     Singular,
     /// The root of `∂H/∂uₖ = 0` inside the bounds.
     Interior,
+    /// A component of a norm-bounded group at its bound: `u_g = F ν_g / ‖ν_g‖`.
+    Saturated,
 }
 
 impl ControlMode {
@@ -39,6 +45,7 @@ impl ControlMode {
             ControlMode::Fixed(_) => crate::structure::ArcKind::Bang,
             ControlMode::Singular => crate::structure::ArcKind::Singular,
             ControlMode::Interior => crate::structure::ArcKind::Interior,
+            ControlMode::Saturated => crate::structure::ArcKind::Saturated,
         }
     }
 
@@ -84,6 +91,12 @@ pub struct Flow {
     pub bounds: Vec<(f64, f64)>,
     /// The terminal constraints of the shot states (`None`: the target is a point).
     pub target: Option<super::target::TargetTapes>,
+    /// The norm-bounded groups of shot controls: shot-control indices and the bound F.
+    pub norm_groups: Vec<(Vec<usize>, f64)>,
+    /// Their names, for messages.
+    pub norm_group_names: Vec<String>,
+    /// Per group, the largest `‖ν_g‖` met so far (the scale of its rounding test).
+    nu_scale: Vec<f64>,
     field: GradientTape,
     switching: GradientTape,
     hamiltonian: GradientTape,
@@ -101,49 +114,6 @@ pub struct Flow {
     // Scratch of `resolve`, which runs at every integrator stage.
     scratch_nu: Vec<f64>,
     scratch_grad: Vec<f64>,
-}
-
-/// Why the canonical system cannot be evaluated at a point.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum FlowError {
-    /// `∂²H/∂u²` is singular on an interior arc: the control is not determined there.
-    #[error("∂²H/∂u² is singular on an interior arc")]
-    SingularCurvature,
-    /// Newton's method on `∂H/∂u = 0` found no root near the previous value.
-    #[error("∂H/∂u = 0 has no root near the previous value of {controls} (interior arc)")]
-    NoInteriorRoot {
-        /// The interior controls.
-        controls: String,
-    },
-    /// The structure has a singular arc of a control without a singular law.
-    #[error("the structure has a singular arc of {control}, but the analysis finds no singular arc of finite order for it (a mesh too coarse to resolve its switches, or an active state bound, which the indirect polish does not handle)")]
-    NoSingularLaw {
-        /// The control.
-        control: String,
-    },
-    /// The singular law's tapes (with their gradients) grow past the derivation bound.
-    #[error("the structure has a singular arc of {control}, but the gradient of its singular law grows past {limit} nodes (a long product or a deep composition in the dynamics): the indirect polish cannot shoot it")]
-    SingularLawTooLarge {
-        /// The control.
-        control: String,
-        /// The bound ([`crate::expr::DERIVED_SIZE_LIMIT`]).
-        limit: usize,
-    },
-    /// The singular law is not finite (its coefficient B vanishes).
-    #[error("the singular law of {control} is not finite (its coefficient B vanishes)")]
-    SingularLawNotFinite {
-        /// The control.
-        control: String,
-    },
-    /// A function of a singular arc asked of a control that has none.
-    #[error("{control} has no singular arc")]
-    NoSingularArc {
-        /// The control.
-        control: String,
-    },
-    /// The canonical system is not finite at the point.
-    #[error("the canonical system is not finite")]
-    NotFinite,
 }
 
 /// The compiled functions of the singular arcs of the shot controls, one entry per control.
@@ -267,6 +237,28 @@ impl Flow {
             singular.push(&mut context, system, &variables, k, name)?;
         }
         let target = super::target::TargetTapes::new(&mut context, system, &variables)?;
+        // The groups whose components are shot, in shot-control indices.
+        let norm_groups: Vec<(Vec<usize>, f64)> = system
+            .norm_groups
+            .iter()
+            .filter_map(|(components, bound)| {
+                let shot: Vec<usize> = components
+                    .iter()
+                    .filter_map(|k| variables.controls.iter().position(|c| c == k))
+                    .collect();
+                (!shot.is_empty()).then_some((shot, *bound))
+            })
+            .collect();
+        let norm_group_names = norm_groups
+            .iter()
+            .map(|(components, _)| {
+                let names: Vec<&str> = components
+                    .iter()
+                    .map(|&k| control_names[k].as_str())
+                    .collect();
+                format!("({})", names.join(", "))
+            })
+            .collect();
         let m = variables.m();
         Ok(Flow {
             warm: bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect(),
@@ -279,6 +271,9 @@ impl Flow {
             control_names,
             bounds,
             target,
+            nu_scale: vec![0.0; norm_groups.len()],
+            norm_groups,
+            norm_group_names,
             variables,
             lambda0: -1.0,
             field,
@@ -316,6 +311,7 @@ impl Flow {
     /// Resolves the controls at `z` on a phase into `self.u` and `self.du` (row-major
     /// `m × 2n`).
     fn resolve(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<(), FlowError> {
+        self.check_norm_modes(modes)?;
         let m = self.variables.m();
         let dz = self.dimension();
         let width = self.variables.width();
@@ -412,7 +408,7 @@ impl Flow {
                 self.du[k * dz + c] = d;
             }
         }
-        Ok(())
+        self.resolve_saturated(z, modes)
     }
 
     /// The controls at `z` on a phase.

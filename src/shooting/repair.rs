@@ -379,7 +379,7 @@ fn violation(
                             None
                         }
                     }
-                    ControlMode::Interior => None,
+                    ControlMode::Interior | ControlMode::Saturated => None,
                 }
             };
         let mut i = 0;

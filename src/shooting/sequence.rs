@@ -66,6 +66,8 @@ impl PhaseSequence {
                     ArcKind::Bang => ControlMode::Fixed(arc.bound.unwrap_or(0.0)),
                     ArcKind::Singular => ControlMode::Singular,
                     ArcKind::Interior => ControlMode::Interior,
+                    ArcKind::Saturated => ControlMode::Saturated,
+                    ArcKind::Coast => return Err(SetupError::CoastArc(c.name.clone())),
                     ArcKind::Free => return Err(SetupError::FreeControl(c.name.clone())),
                 });
             }

@@ -16,6 +16,8 @@ use nalgebra::DMatrix;
 
 /// The compiled terminal constraints of the shot subsystem.
 pub struct TargetTapes {
+    /// Indices of its constraints among the problem's (those of the shot subsystem).
+    pub indices: Vec<usize>,
     constraints: GradientTape,
     normals: GradientTape,
     count: usize,
@@ -41,12 +43,13 @@ impl TargetTapes {
         variables: &ShotVariables,
     ) -> Result<Option<TargetTapes>, SetupError> {
         let shot: Vec<_> = variables.states.iter().map(|&i| system.states[i]).collect();
-        let constraints: Vec<_> = system
-            .terminal
-            .iter()
-            .copied()
-            .filter(|&g| context.free_symbols(g).iter().any(|s| shot.contains(s)))
+        let indices: Vec<usize> = (0..system.terminal.len())
+            .filter(|&j| {
+                let free = context.free_symbols(system.terminal[j]);
+                free.iter().any(|s| shot.contains(s))
+            })
             .collect();
+        let constraints: Vec<_> = indices.iter().map(|&j| system.terminal[j]).collect();
         if constraints.is_empty() {
             return Ok(None);
         }
@@ -58,6 +61,7 @@ impl TargetTapes {
         }
         let role = TapeRole::TargetManifold;
         Ok(Some(TargetTapes {
+            indices,
             count: constraints.len(),
             n: variables.n(),
             m: variables.m(),
@@ -106,7 +110,9 @@ impl TargetTapes {
         let normals = self.normals(z).values;
         let a = nalgebra::DMatrix::from_fn(free.len(), p, |r, j| normals[j * n + free[r]]);
         let b = nalgebra::DVector::from_iterator(free.len(), free.iter().map(|&i| z[n + i]));
-        let fit = a.svd(true, true).solve(&b, 1e-12);
+        let svd = a.svd(true, true);
+        let largest = svd.singular_values.iter().fold(0.0f64, |m, v| m.max(*v));
+        let fit = svd.solve(&b, 1e-12 * largest);
         match fit {
             Ok(mu) if mu.iter().all(|v| v.is_finite()) => mu.iter().copied().collect(),
             _ => vec![0.0; p],

@@ -34,6 +34,11 @@ pub enum ArcKind {
     Interior,
     /// Not unique: the control of a non-critical independent subsystem.
     Free,
+    /// A component of a norm-bounded group on an arc where the group's norm is at its bound
+    /// (`u_g = F ν_g / ‖ν_g‖`).
+    Saturated,
+    /// A component of a norm-bounded group on an arc where the group's norm is 0.
+    Coast,
 }
 
 impl ArcKind {
@@ -44,6 +49,8 @@ impl ArcKind {
             ArcKind::Singular => "singular",
             ArcKind::Interior => "interior",
             ArcKind::Free => "free",
+            ArcKind::Saturated => "saturated",
+            ArcKind::Coast => "coast",
         }
     }
 }

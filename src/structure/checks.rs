@@ -61,6 +61,11 @@ pub enum CheckKind {
     FinalConditions,
     /// Continuity of (x, λ) at the shooting nodes.
     Continuity,
+    /// `ν_g ≠ 0` on a saturated arc of a norm-bounded group (its direction is defined).
+    SaturatedDirection {
+        /// The group, as its components.
+        group: String,
+    },
     /// `g(x(T)) = 0`: the final state lies on the target manifold.
     TargetManifold,
     /// `λ(T)` in the span of the constraints' normals over the free final states.

@@ -12,6 +12,7 @@ mod arcs;
 mod checks;
 mod costates;
 pub mod metric;
+mod norm_arcs;
 mod refinement;
 mod signals;
 mod subsystems;
@@ -285,7 +286,22 @@ fn control_structures(
                     upper: c.max,
                     entry: system.control_entry[j],
                 };
-                classify(&series, &settings.arcs)
+                match problem.norm_groups.iter().find(|g| g.controls.contains(&j)) {
+                    Some(group) => {
+                        let norms: Vec<f64> = (0..nodes - 1)
+                            .map(|k| {
+                                let average = |i: usize| {
+                                    0.5 * (traj.controls[k][i] + traj.controls[k + 1][i])
+                                };
+                                let squares: f64 =
+                                    group.controls.iter().map(|&i| average(i).powi(2)).sum();
+                                squares.sqrt() / group.max
+                            })
+                            .collect();
+                        norm_arcs::classify_norm(node_times, &norms, &settings.arcs)
+                    }
+                    None => classify(&series, &settings.arcs),
+                }
             };
             let switching_times = arcs.iter().skip(1).map(|a| a.start).collect();
             ControlStructure {

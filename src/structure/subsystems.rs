@@ -60,6 +60,21 @@ pub fn restrict(problem: &Problem, model: &Model, group: &Subsystem) -> Problem 
             .iter()
             .map(|&j| problem.controls[j].clone())
             .collect(),
+        // Every component of a norm group is in one subsystem (`pmp::subsystems::split`).
+        norm_groups: problem
+            .norm_groups
+            .iter()
+            .filter(|g| group.controls.contains(&g.controls[0]))
+            .map(|g| crate::problem::NormGroup {
+                name: g.name.clone(),
+                controls: g
+                    .controls
+                    .iter()
+                    .filter_map(|k| group.controls.iter().position(|c| c == k))
+                    .collect(),
+                max: g.max,
+            })
+            .collect(),
         form: Form::General {
             rhs: group.states.iter().map(|&i| model.rhs[i]).collect(),
         },

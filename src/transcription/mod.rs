@@ -180,6 +180,9 @@ pub struct Transcription<'m> {
     /// largest `|∂gⱼ/∂xᵢ| · (scale of xᵢ)` at the straight line's end (1 when that is not
     /// positive), so the row changes with the units as little as the defects do.
     pub terminal_scale: Vec<f64>,
+    /// The norm-bounded groups of controls: component indices and the bound F
+    /// (`‖u_{k,g}‖ ≤ F` at every node; the convex subproblem imposes it as a second-order cone).
+    pub norm_groups: Vec<(Vec<usize>, f64)>,
 }
 
 impl<'m> Transcription<'m> {
@@ -242,6 +245,11 @@ impl<'m> Transcription<'m> {
             jacobian,
             variation_weight: 0.0,
             terminal_scale,
+            norm_groups: problem
+                .norm_groups
+                .iter()
+                .map(|g| (g.controls.clone(), g.max))
+                .collect(),
         }
     }
 
