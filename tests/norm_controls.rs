@@ -189,3 +189,31 @@ fn rest_to_rest_turns_the_thrust_over_where_its_switching_functions_vanish() {
         v["structure"]
     );
 }
+
+#[test]
+fn a_three_component_group_is_the_planar_intercept_in_space() {
+    // The intercept with a third axis that need not move: the same T, the thrust in the plane.
+    let text = std::fs::read_to_string("problems/planar_intercept.toml").unwrap();
+    let text = text
+        .replace("vy = \"uy\"\n", "vy = \"uy\"\nz = \"vz\"\nvz = \"uz\"\n")
+        .replace("norm = [\"ux\", \"uy\"]", "norm = [\"ux\", \"uy\", \"uz\"]")
+        .replace("vy = 1.0\n", "vy = 1.0\nz = 0.0\nvz = 0.0\n")
+        .replace(
+            "[final]\nx = 2.0\ny = 0.0\n",
+            "[final]\nx = 2.0\ny = 0.0\nz = 0.0\n",
+        );
+    let path = scratch("norm-space").join("space.toml");
+    std::fs::write(&path, &text).unwrap();
+    let v = transcribe_json(path.to_str().unwrap(), &[]);
+    assert!(certified(&v), "{}", v["certificate"]);
+    let t = final_time(&v, "indirect");
+    let analytic = (2.0 + 2.0 * 5f64.sqrt()).sqrt();
+    assert!(
+        (t - analytic).abs() < 1e-10,
+        "T = {t:.15} against {analytic:.15}"
+    );
+    let uz = v["indirect_trajectory"]["controls"]["uz"]
+        .as_array()
+        .unwrap();
+    assert!(uz.iter().all(|u| u.as_f64().unwrap().abs() < 1e-9));
+}
