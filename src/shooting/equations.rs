@@ -316,6 +316,12 @@ impl<'a> ShootingProblem<'a> {
         let mut jac = jacobian.then(|| DMatrix::<f64>::zeros(rows, cols));
         let column = unknown_column(n);
         let last = p - 1;
+        // g and its normals at x(T), once per evaluation for every terminal and
+        // transversality row.
+        let manifold = self.flow.target.as_mut().map(|t| {
+            let end = &sweep.ends[last];
+            (t.constraints(end), t.normals(end))
+        });
         for (row, condition) in self.conditions.clone().iter().enumerate() {
             match *condition {
                 Condition::Continuity { phase, component } => {
@@ -335,15 +341,19 @@ impl<'a> ShootingProblem<'a> {
                         self.end_row(jm, row, &sweep, last, component, 1.0, &column, tau0);
                     }
                     if matches!(condition, Condition::Transversality(_)) {
-                        r[row] -=
-                            self.manifold_normal(w, &sweep, i, jac.as_mut().map(|j| (j, row)));
+                        r[row] -= self.manifold_normal(
+                            w,
+                            &sweep,
+                            i,
+                            manifold.as_ref().map(|m| &m.1),
+                            jac.as_mut().map(|j| (j, row)),
+                        );
                     }
                 }
                 Condition::Terminal(j) => {
-                    let Some(target) = self.flow.target.as_mut() else {
+                    let Some((g, _)) = manifold.as_ref() else {
                         continue;
                     };
-                    let g = target.constraints(&sweep.ends[last]);
                     r[row] = g.values[j];
                     if let Some(jm) = jac.as_mut() {
                         let grad = &g.gradient[j * d..(j + 1) * d];

@@ -150,12 +150,13 @@ impl ShootingProblem<'_> {
     }
 
     /// `Σⱼ μⱼ ∂gⱼ/∂xᵢ(x(T))` of the transversality row of shot state i (0 without a target
-    /// manifold); with `jacobian`, subtracts its derivatives from that row.
+    /// manifold), from the `normals` at x(T); with `jacobian`, subtracts its derivatives from that row.
     pub(super) fn manifold_normal(
         &mut self,
         w: &[f64],
         sweep: &PhaseSweep,
         i: usize,
+        normals: Option<&EndValues>,
         jacobian: Option<(&mut DMatrix<f64>, usize)>,
     ) -> f64 {
         let n = self.initial_state.len();
@@ -164,11 +165,9 @@ impl ShootingProblem<'_> {
             self.multiplier_offset(),
             self.duration_offset(),
         );
-        let last = self.phases.len() - 1;
-        let Some(target) = self.flow.target.as_mut() else {
+        let Some(normals) = normals else {
             return 0.0;
         };
-        let normals = target.normals(&sweep.ends[last]);
         let value = (0..mu.len())
             .map(|j| mu[j] * normals.values[j * n + i])
             .sum();
