@@ -73,9 +73,14 @@ fn structure_rules_reject_at_the_right_place() {
         "reference.structure.w: `w` is not a control; controls: u",
     );
     rejects(
+        &with(r#"structure = { u = ["bang(-c)", "glide"] }"#),
+        Some((18, 32)),
+        "reference.structure.u: unknown arc `glide`; an arc is `bang(<bound>)`, `singular`, `interior`, `saturated`, `coast` or `free`",
+    );
+    rejects(
         &with(r#"structure = { u = ["bang(-c)", "coast"] }"#),
         Some((18, 32)),
-        "reference.structure.u: unknown arc `coast`; an arc is `bang(<bound>)`, `singular`, `interior` or `free`",
+        "reference.structure.u: `coast` is an arc of a norm-bounded group, and u is in none",
     );
     rejects(
         &with(r#"structure = { u = ["bang(1)", "bang(c)"] }"#),

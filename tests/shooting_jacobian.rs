@@ -74,11 +74,11 @@ fn manipulator3_jacobian_with_a_singular_arc_matches_differences() {
     for j in 1..durations.len() {
         starts.push(starts[j - 1].clone());
     }
-    let w = shooting.pack(&starts, &durations);
+    let w = shooting.pack(&starts, &[], &durations);
     let sweep = shooting.sweep(&w, false, false).expect("integrates");
     let mut chained = vec![starts[0].clone()];
     chained.extend(sweep.ends[..durations.len() - 1].iter().cloned());
-    let mut w = shooting.pack(&chained, &durations);
+    let mut w = shooting.pack(&chained, &[], &durations);
     for (i, v) in w.iter_mut().enumerate() {
         *v *= 1.0 + 1e-3 * ((i % 5) as f64 - 2.0) / 2.0;
     }
@@ -153,7 +153,7 @@ constraints = ["x*y + sin(x) - 0.5", "x + vx^2*y - 1"]
         [x0, vec![0.3, 0.2, 0.9, 1.1]].concat(),
         vec![1.4, 1.3, -1.1, -0.9, 0.31, 0.18, -0.2, 0.1],
     ];
-    let w = shooting.pack(&starts, &[1.1, 0.9]);
+    let w = shooting.pack(&starts, &[], &[1.1, 0.9]);
     assert_eq!(shooting.multipliers(&w), vec![0.7, -0.4]);
     assert_eq!(shooting.conditions.len(), shooting.unknowns());
     check(&mut shooting, &w);
@@ -177,5 +177,47 @@ fn a_saturated_arc_of_a_norm_group_jacobian_matches_differences() {
     // λ(0) with λ_v(0) and λ_x not parallel, so that the thrust turns along the arc.
     let w = vec![0.4, -0.3, 0.6, 0.9, 2.4];
     assert_eq!(shooting.conditions.len(), shooting.unknowns());
+    check(&mut shooting, &w);
+}
+
+#[test]
+fn a_singular_arc_of_a_norm_group_and_the_backward_phase_after_it_match_differences() {
+    // Saturated, singular (u_g = -B⁻¹A with ∂u/∂z = -B⁻¹ ∂(d²ν/dt²)/∂z), saturated shot backwards
+    // from z(T): its unknowns are the end point, its Φ the backward sensitivity, its duration
+    // moves its start by -F.
+    let (_problem, system) = system("norm_singular");
+    let shot = ShotVariables {
+        states: vec![0, 1, 2],
+        controls: vec![0, 1],
+    };
+    let bounds = vec![(-1.0, 1.0), (-1.0, 1.0)];
+    let mut flow =
+        Flow::new(&system, shot, vec!["uy".into(), "uw".into()], bounds).expect("compiles");
+    use ControlMode::{Saturated, Singular};
+    let phases = vec![
+        vec![Saturated, Saturated],
+        vec![Singular, Singular],
+        vec![Saturated, Saturated],
+    ];
+    let x0 = vec![0.0, -0.3, -0.4];
+    let xf = vec![Some(2.0), Some(0.36), Some(0.48)];
+    let mut shooting = ShootingProblem::new(&mut flow, phases, x0.clone(), xf, Settings::default());
+    assert_eq!(shooting.reversed, vec![false, false, true]);
+    // Near the extremal (λ(0) = (1, 0.1, 0.1333), junctions at 1/3 and T - 0.4), not on it, so
+    // that ν_g stays away from 0 on the saturated phases.
+    let starts = vec![
+        [x0, vec![1.02, 0.11, 0.12]].concat(),
+        vec![0.31, 0.01, -0.02, 1.0, 0.02, -0.01],
+        // The start of the backward phase is integrated, not an unknown: not packed.
+        vec![f64::NAN; 6],
+    ];
+    let end = vec![2.0, 0.36, 0.48, 0.98, 0.3, 0.4];
+    let w = shooting.pack(&starts, &end, &[0.3, 1.34, 0.36]);
+    assert_eq!(w.len(), shooting.unknowns());
+    let sweep = shooting.sweep(&w, false, false).expect("integrates");
+    assert_eq!(
+        sweep.ends[2], end,
+        "the backward phase ends at its unknowns"
+    );
     check(&mut shooting, &w);
 }

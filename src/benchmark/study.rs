@@ -368,11 +368,8 @@ fn structure_text(problem: &Problem, indirect: &IndirectSolution) -> String {
     let mut parts = Vec::new();
     for (k, c) in problem.controls.iter().enumerate() {
         let text = match indirect.shot.controls.iter().position(|&j| j == k) {
-            Some(local) => indirect
-                .sequence
-                .control_arcs(local)
-                .iter()
-                .map(|(mode, _, _)| mode.describe())
+            Some(local) => (indirect.arcs(problem, local).iter())
+                .map(|&(kind, bound, _, _)| crate::structure::arc_label(kind.name(), bound))
                 .collect::<Vec<_>>()
                 .join(" → "),
             None => "free".into(),

@@ -45,11 +45,8 @@ pub fn indirect_structure(problem: &Problem, indirect: &IndirectSolution) -> Str
         .map(
             |k| match indirect.shot.controls.iter().position(|&c| c == k) {
                 Some(j) => {
-                    let arcs: Vec<(ArcKind, Option<f64>)> = indirect
-                        .sequence
-                        .control_arcs(j)
-                        .iter()
-                        .map(|(mode, _, _)| (mode.arc_kind(), mode.bound()))
+                    let arcs: Vec<(ArcKind, Option<f64>)> = (indirect.arcs(problem, j).iter())
+                        .map(|&(kind, bound, _, _)| (kind, bound))
                         .collect();
                     control_arcs(problem, k, &arcs, indirect.switching_times(j))
                 }

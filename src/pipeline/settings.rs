@@ -75,7 +75,31 @@ impl PipelineSettings {
         positive("shooting.integrator.rtol", p.integrator.rtol)?;
         positive("shooting.integrator.atol", p.integrator.atol)?;
         positive("shooting.newton.tolerance", p.newton.tolerance)?;
+        positive(
+            "shooting.newton.junction_tolerance",
+            p.newton.junction_tolerance,
+        )?;
+        for (name, v) in [
+            ("shooting.newton.extra_decrease", p.newton.extra_decrease),
+            (
+                "shooting.newton.junction_extra_decrease",
+                p.newton.junction_extra_decrease,
+            ),
+        ] {
+            positive(name, v)?;
+            if v >= 1.0 {
+                return Err(InvalidSetting {
+                    name,
+                    value: v.to_string(),
+                    requirement: "positive and below 1",
+                });
+            }
+        }
         at_least_one("shooting.newton.max_iterations", p.newton.max_iterations)?;
+        at_least_one(
+            "shooting.newton.junction_max_iterations",
+            p.newton.junction_max_iterations,
+        )?;
         positive("shooting.newton.initial_damping", p.newton.initial_damping)?;
         positive("shooting.newton.minimum_damping", p.newton.minimum_damping)?;
         positive("shooting.newton.maximum_damping", p.newton.maximum_damping)?;
@@ -107,6 +131,7 @@ impl PipelineSettings {
         positive("shooting.tolerances.hamiltonian", t.hamiltonian)?;
         positive("shooting.tolerances.sign", t.sign)?;
         positive("shooting.tolerances.singular", t.singular)?;
+        positive("shooting.tolerances.junction", t.junction)?;
         positive("shooting.tolerances.boundary", t.boundary)
     }
 

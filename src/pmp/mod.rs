@@ -7,19 +7,22 @@
 //! * the switching function of control k, `νᵏ = ∂H/∂uₖ` (eq. 8): where H is affine in uₖ the
 //!   maximum condition (6) gives `uₖ = max` where νᵏ > 0 and `uₖ = min` where νᵏ < 0 (eq. 7);
 //! * on an arc where νᵏ ≡ 0 the control is singular; its order q, feedback law and Kelley's
-//!   quantity L (eqs. 9, 10) are in [`singular`];
+//!   quantity L (eqs. 9, 10) are in [`singular`]; a norm-bounded group is singular as a whole
+//!   where its vector ν_g ≡ 0, analysed in [`group_singular`];
 //! * groups of states that neither the dynamics nor the controls couple are independent
 //!   subsystems (paper §3 case a, §4), in [`subsystems`].
 //!
 //! Costates are named `lambda_<coordinate>` and `nu_<momentum>` in mechanics form (the paper's
 //! λᵢ and νᵏ) and `lambda_<state>` in general form; λ0 is `lambda0`.
 
+pub mod group_singular;
 pub mod singular;
 pub mod subsystems;
 
 use crate::expr::{Context, ExprId, SymbolId};
 use crate::model::Model;
 use crate::problem::Problem;
+pub use group_singular::{GroupSingularAnalysis, GroupSingularArc};
 pub use singular::{SingularAnalysis, SingularArc};
 pub use subsystems::Subsystem;
 
@@ -72,6 +75,8 @@ pub struct PontryaginSystem {
     /// The norm-bounded groups of controls: the indices of their components and the bound F
     /// (`‖u_g‖ ≤ F`; on a regular arc `u_g = F ν_g / ‖ν_g‖`).
     pub norm_groups: Vec<(Vec<usize>, f64)>,
+    /// Per norm-bounded group, the analysis of its singular arcs, where `ν_g ≡ 0`.
+    pub group_singular: Vec<GroupSingularAnalysis>,
     /// Independent subsystems.
     pub subsystems: Vec<Subsystem>,
     /// Per state, the interval where the singular analysis samples it (around the boundary
@@ -242,6 +247,7 @@ impl PontryaginSystem {
                 .iter()
                 .map(|g| (g.controls.clone(), g.max))
                 .collect(),
+            group_singular: Vec::new(),
             subsystems: Vec::new(),
             sample_box: sample_box(problem, &model.target_point(problem)),
             control_box: problem
@@ -255,6 +261,12 @@ impl PontryaginSystem {
         };
         system.singular = (0..system.controls.len())
             .map(|k| singular::analyse(&mut system, k))
+            .collect();
+        system.group_singular = (0..system.norm_groups.len())
+            .map(|g| {
+                let components = system.norm_groups[g].0.clone();
+                group_singular::analyse(&mut system, &components)
+            })
             .collect();
         system.subsystems = subsystems::split(&system);
         system

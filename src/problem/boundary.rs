@@ -353,12 +353,13 @@ pub(super) fn check_boundary_within_bounds(
 }
 
 /// `[reference]`, with its optional `[reference.table]` checked against `states` and its
-/// `structure` against `controls` and `switching_times`.
+/// `structure` against `controls` (`grouped`: which are components of a norm group) and
+/// `switching_times`.
 pub(super) fn reference(
     v: &mut Validator,
     r: &RawReference,
     states: &[State],
-    controls: &[Control],
+    (controls, grouped): (&[Control], &[bool]),
 ) -> Result<Reference, ProblemError> {
     let final_time = match &r.final_time {
         Some(t) => {
@@ -428,7 +429,8 @@ pub(super) fn reference(
         Some(t) => Some(super::reference::table(v, t, states)?),
         None => None,
     };
-    let structure = super::reference::structure(v, &r.structure, controls, &switching_times)?;
+    let structure =
+        super::reference::structure(v, &r.structure, (controls, grouped), &switching_times)?;
     Ok(Reference {
         source: r.source.clone(),
         final_time,

@@ -194,6 +194,10 @@ pub enum ReferenceArc {
     Singular,
     /// Regular interior.
     Interior,
+    /// A component of a norm-bounded group at the group's bound.
+    Saturated,
+    /// A component of a norm-bounded group on a coast (the group's control 0).
+    Coast,
     /// Not determined (a control of a non-critical subsystem).
     Free,
 }

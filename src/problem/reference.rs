@@ -245,17 +245,18 @@ pub(super) fn table(
 
 /// `[reference] structure = { u1 = ["bang(-1)", "bang(1)"], u2 = ["singular", ...] }`: per
 /// control its arcs in time order, each `bang(<bound>)` (an expression of parameters equal to
-/// the control's min or max), `singular`, `interior` or `free`. When the control also has
+/// the control's min or max), `singular`, `interior`, `free`, or for a component of a
+/// norm-bounded group `saturated` or `coast`. When the control also has
 /// `switching_times`, there must be exactly one more arc than switching times.
 pub(super) fn structure(
     v: &mut Validator,
     raw: &NamedTable<Vec<Spanned<String>>>,
-    controls: &[Control],
+    (controls, grouped): (&[Control], &[bool]),
     switching_times: &IndexMap<String, Vec<f64>>,
 ) -> Result<IndexMap<String, Vec<ReferenceArc>>, ProblemError> {
     let mut out = IndexMap::new();
     for (name, arcs) in raw {
-        let Some(control) = controls.iter().find(|c| c.name == *name.get_ref()) else {
+        let Some(index) = controls.iter().position(|c| c.name == *name.get_ref()) else {
             let list: Vec<&str> = controls.iter().map(|c| c.name.as_str()).collect();
             return Err(v.src.error(
                 name.span(),
@@ -267,6 +268,7 @@ pub(super) fn structure(
                 ),
             ));
         };
+        let control = &controls[index];
         let mut list = Vec::new();
         for arc in arcs.get_ref() {
             let text = arc.get_ref().trim();
@@ -274,6 +276,14 @@ pub(super) fn structure(
                 "singular" => ReferenceArc::Singular,
                 "interior" => ReferenceArc::Interior,
                 "free" => ReferenceArc::Free,
+                "saturated" | "coast" if !grouped[index] => {
+                    return Err(v.src.error(
+                        arc.span(),
+                        format!("reference.structure.{}: `{text}` is an arc of a norm-bounded group, and {} is in none", control.name, control.name),
+                    ))
+                }
+                "saturated" => ReferenceArc::Saturated,
+                "coast" => ReferenceArc::Coast,
                 _ => {
                     let inner = text
                         .strip_prefix("bang(")
@@ -281,7 +291,7 @@ pub(super) fn structure(
                         .ok_or_else(|| {
                             v.src.error(
                                 arc.span(),
-                                format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior` or `free`", control.name),
+                                format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior`, `saturated`, `coast` or `free`", control.name),
                             )
                         })?;
                     let bound = v.constant(

@@ -384,7 +384,12 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     };
     let reference = match &raw.reference {
         None => None,
-        Some(r) => Some(reference(&mut v, r, &states, &controls)?),
+        Some(r) => {
+            let grouped: Vec<bool> = (0..controls.len())
+                .map(|k| norm_groups.iter().any(|g| g.controls.contains(&k)))
+                .collect();
+            Some(reference(&mut v, r, &states, (&controls, &grouped))?)
+        }
     };
     let solver = raw.solver.as_ref().map(|t| {
         let (line, column) = src.line_column(t.span().start);

@@ -1,6 +1,7 @@
 //! The analysis report (`rigid-tmin analyze`): the Pontryagin system as Markdown and JSON.
 //! Expression strings use `^` for powers and parse back with the tool's own parser.
 
+use super::analysis_groups::group_singular_report;
 use crate::pmp::{ControlEntry, PontryaginSystem, SingularAnalysis};
 use crate::problem::{Form, Problem};
 use indexmap::IndexMap;
@@ -58,6 +59,29 @@ pub struct NormGroupReport {
     pub max: f64,
     /// The law of a saturated arc, in words and symbols.
     pub law: String,
+    /// The group's singular arc (`ν_g ≡ 0`), when the analysis found one of finite order.
+    pub singular: Option<GroupSingularReport>,
+    /// One sentence on the group's singular analysis.
+    pub singular_note: String,
+}
+
+/// The singular arc of a norm-bounded group: `d^{2q}ν_g/dt^{2q} = A + B u_g`, the law
+/// `B u_g = −A` and Kelley's matrix `L = (−1)^q B`.
+#[derive(Clone, Debug, Serialize)]
+pub struct GroupSingularReport {
+    /// The order q.
+    pub order: usize,
+    /// Per component, `d^j νₖ/dt^j` for `j = 0..=2q`.
+    pub derivatives: IndexMap<String, Vec<String>>,
+    /// `A`, per component.
+    #[serde(rename = "A")]
+    pub remainder: Vec<String>,
+    /// `B`, by rows.
+    #[serde(rename = "B")]
+    pub coefficients: Vec<Vec<String>>,
+    /// `L = (−1)^q B`, by rows.
+    #[serde(rename = "L")]
+    pub kelley: Vec<Vec<String>>,
 }
 
 /// The whole analysis, as `--json` prints it.
@@ -181,7 +205,7 @@ impl ExpressionSizes {
 }
 
 /// Prints expressions in their readable form (common denominators where shorter).
-struct Printer {
+pub(super) struct Printer {
     context: crate::expr::Context,
 }
 
@@ -189,7 +213,7 @@ struct Printer {
 const PRINT_LIMIT: usize = 200_000;
 
 impl Printer {
-    fn show(&mut self, e: crate::expr::ExprId) -> String {
+    pub(super) fn show(&mut self, e: crate::expr::ExprId) -> String {
         let size = self.context.tree_size(e);
         if size > PRINT_LIMIT {
             return format!("(too large to print: {size} nodes as a tree)");
@@ -263,6 +287,11 @@ impl AnalysisReport {
                 SingularAnalysis::TooLarge { derivatives, limit } => ("too_large", None, too_large_note(name, derivatives.len(), *limit)),
             };
             singular.insert(name.clone(), entry);
+            // A component of a norm group is singular only with the whole group (ν_g ≡ 0).
+            let note = match problem.norm_groups.iter().find(|g| g.controls.contains(&k)) {
+                Some(g) => format!("{name} is a component of the norm group {}: a singular arc is one of the whole group, where all of its switching functions vanish (see \"Singular arcs of {}\" above); the analysis of {name} alone below holds the other components fixed. {note}", g.name, g.name),
+                None => note,
+            };
             notes.insert(name.clone(), note);
             statuses.insert(name.clone(), status.to_string());
         }
@@ -317,10 +346,8 @@ impl AnalysisReport {
                     .filter_map(|(l, e)| e.map(|e| (l.clone(), printer.show(e))))
                     .collect(),
             },
-            norm_groups: problem
-                .norm_groups
-                .iter()
-                .map(|g| {
+            norm_groups: (problem.norm_groups.iter().enumerate())
+                .map(|(gi, g)| {
                     let names: Vec<&str> = g
                         .controls
                         .iter()
@@ -341,6 +368,10 @@ impl AnalysisReport {
                             g.max,
                             nus.join(", ")
                         ),
+                        singular: system.group_singular[gi]
+                            .arc()
+                            .map(|arc| group_singular_report(arc, &names, &mut printer)),
+                        singular_note: system.group_singular[gi].describe(),
                     }
                 })
                 .collect(),
@@ -488,6 +519,9 @@ impl AnalysisReport {
                 let _ = writeln!(md, "  {}", g.law);
             }
             let _ = writeln!(md, "```\n");
+            for g in &self.norm_groups {
+                g.singular_markdown(&mut md);
+            }
         }
         let _ = writeln!(md, "## Singular arcs (eqs. 9, 10)\n");
         for (u, entry) in &self.singular {

@@ -134,13 +134,10 @@ impl IndirectReport {
             match solution.shot.controls.iter().position(|&c| c == k) {
                 Some(local) => {
                     switching_times.insert(control.name.clone(), solution.switching_times(local));
-                    let list = solution
-                        .sequence
-                        .control_arcs(local)
-                        .into_iter()
-                        .map(|(mode, start, end)| IndirectArc {
-                            kind: mode.arc_kind(),
-                            bound: mode.bound(),
+                    let list = (solution.arcs(problem, local).into_iter())
+                        .map(|(kind, bound, start, end)| IndirectArc {
+                            kind,
+                            bound,
                             start,
                             end,
                         })

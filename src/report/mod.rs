@@ -2,6 +2,7 @@
 //! Nothing here computes; it only presents what the numerical layers returned.
 
 pub mod analysis;
+mod analysis_groups;
 pub mod bench;
 pub mod direct;
 pub mod figures;

@@ -6,7 +6,7 @@
 //! multipliers y. The ratio of actual to predicted decrease of Φ (the prediction uses the
 //! subproblem's model with `H₊`) steers `w_tr`: reject and ×4 when it is ≤ 0, ×2 below 0.1,
 //! ÷2 above 0.5 (the defaults of the `trust_*` settings), within
-//! `[trust_weight_min, trust_weight_max]`.
+//! `[trust_weight_min, trust_weight_max]` (`cone_trust_weight_min` for the floor with norm groups).
 
 use super::subproblem::{Subproblem, SubproblemStep};
 use super::{IterationRecord, Phase, ScpObserver, ScpSettings};
@@ -111,7 +111,16 @@ fn merit_ratio(
 /// Step 5: the trust-region weight from the ratio, and the exact-penalty condition that
 /// `w_vc` exceed the defect multipliers (only meaningful when the linearisation is feasible;
 /// otherwise the multipliers sit at `w_vc` anyway).
-fn adapt_weights(w: &mut Weights, ratio: f64, step: &SubproblemStep, settings: &ScpSettings) {
+fn adapt_weights(
+    w: &mut Weights,
+    ratio: f64,
+    step: &SubproblemStep,
+    (settings, cones): (&ScpSettings, bool),
+) {
+    let floor = match cones {
+        true => settings.cone_trust_weight_min,
+        false => settings.trust_weight_min,
+    };
     w.trust = if ratio <= 0.0 {
         w.trust * settings.trust_reject_factor
     } else if ratio < settings.trust_poor_ratio {
@@ -121,7 +130,7 @@ fn adapt_weights(w: &mut Weights, ratio: f64, step: &SubproblemStep, settings: &
     } else {
         w.trust
     }
-    .clamp(settings.trust_weight_min, settings.trust_weight_max);
+    .clamp(floor, settings.trust_weight_max);
     if step.virtual_control <= 1e-8 && max_abs(&step.multipliers) > 0.5 * w.virtual_control {
         w.virtual_control = (w.virtual_control * 10.0).min(settings.virtual_weight_max);
     }
@@ -171,10 +180,15 @@ fn stop_test(
         true => settings.step_tolerance,
         false => settings.cone_step_tolerance,
     };
-    let done = step_norm <= step_tolerance
-        && max_defect <= settings.defect_tolerance
+    let feasible = max_defect <= settings.defect_tolerance
         && step.virtual_control <= settings.virtual_control_tolerance
         && solved;
+    let stationary = || {
+        !tr.norm_groups.is_empty()
+            && super::residual::kkt_residual(tr, y, &step.multipliers, &step.bound_multipliers)
+                <= settings.cone_kkt_tolerance
+    };
+    let done = feasible && (step_norm <= step_tolerance || stationary());
     if done {
         return Some(MeshStop::Converged);
     }
@@ -264,7 +278,8 @@ impl Loop<'_, '_> {
             self.multipliers.clone_from(&step.multipliers);
             self.bound_multipliers.clone_from(&step.bound_multipliers);
         }
-        adapt_weights(w, ratio, &step, settings);
+        let cones = !tr.norm_groups.is_empty();
+        adapt_weights(w, ratio, &step, (settings, cones));
         let step_norm = max_abs(&step.step);
         let max_defect = max_abs(&self.eval.defects);
         observer.iteration(&IterationRecord {

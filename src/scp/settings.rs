@@ -43,6 +43,17 @@ pub struct ScpSettings {
     /// last stage on a mesh: the conic solver places a point on a cone's boundary only to
     /// about the square root of its tolerance, so smaller steps are the subproblem's noise.
     pub cone_step_tolerance: f64,
+    /// With norm-bounded controls SCP has also converged when, with the defects and virtual
+    /// control within their tolerances, the discrete KKT residual at the accepted iterate (with
+    /// the subproblem's multipliers) is at most this: on a singular or coast arc of a group the
+    /// discrete cost is nearly flat in the controls, so the step never settles below
+    /// `cone_step_tolerance` although the point is stationary.
+    pub cone_kkt_tolerance: f64,
+    /// The floor of the trust-region weight instead of `trust_weight_min` with norm-bounded
+    /// controls: on a coast or singular arc of a group the subproblem is nearly flat in the
+    /// controls, and without a proximal term its solution there jitters (steps ~1e-3 at
+    /// N = 100) and holds the KKT residual above `cone_kkt_tolerance` on fine meshes.
+    pub cone_trust_weight_min: f64,
     /// SCP hands over to the interior-point Newton method once an accepted step leaves the
     /// largest scaled defect at most this.
     pub handover_defect: f64,
@@ -135,6 +146,8 @@ impl Default for ScpSettings {
             defect_tolerance: 1e-9,
             virtual_control_tolerance: 1e-10,
             cone_step_tolerance: 1e-6,
+            cone_kkt_tolerance: 1e-8,
+            cone_trust_weight_min: 1e-6,
             handover_defect: 1e-3,
             kkt_tolerance: 1e-11,
             trust_weight: 1e-2,
@@ -437,6 +450,8 @@ impl ScpSettings {
             ("defect_tolerance", self.defect_tolerance),
             ("virtual_control_tolerance", self.virtual_control_tolerance),
             ("cone_step_tolerance", self.cone_step_tolerance),
+            ("cone_kkt_tolerance", self.cone_kkt_tolerance),
+            ("cone_trust_weight_min", self.cone_trust_weight_min),
             ("handover_defect", self.handover_defect),
             ("kkt_tolerance", self.kkt_tolerance),
             ("trust_weight", self.trust_weight),
@@ -507,12 +522,17 @@ impl ScpSettings {
                 requirement: "a number in [0, 1)",
             });
         }
-        if self.trust_weight_min > self.trust_weight_max {
-            return Err(InvalidSetting {
-                name: "trust_weight_min",
-                value: self.trust_weight_min.to_string(),
-                requirement: "at most trust_weight_max",
-            });
+        for (name, v) in [
+            ("trust_weight_min", self.trust_weight_min),
+            ("cone_trust_weight_min", self.cone_trust_weight_min),
+        ] {
+            if v > self.trust_weight_max {
+                return Err(InvalidSetting {
+                    name,
+                    value: v.to_string(),
+                    requirement: "at most trust_weight_max",
+                });
+            }
         }
         at_least_one("max_iterations", self.max_iterations)?;
         if self.mesh_growth < 2 {

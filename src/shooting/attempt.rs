@@ -307,9 +307,10 @@ pub(super) fn shoot_with(
     }
     let w0 = match options.start {
         Some(w) => w.to_vec(),
-        None => shooting.pack(&starts, &sequence.durations()),
+        None => shooting.pack(&starts, &end, &sequence.durations()),
     };
-    let outcome = match newton::solve(&mut shooting, &w0, &settings.newton, observer) {
+    let newton_settings = settings.newton.for_junctions(shooting.has_group_junction());
+    let outcome = match newton::solve(&mut shooting, &w0, &newton_settings, observer) {
         Ok(outcome) => outcome,
         // The direct guess of this structure does not integrate: an unsolved attempt (its
         // residual infinite), which the repair may still mend, not yet the end of the polish.

@@ -11,6 +11,9 @@
 //! tolerance and a verdict.
 
 use super::dop853::DenseOutput;
+#[path = "group_certificate.rs"]
+mod group_certificate;
+
 use super::flow::{ControlMode, Flow, FlowError, Function};
 use super::sequence::PhaseSequence;
 use crate::structure::{Check, CheckKind};
@@ -59,6 +62,25 @@ pub struct CertificateTolerances {
     pub singular: f64,
     /// Boundary and continuity residuals.
     pub boundary: f64,
+    /// The tolerance of the residual checks (max |H|, ν and ν̇ on singular arcs, boundary and
+    /// continuity) where the structure joins a singular arc of a norm-bounded group, when it
+    /// is larger than theirs: the shooting meets those junctions only to about `sqrt(ε)`
+    /// (see `NewtonSettings::junction_tolerance`).
+    pub junction: f64,
+}
+
+impl CertificateTolerances {
+    /// The tolerances for a structure with (`degenerate`) or without a junction of a norm
+    /// group's singular arc.
+    fn for_junctions(&self, degenerate: bool) -> CertificateTolerances {
+        let mut t = self.clone();
+        if degenerate {
+            for v in [&mut t.hamiltonian, &mut t.singular, &mut t.boundary] {
+                *v = v.max(self.junction);
+            }
+        }
+        t
+    }
 }
 
 impl Default for CertificateTolerances {
@@ -68,6 +90,7 @@ impl Default for CertificateTolerances {
             sign: 1e-8,
             singular: 1e-7,
             boundary: 1e-9,
+            junction: 1e-5,
         }
     }
 }
@@ -174,7 +197,10 @@ pub fn certify(
     continuity: f64,
     tolerances: &CertificateTolerances,
 ) -> Result<Vec<CertificateCheck>, FlowError> {
+    let degenerate = sequence.phases.iter().any(|m| flow.has_group_singular(m));
+    let tolerances = &tolerances.for_junctions(degenerate);
     let (max_h, max_nu) = grid_maxima(flow, sequence, samples, warm_starts)?;
+    let group_scale = group_scales(flow, &max_nu);
     let mut out = vec![
         Check::at_most(
             CheckKind::Hamiltonian,
@@ -209,7 +235,14 @@ pub fn certify(
             };
             match mode {
                 ControlMode::Fixed(bound) => out.push(visitor.bang(&arc, bound, tolerances)?),
-                ControlMode::Singular => out.extend(visitor.singular(&arc, tolerances)?),
+                ControlMode::Singular => match flow_group(&visitor, k) {
+                    Some(g) => out.extend(
+                        visitor
+                            .group_singular(&arc, group_scale[g], tolerances.singular)?
+                            .unwrap_or_default(),
+                    ),
+                    None => out.extend(visitor.singular(&arc, tolerances)?),
+                },
                 ControlMode::Interior => out.extend(visitor.interior(&arc)?),
                 ControlMode::Saturated => out.extend(visitor.saturated(&arc, tolerances)?),
             }
@@ -234,6 +267,21 @@ pub fn certify(
     ));
     out.sort_by_key(|c| c.passed);
     Ok(out)
+}
+
+/// The norm group of shot control `k`, if any.
+fn flow_group(visitor: &Visitor, k: usize) -> Option<usize> {
+    (visitor.flow.norm_groups.iter()).position(|(components, _)| components.contains(&k))
+}
+
+/// Per norm group, `sqrt(Σₖ max|νᵏ|²)` over its components: the scale of `‖ν_g‖`.
+fn group_scales(flow: &Flow, max_nu: &[f64]) -> Vec<f64> {
+    (flow.norm_groups.iter())
+        .map(|(components, _)| {
+            let s: f64 = components.iter().map(|&k| max_nu[k] * max_nu[k]).sum();
+            s.sqrt().max(1e-300)
+        })
+        .collect()
 }
 
 /// `max |H|` and `max |νᵏ|` per control over the whole grid.
@@ -313,6 +361,11 @@ struct Visitor<'a> {
 impl Visitor<'_> {
     fn visit(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), FlowError> {
         visit(self.flow, &arc.inside, self.warm_starts, f)
+    }
+
+    /// The same over the samples of the closed arc (its end points included).
+    fn visit_closed(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), FlowError> {
+        visit(self.flow, &arc.closed, self.warm_starts, f)
     }
 
     /// A saturated arc of a norm group (checked once, at its first component): the smallest
@@ -426,16 +479,11 @@ impl Visitor<'_> {
             kelley_max = kelley_max.max(l[0]);
             Ok(())
         })?;
-        visit(
-            self.flow,
-            &arc.closed,
-            self.warm_starts,
-            &mut |flow, j, z| {
-                let u = flow.controls(z, &phases[j])?;
-                outside = outside.max(lo - u[k]).max(u[k] - hi);
-                Ok(())
-            },
-        )?;
+        self.visit_closed(arc, &mut |flow, j, z| {
+            let u = flow.controls(z, &phases[j])?;
+            outside = outside.max(lo - u[k]).max(u[k] - hi);
+            Ok(())
+        })?;
         let (name, span) = (&arc.name, &arc.span);
         let control = || name.clone();
         Ok(vec![

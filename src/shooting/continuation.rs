@@ -109,7 +109,15 @@ impl ExtremalStart {
             .zip(&previous.terminal_multipliers)
             .map(|(&a, &b)| line(a, b))
             .collect();
+        let final_value = match previous.final_value.len() == self.final_value.len() {
+            true => (self.final_value.iter())
+                .zip(&previous.final_value)
+                .map(|(&a, &b)| line(a, b))
+                .collect(),
+            false => self.final_value.clone(),
+        };
         Some(ExtremalStart {
+            final_value,
             sequence: PhaseSequence {
                 phases: self.sequence.phases.clone(),
                 starts,
@@ -192,8 +200,13 @@ pub fn continue_extremal(
     if start.terminal_multipliers.len() == shooting.targets() {
         shooting.multiplier_guess = start.terminal_multipliers.clone();
     }
-    let w0 = shooting.pack(&start.start_values, &sequence.durations());
-    let outcome = newton::solve(&mut shooting, &w0, &settings.newton, observer)?;
+    let w0 = shooting.pack(
+        &start.start_values,
+        &start.final_value,
+        &sequence.durations(),
+    );
+    let newton_settings = settings.newton.for_junctions(shooting.has_group_junction());
+    let outcome = newton::solve(&mut shooting, &w0, &newton_settings, observer)?;
     if !outcome.converged {
         // Not worth the dense grid and the certificate.
         return Ok(Continued::NotConverged {

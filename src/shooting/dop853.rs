@@ -166,6 +166,9 @@ pub struct DenseOutput {
     coefficients: Vec<f64>,
     /// The state at t1, so that the end of the span is reproduced exactly.
     y_end: Vec<f64>,
+    /// Whether the integration ran in `s = -t` (a phase integrated backwards from its end):
+    /// then the output is read at `s = -t` and the span is `[-s1, -s0]`.
+    reflected: bool,
 }
 
 impl DenseOutput {
@@ -177,11 +180,28 @@ impl DenseOutput {
             steps,
             coefficients,
             y_end,
+            reflected: false,
         }
+    }
+
+    /// The same output read in the time `t = -s` of an integration that ran in `s` (the
+    /// field integrated was the negated one): the span becomes `[-s1, -s0]`.
+    pub fn reflected(mut self) -> Self {
+        self.reflected = !self.reflected;
+        self
     }
 
     /// The interval [t0, t1] covered.
     pub fn span(&self) -> (f64, f64) {
+        let (a, b) = (self.times[0], self.times[self.times.len() - 1]);
+        match self.reflected {
+            true => (-b, -a),
+            false => (a, b),
+        }
+    }
+
+    /// The span in the integration's own variable.
+    fn own_span(&self) -> (f64, f64) {
         (self.times[0], self.times[self.times.len() - 1])
     }
 
@@ -201,7 +221,8 @@ impl DenseOutput {
         if t.is_nan() {
             return out.fill(f64::NAN);
         }
-        if t >= self.span().1 || self.steps.is_empty() {
+        let t = if self.reflected { -t } else { t };
+        if t >= self.own_span().1 || self.steps.is_empty() {
             return out.copy_from_slice(&self.y_end[..out.len()]);
         }
         // The step starting at the last boundary ≤ t (t < t1, so there is one).
@@ -220,7 +241,10 @@ impl DenseOutput {
 
     /// The accepted step boundaries t0 < t_1 < ... < t1.
     pub fn step_times(&self) -> Vec<f64> {
-        self.times.clone()
+        match self.reflected {
+            true => self.times.iter().rev().map(|t| -t).collect(),
+            false => self.times.clone(),
+        }
     }
 }
 

@@ -251,3 +251,36 @@ fn statistics_count_every_evaluation() {
         (7, 0, 85, 85)
     );
 }
+
+#[test]
+fn a_reflected_dense_output_is_read_in_the_reversed_time() {
+    // y' = y cos s from s = -2 to -0.5, read at t = -s: y(t) = y0 exp(sin(-t) - sin(-2)).
+    let y0 = 1.5;
+    let solution = integrate(
+        &mut scalar(Rhs::ExpSin),
+        -2.0,
+        &[y0],
+        -0.5,
+        &Settings::default(),
+        true,
+    )
+    .unwrap();
+    let dense = solution.dense.unwrap().reflected();
+    assert_eq!(dense.span(), (0.5, 2.0));
+    let times = dense.step_times();
+    assert!(
+        times.windows(2).all(|w| w[0] < w[1]) && times[0] == 0.5 && times[times.len() - 1] == 2.0
+    );
+    let mut y = [0.0];
+    for t in [0.5, 0.8, 1.3, 2.0] {
+        dense.evaluate(t, &mut y);
+        let exact = y0 * ((-t).sin() - (-2.0f64).sin()).exp();
+        assert!(
+            (y[0] - exact).abs() < 1e-10,
+            "t = {t}: {} against {exact}",
+            y[0]
+        );
+    }
+    dense.evaluate(2.0, &mut y);
+    assert_eq!(y[0], y0, "the integration's start is reproduced exactly");
+}

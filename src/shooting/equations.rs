@@ -87,6 +87,17 @@ pub struct ShootingProblem<'a> {
     /// The multipliers `μ` of the terminal constraints that [`ShootingProblem::pack`] starts
     /// from (zeros unless set).
     pub multiplier_guess: Vec<f64>,
+    /// Per phase, whether it is shot backwards from its end (see [`PhaseSweep::reversed`]).
+    pub reversed: Vec<bool>,
+}
+
+/// An end of a phase.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Side {
+    /// The start.
+    Start,
+    /// The end.
+    End,
 }
 
 /// The result of integrating every phase from the unknowns.
@@ -95,9 +106,14 @@ pub struct PhaseSweep {
     pub starts: Vec<Vec<f64>>,
     /// End values.
     pub ends: Vec<Vec<f64>>,
-    /// `∂(end)/∂(start)`, column-major `2n × 2n`, when requested.
+    /// Per phase, whether it was integrated backwards from its end (its unknowns are `z` at
+    /// the end): a saturated phase that leaves a singular arc of a norm group, where the
+    /// direction `ν_g/‖ν_g‖` is 0/0 at the junction and set only by the arc that follows.
+    pub reversed: Vec<bool>,
+    /// `∂(integrated end)/∂(unknown end)`, column-major `2n × 2n`, when requested: the end is
+    /// the phase's end (forward) or its start (reversed).
     pub sensitivities: Vec<Vec<f64>>,
-    /// `F` at each end.
+    /// `∂(integrated end)/∂τⱼ`: `F` at the end, or `-F` at the start of a reversed phase.
     pub end_fields: Vec<Vec<f64>>,
     /// Phase start times.
     pub start_times: Vec<f64>,
@@ -167,7 +183,11 @@ impl<'a> ShootingProblem<'a> {
             }
         }
         let rows = conditions.len();
+        let reversed = (0..phases.len())
+            .map(|j| j > 0 && flow.leaves_group_singular(&phases[j - 1], &phases[j]))
+            .collect();
         ShootingProblem {
+            reversed,
             flow,
             phases,
             initial_state,
@@ -179,6 +199,14 @@ impl<'a> ShootingProblem<'a> {
             warm_starts: Vec::new(),
             multiplier_guess: vec![0.0; targets],
         }
+    }
+
+    /// Whether some phase is a singular arc of a norm group (its junctions are square-root
+    /// points of the shooting map; see [`super::newton::NewtonSettings::junction_tolerance`]).
+    pub fn has_group_junction(&self) -> bool {
+        self.phases
+            .iter()
+            .any(|modes| self.flow.has_group_singular(modes))
     }
 
     /// Number of terminal constraints (multipliers among the unknowns).
@@ -208,19 +236,27 @@ impl<'a> ShootingProblem<'a> {
         self.unknowns() - self.phases.len()
     }
 
-    /// The unknowns from phase start values (`starts[0]` full `z(0)`) and durations.
-    pub fn pack(&self, starts: &[Vec<f64>], durations: &[f64]) -> Vec<f64> {
+    /// The unknowns from phase start values (`starts[0]` full `z(0)`), `z(T)` (`end`) and
+    /// durations: a reversed phase's unknowns are the next phase's start (or `z(T)`).
+    pub fn pack(&self, starts: &[Vec<f64>], end: &[f64], durations: &[f64]) -> Vec<f64> {
         let n = self.initial_state.len();
         let mut w = starts[0][n..].to_vec();
-        for z in &starts[1..] {
-            w.extend_from_slice(z);
+        for j in 1..self.phases.len() {
+            // Without z(T) (an empty `end`) a reversed last phase starts from its start value.
+            let anchor = match (self.reversed[j], starts.get(j + 1)) {
+                (true, Some(next)) => &next[..],
+                (true, None) if end.len() == 2 * n => end,
+                _ => &starts[j],
+            };
+            w.extend_from_slice(anchor);
         }
         w.extend_from_slice(&self.multiplier_guess);
         w.extend_from_slice(durations);
         w
     }
 
-    /// The phase start values and durations of the unknowns `w`.
+    /// The phases' unknown ends (the start of a forward phase, the end of a reversed one) and
+    /// durations of the unknowns `w`.
     pub fn unpack(&self, w: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
         let n = self.initial_state.len();
         let p = self.phases.len();
@@ -241,10 +277,11 @@ impl<'a> ShootingProblem<'a> {
         variational: bool,
         dense: bool,
     ) -> Result<PhaseSweep, ShootingError> {
-        let (starts, durations) = self.unpack(w);
+        let (anchors, durations) = self.unpack(w);
         let d = 2 * self.initial_state.len();
         let mut sweep = PhaseSweep {
-            starts: starts.clone(),
+            starts: Vec::new(),
+            reversed: self.reversed.clone(),
             ends: Vec::new(),
             sensitivities: Vec::new(),
             end_fields: Vec::new(),
@@ -252,7 +289,7 @@ impl<'a> ShootingProblem<'a> {
             dense: Vec::new(),
         };
         let mut t = 0.0;
-        for (j, z) in starts.iter().enumerate() {
+        for (j, z) in anchors.iter().enumerate() {
             sweep.start_times.push(t);
             let modes = self.phases[j].clone();
             let mut y0 = z.clone();
@@ -273,26 +310,48 @@ impl<'a> ShootingProblem<'a> {
                     duration: tau,
                 });
             }
+            let reversed = self.reversed[j];
             let mut field = PhaseField::new(self.flow, &modes, variational);
-            let solution = integrate(&mut field, t, &y0, t + tau, &self.integrator, dense)
+            field.reversed = reversed;
+            // A reversed phase runs in s = -t from s = -(t + τ) to s = -t.
+            let (s0, s1) = match reversed {
+                false => (t, t + tau),
+                true => (-(t + tau), -t),
+            };
+            let mut solution = integrate(&mut field, s0, &y0, s1, &self.integrator, dense)
                 .map_err(|error| ShootingError::Integration {
                     phase: j + 1,
                     start: t,
                     error,
                 })?;
+            if reversed {
+                solution.dense = solution.dense.map(|d| d.reflected());
+            }
             self.statistics.steps += solution.statistics.steps;
             self.statistics.rejected += solution.statistics.rejected;
             self.statistics.evaluations += solution.statistics.evaluations;
             let end = solution.y_end[..d].to_vec();
             let mut f = vec![0.0; d];
             self.flow.field(&end, &modes, &mut f, None)?;
+            if reversed {
+                f.iter_mut().for_each(|v| *v = -*v);
+            }
             if variational {
                 sweep.sensitivities.push(solution.y_end[d..].to_vec());
             }
             if let Some(dense) = solution.dense {
                 sweep.dense.push(dense);
             }
-            sweep.ends.push(end);
+            match reversed {
+                false => {
+                    sweep.starts.push(z.clone());
+                    sweep.ends.push(end);
+                }
+                true => {
+                    sweep.starts.push(end);
+                    sweep.ends.push(z.clone());
+                }
+            }
             sweep.end_fields.push(f);
             t += tau;
         }
@@ -314,7 +373,6 @@ impl<'a> ShootingProblem<'a> {
         let tau0 = self.duration_offset();
         let mut r = vec![0.0; rows];
         let mut jac = jacobian.then(|| DMatrix::<f64>::zeros(rows, cols));
-        let column = unknown_column(n);
         let last = p - 1;
         // g and its normals at x(T), once per evaluation for every terminal and
         // transversality row.
@@ -327,8 +385,9 @@ impl<'a> ShootingProblem<'a> {
                 Condition::Continuity { phase, component } => {
                     r[row] = sweep.starts[phase][component] - sweep.ends[phase - 1][component];
                     if let Some(jm) = jac.as_mut() {
-                        jm[(row, column(phase, component).expect("j ≥ 1"))] += 1.0;
-                        self.end_row(jm, row, &sweep, phase - 1, component, -1.0, &column, tau0);
+                        let e = unit(d, component);
+                        self.point_row(jm, row, &sweep, (phase, Side::Start), &e, 1.0, tau0);
+                        self.point_row(jm, row, &sweep, (phase - 1, Side::End), &e, -1.0, tau0);
                     }
                 }
                 Condition::FinalState(i) | Condition::Transversality(i) => {
@@ -338,7 +397,8 @@ impl<'a> ShootingProblem<'a> {
                     };
                     r[row] = sweep.ends[last][component] - target;
                     if let Some(jm) = jac.as_mut() {
-                        self.end_row(jm, row, &sweep, last, component, 1.0, &column, tau0);
+                        let e = unit(d, component);
+                        self.point_row(jm, row, &sweep, (last, Side::End), &e, 1.0, tau0);
                     }
                     if matches!(condition, Condition::Transversality(_)) {
                         r[row] -= self.manifold_normal(
@@ -357,7 +417,7 @@ impl<'a> ShootingProblem<'a> {
                     r[row] = g.values[j];
                     if let Some(jm) = jac.as_mut() {
                         let grad = &g.gradient[j * d..(j + 1) * d];
-                        self.end_function_row(jm, row, &sweep, grad, 1.0, &column, tau0);
+                        self.point_row(jm, row, &sweep, (last, Side::End), grad, 1.0, tau0);
                     }
                 }
                 Condition::Hamiltonian => {
@@ -367,16 +427,7 @@ impl<'a> ShootingProblem<'a> {
                             .function(Function::Hamiltonian, &sweep.ends[last], &modes)?;
                     r[row] = v[0];
                     if let Some(jm) = jac.as_mut() {
-                        // d H(end)/d(start) = ∇H · Φ; d/dτ = ∇H · F.
-                        let phi = &sweep.sensitivities[last];
-                        for c in 0..d {
-                            let dv: f64 = (0..d).map(|a| g[a] * phi[c * d + a]).sum();
-                            if let Some(col) = column(last, c) {
-                                jm[(row, col)] += dv;
-                            }
-                        }
-                        let f = &sweep.end_fields[last];
-                        jm[(row, tau0 + last)] += (0..d).map(|a| g[a] * f[a]).sum::<f64>();
+                        self.point_row(jm, row, &sweep, (last, Side::End), &g, 1.0, tau0);
                     }
                 }
                 Condition::Switch { control, phase } => {
@@ -390,11 +441,8 @@ impl<'a> ShootingProblem<'a> {
                             .function(Function::Switching, &sweep.starts[phase], &modes)?;
                     r[row] = v[control];
                     if let Some(jm) = jac.as_mut() {
-                        for c in 0..d {
-                            if let Some(col) = column(phase, c) {
-                                jm[(row, col)] += g[control * d + c];
-                            }
-                        }
+                        let grad = &g[control * d..(control + 1) * d];
+                        self.point_row(jm, row, &sweep, (phase, Side::Start), grad, 1.0, tau0);
                     }
                 }
                 Condition::SingularEntry {
@@ -410,11 +458,8 @@ impl<'a> ShootingProblem<'a> {
                     )?;
                     r[row] = v[derivative];
                     if let Some(jm) = jac.as_mut() {
-                        for c in 0..d {
-                            if let Some(col) = column(phase, c) {
-                                jm[(row, col)] += g[derivative * d + c];
-                            }
-                        }
+                        let grad = &g[derivative * d..(derivative + 1) * d];
+                        self.point_row(jm, row, &sweep, (phase, Side::Start), grad, 1.0, tau0);
                     }
                 }
             }
@@ -428,103 +473,48 @@ impl<'a> ShootingProblem<'a> {
         Ok((r, jac))
     }
 
-    /// Adds `sign · ∂(end_j[component])/∂(unknowns)` to row `row`.
+    /// Adds `sign · ∇φ · ∂z/∂(unknowns)` to row `row`, for a function φ with gradient `grad`
+    /// of `z` at `side` of phase `j`: the identity on that phase's unknowns where `z` is one of
+    /// them, else `Φⱼ` and the duration's rate.
     #[allow(clippy::too_many_arguments)]
-    fn end_row(
+    pub(super) fn point_row(
         &self,
         jm: &mut DMatrix<f64>,
         row: usize,
         sweep: &PhaseSweep,
-        j: usize,
-        component: usize,
+        (j, side): (usize, Side),
+        grad: &[f64],
         sign: f64,
-        column: &dyn Fn(usize, usize) -> Option<usize>,
         tau0: usize,
     ) {
-        let d = 2 * self.initial_state.len();
+        let n = self.initial_state.len();
+        let d = 2 * n;
+        let column = unknown_column(n);
+        if (side == Side::Start) != sweep.reversed[j] {
+            for (c, g) in grad.iter().enumerate() {
+                if let Some(col) = column(j, c) {
+                    jm[(row, col)] += sign * g;
+                }
+            }
+            return;
+        }
         let phi = &sweep.sensitivities[j];
         for c in 0..d {
             if let Some(col) = column(j, c) {
-                jm[(row, col)] += sign * phi[c * d + component];
+                let dv: f64 = (0..d).map(|a| grad[a] * phi[c * d + a]).sum();
+                jm[(row, col)] += sign * dv;
             }
         }
-        jm[(row, tau0 + j)] += sign * sweep.end_fields[j][component];
+        let f = &sweep.end_fields[j];
+        jm[(row, tau0 + j)] += sign * (0..d).map(|a| grad[a] * f[a]).sum::<f64>();
     }
+}
 
-    /// A readable name of condition `i`; `starts` are the phase start times.
-    pub fn describe(
-        &self,
-        i: usize,
-        state_names: &[String],
-        costate_names: &[String],
-        starts: &[f64],
-    ) -> String {
-        let at = |phase: usize| {
-            starts
-                .get(phase)
-                .map_or(String::new(), |t| format!(" t = {t:.6}"))
-        };
-        let n = self.initial_state.len();
-        let z_name = |c: usize| {
-            if c < n {
-                state_names[c].clone()
-            } else {
-                costate_names[c - n].clone()
-            }
-        };
-        let control = |k: usize| self.flow.control_names[k].clone();
-        match self.conditions[i] {
-            Condition::Continuity { phase, component } => {
-                format!(
-                    "continuity of {} at{} (start of phase {})",
-                    z_name(component),
-                    at(phase),
-                    phase + 1
-                )
-            }
-            Condition::FinalState(s) => format!("{}(T) = target", state_names[s]),
-            Condition::Transversality(s) if self.targets() > 0 => format!(
-                "{}(T) = Σ μ ∂g/∂{} (transversality on the target manifold)",
-                costate_names[s], state_names[s]
-            ),
-            Condition::Transversality(s) => {
-                format!("{}(T) = 0 (free {})", costate_names[s], state_names[s])
-            }
-            Condition::Terminal(j) => {
-                let index = self.flow.target.as_ref().map_or(j, |t| t.indices[j]);
-                format!("g{}(x(T)) = 0 (terminal constraint)", index + 1)
-            }
-            Condition::Hamiltonian => "H(T) = 0".into(),
-            Condition::Switch { control: k, phase } => {
-                format!(
-                    "ν({}) = 0 at its switch at{} (start of phase {})",
-                    control(k),
-                    at(phase),
-                    phase + 1
-                )
-            }
-            Condition::SingularEntry {
-                control: k,
-                phase,
-                derivative,
-            } => {
-                let what = match derivative {
-                    0 => format!("ν({})", control(k)),
-                    1 => format!("dν({})/dt", control(k)),
-                    j => format!("d^{j}ν({})/dt^{j}", control(k)),
-                };
-                if phase == 0 {
-                    format!("{what} = 0 at t = 0 (singular arc from the start)")
-                } else {
-                    format!(
-                        "{what} = 0 at the entry of the singular arc at{} (start of phase {})",
-                        at(phase),
-                        phase + 1
-                    )
-                }
-            }
-        }
-    }
+/// The unit vector `e_c` of length `d`.
+fn unit(d: usize, c: usize) -> Vec<f64> {
+    let mut e = vec![0.0; d];
+    e[c] = 1.0;
+    e
 }
 
 /// The column of component c of `z_j` among the unknowns (`None`: the fixed initial state).

@@ -14,9 +14,6 @@ pub enum SetupError {
     /// A free control cannot be shot.
     #[error("{0} is free: it belongs to no critical subsystem and is not shot")]
     FreeControl(String),
-    /// A coast arc of a norm-bounded group (`u_g ≡ 0`) is not shot by the polish.
-    #[error("{0} has a coast arc (its norm group at 0): the polish shoots saturated arcs of a norm group only, not its coasts or singular arcs")]
-    CoastArc(String),
     /// A published structure to shoot without a `[reference]` T.
     #[error("[reference] has no final_time")]
     NoReferenceTime,
@@ -58,6 +55,10 @@ pub enum TapeRole {
     EntryConditions(String),
     /// Kelley's quantity of a control.
     Kelley(String),
+    /// The top derivatives `d^{2q}ν_g/dt^{2q}` of a norm group's singular arc.
+    GroupSingularLaw(String),
+    /// Kelley's matrix of a norm group.
+    GroupKelley(String),
     /// The terminal constraints of the target manifold and their normals `∂g/∂x`.
     TargetManifold,
 }
@@ -73,6 +74,8 @@ impl std::fmt::Display for TapeRole {
                 write!(f, "the entry conditions of a singular arc of {c}")
             }
             TapeRole::Kelley(c) => write!(f, "Kelley's quantity of {c}"),
+            TapeRole::GroupSingularLaw(g) => write!(f, "the singular law of the norm group {g}"),
+            TapeRole::GroupKelley(g) => write!(f, "Kelley's matrix of the norm group {g}"),
             TapeRole::TargetManifold => write!(f, "the terminal constraints"),
         }
     }
@@ -160,9 +163,23 @@ pub enum FlowError {
         /// The group.
         group: String,
     },
-    /// A singular arc of a norm-bounded group (`ν_g ≡ 0`) is not shot.
-    #[error("the structure has a singular arc of the norm group {group} (ν ≡ 0 with the norm inside its bound): the polish shoots saturated arcs of a norm group only")]
+    /// A singular arc of a norm-bounded group (`ν_g ≡ 0`) without a law the polish can use.
+    #[error("the structure has a singular arc of the norm group {group} (ν ≡ 0), which cannot be shot: {reason}")]
     NormGroupSingular {
+        /// The group.
+        group: String,
+        /// The outcome of the group's singular analysis.
+        reason: String,
+    },
+    /// The components of a group are given different kinds of arc on one phase.
+    #[error("the components of the norm group {group} are given different kinds of arc on one phase (a group is saturated or singular as a whole)")]
+    GroupModesDiffer {
+        /// The group.
+        group: String,
+    },
+    /// The matrix `B` of a group's singular law `B u_g = −A` is not invertible at a point.
+    #[error("the coefficient matrix B of the singular law of the norm group {group} is not invertible on the arc")]
+    GroupCoefficientSingular {
         /// The group.
         group: String,
     },

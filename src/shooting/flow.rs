@@ -10,10 +10,13 @@
 //! theorem). [`PhaseField`] integrates `z` and, optionally, the variational equations
 //! `Φ̇ = (∂F/∂z) Φ`, `Φ(0) = I`, alongside.
 
+#[path = "phase_field.rs"]
+mod phase_field;
 #[path = "saturated.rs"]
 mod saturated;
 
-use super::dop853::VectorField;
+pub use phase_field::PhaseField;
+
 pub use super::error::FlowError;
 use super::error::{SetupError, TapeRole};
 use super::functions::{GradientTape, ShotVariables};
@@ -77,6 +80,8 @@ pub enum Function {
     Entry(usize),
     /// Kelley's `L` of shot control `k`.
     Kelley(usize),
+    /// Kelley's matrix `L = (−1)^q B` of norm group `g` (row-major `m_g × m_g`).
+    GroupKelley(usize),
 }
 
 /// The compiled functions of the shot subsystem.
@@ -97,6 +102,8 @@ pub struct Flow {
     pub norm_group_names: Vec<String>,
     /// Per group, the largest `‖ν_g‖` met so far (the scale of its rounding test).
     nu_scale: Vec<f64>,
+    /// The singular arcs of the groups.
+    groups: saturated::GroupTapes,
     field: GradientTape,
     switching: GradientTape,
     hamiltonian: GradientTape,
@@ -118,11 +125,11 @@ pub struct Flow {
 
 /// The compiled functions of the singular arcs of the shot controls, one entry per control.
 #[derive(Default)]
-struct SingularTapes {
+pub(super) struct SingularTapes {
     laws: Vec<Option<GradientTape>>,
-    entry: Vec<Option<GradientTape>>,
+    pub(super) entry: Vec<Option<GradientTape>>,
     kelley: Vec<Option<GradientTape>>,
-    entry_counts: Vec<usize>,
+    pub(super) entry_counts: Vec<usize>,
     too_large: Vec<Option<usize>>,
 }
 
@@ -237,17 +244,31 @@ impl Flow {
             singular.push(&mut context, system, &variables, k, name)?;
         }
         let target = super::target::TargetTapes::new(&mut context, system, &variables)?;
-        // The groups whose components are shot, in shot-control indices.
-        let norm_groups: Vec<(Vec<usize>, f64)> = system
+        // The groups whose components are shot, in shot-control indices, with the index of
+        // the group in the system.
+        let shot_groups: Vec<(usize, Vec<usize>, f64)> = system
             .norm_groups
             .iter()
-            .filter_map(|(components, bound)| {
+            .enumerate()
+            .filter_map(|(g, (components, bound))| {
                 let shot: Vec<usize> = components
                     .iter()
                     .filter_map(|k| variables.controls.iter().position(|c| c == k))
                     .collect();
-                (!shot.is_empty()).then_some((shot, *bound))
+                (!shot.is_empty()).then_some((g, shot, *bound))
             })
+            .collect();
+        let groups = saturated::GroupTapes::new(
+            &mut context,
+            system,
+            &variables,
+            &shot_groups,
+            &control_names,
+            &mut singular,
+        )?;
+        let norm_groups: Vec<(Vec<usize>, f64)> = shot_groups
+            .into_iter()
+            .map(|(_, shot, bound)| (shot, bound))
             .collect();
         let norm_group_names = norm_groups
             .iter()
@@ -279,6 +300,7 @@ impl Flow {
             field,
             switching,
             hamiltonian,
+            groups,
             laws: singular.laws,
             entry: singular.entry,
             kelley: singular.kelley,
@@ -300,7 +322,10 @@ impl Flow {
 
     /// Whether shot control `k` has a singular arc of finite order (a law).
     pub fn has_singular_law(&self, k: usize) -> bool {
-        self.laws[k].is_some()
+        match self.groups.group_of[k] {
+            Some(g) => self.groups.laws[g].is_some(),
+            None => self.laws[k].is_some(),
+        }
     }
 
     /// Sets the starting values of the interior-arc Newton iteration.
@@ -375,7 +400,7 @@ impl Flow {
             }
         }
         for k in 0..m {
-            if modes[k] != ControlMode::Singular {
+            if modes[k] != ControlMode::Singular || self.groups.group_of[k].is_some() {
                 continue;
             }
             let control = || self.control_names[k].clone();
@@ -481,6 +506,13 @@ impl Flow {
             Function::Kelley(k) => self.kelley[k]
                 .as_mut()
                 .ok_or_else(|| FlowError::NoSingularArc { control: name(k) })?,
+            Function::GroupKelley(g) => {
+                let group = self.norm_group_names[g].clone();
+                let reason = self.groups.refusal(g).to_string();
+                self.groups.kelley[g]
+                    .as_mut()
+                    .ok_or(FlowError::NormGroupSingular { group, reason })?
+            }
         };
         let r = tape.outputs();
         let mut values = vec![0.0; r];
@@ -505,68 +537,5 @@ fn total_gradient(gradient: &[f64], du: &[f64], dz: usize, m: usize, out: &mut [
             }
             out[r * dz + c] = v;
         }
-    }
-}
-
-/// The canonical system of one phase as a vector field for the integrator; with
-/// `variational`, `y = (z, Φ)` with `Φ` column-major `2n × 2n`.
-pub struct PhaseField<'a> {
-    /// The compiled functions.
-    pub flow: &'a mut Flow,
-    /// The controls' modes on the phase.
-    pub modes: &'a [ControlMode],
-    /// Integrate `Φ` alongside.
-    pub variational: bool,
-    jacobian: Vec<f64>,
-}
-
-impl<'a> PhaseField<'a> {
-    /// The field of `modes`.
-    pub fn new(flow: &'a mut Flow, modes: &'a [ControlMode], variational: bool) -> Self {
-        let d = flow.dimension();
-        PhaseField {
-            flow,
-            modes,
-            variational,
-            jacobian: vec![0.0; d * d],
-        }
-    }
-}
-
-impl VectorField for PhaseField<'_> {
-    fn dimension(&self) -> usize {
-        let d = self.flow.dimension();
-        if self.variational {
-            d + d * d
-        } else {
-            d
-        }
-    }
-
-    fn controlled(&self) -> usize {
-        self.flow.dimension()
-    }
-
-    fn evaluate(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), String> {
-        let d = self.flow.dimension();
-        let (z, phi) = y.split_at(d);
-        let (dz, dphi) = dy.split_at_mut(d);
-        if !self.variational {
-            return self
-                .flow
-                .field(z, self.modes, dz, None)
-                .map_err(|e| e.to_string());
-        }
-        self.flow
-            .field(z, self.modes, dz, Some(&mut self.jacobian))
-            .map_err(|e| e.to_string())?;
-        for c in 0..d {
-            let column = &phi[c * d..(c + 1) * d];
-            for r in 0..d {
-                let row = &self.jacobian[r * d..(r + 1) * d];
-                dphi[c * d + r] = row.iter().zip(column).map(|(a, b)| a * b).sum();
-            }
-        }
-        Ok(())
     }
 }

@@ -18,6 +18,7 @@
 mod attempt;
 pub mod certificate;
 mod continuation;
+mod describe;
 pub mod dop853;
 mod dop853_tableau;
 pub mod equations;
@@ -38,12 +39,12 @@ pub use newton::LmStop;
 
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
-use crate::structure::StructureAnalysis;
+use crate::structure::{ArcKind, StructureAnalysis};
 use attempt::{add, names, shoot, shot_boundary, Attempt};
 use certificate::{certify, CertificateCheck, PhaseSamples};
 use dop853::Statistics;
 use equations::{Condition, ShootingProblem};
-use flow::Flow;
+use flow::{ControlMode, Flow};
 use functions::ShotVariables;
 use newton::NewtonRecord;
 use sequence::PhaseSequence;
@@ -118,6 +119,39 @@ impl IndirectSolution {
     pub fn switching_times(&self, k: usize) -> Vec<f64> {
         let arcs = self.sequence.control_arcs(k);
         arcs.iter().skip(1).map(|a| a.1).collect()
+    }
+
+    /// The arcs of shot control `k`: kind, bound, start and end. A singular arc of a norm
+    /// group whose control vanishes on every grid sample (`‖u_g‖ ≤ 1e-9 F`) is a coast.
+    pub fn arcs(&self, problem: &Problem, k: usize) -> Vec<(ArcKind, Option<f64>, f64, f64)> {
+        let global = self.shot.controls[k];
+        let group = problem
+            .norm_groups
+            .iter()
+            .find(|g| g.controls.contains(&global));
+        (self.sequence.control_arcs(k).into_iter())
+            .map(|(mode, start, end)| {
+                let kind = match (mode, group) {
+                    (ControlMode::Singular, Some(g)) if self.vanishes(g, start, end) => {
+                        ArcKind::Coast
+                    }
+                    _ => mode.arc_kind(),
+                };
+                (kind, mode.bound(), start, end)
+            })
+            .collect()
+    }
+
+    /// Whether the controls of group `g` vanish on the grid samples of `[start, end]`.
+    fn vanishes(&self, g: &crate::problem::NormGroup, start: f64, end: f64) -> bool {
+        let local: Vec<usize> = (g.controls.iter())
+            .filter_map(|c| self.shot.controls.iter().position(|s| s == c))
+            .collect();
+        let phases = (0..self.sequence.phases.len())
+            .filter(|&j| self.sequence.starts[j] >= start && self.sequence.end(j) <= end);
+        phases
+            .flat_map(|j| self.sample_controls.get(j).into_iter().flatten())
+            .all(|u| local.iter().map(|&k| u[k] * u[k]).sum::<f64>().sqrt() <= 1e-9 * g.max)
     }
 
     /// `z = (x, λ)` of the shot subsystem at time `t` (clamped to [0, T]); at a phase

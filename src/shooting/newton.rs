@@ -20,12 +20,29 @@ use std::time::Instant;
 pub struct NewtonSettings {
     /// Converged when the largest scaled residual is at most this.
     pub tolerance: f64,
+    /// The tolerance instead of `tolerance` when the phases join a singular arc of a
+    /// norm-bounded group: near that junction `ν_g → 0` and the saturated direction
+    /// `ν_g/‖ν_g‖` turns abruptly on every perturbed extremal, so the junction's rows are
+    /// square-root functions of the unknowns there and rounding meets them only to about
+    /// `sqrt(ε)` (docs/numerics.md §17).
+    pub junction_tolerance: f64,
+    /// With such a junction, the iteration limit (at least `max_iterations`): the linear
+    /// convergence there needs more iterations than Gauss–Newton's quadratic one.
+    pub junction_max_iterations: usize,
+    /// With such a junction, at most this many extra steps (instead of `extra_steps`)...
+    pub junction_extra_steps: usize,
+    /// ...while each lowers the largest residual at least by this factor (the root is
+    /// degenerate there and Gauss–Newton converges linearly, measured ratio ≈ 0.6, not
+    /// quadratically; without a junction the factor is 0.1).
+    pub junction_extra_decrease: f64,
     /// Iteration limit.
     pub max_iterations: usize,
     /// Steps taken after the tolerance is met, while each lowers the residual tenfold: the
     /// tolerance is what certifies convergence, rounding is what limits the accuracy (one
     /// more quadratically convergent step costs one integration).
     pub extra_steps: usize,
+    /// Each extra step must lower the largest residual at least by this factor.
+    pub extra_decrease: f64,
     /// The damping μ of the first iteration (relative to the squared column norms of J).
     pub initial_damping: f64,
     /// μ never falls below this.
@@ -41,12 +58,32 @@ pub struct NewtonSettings {
     pub stall_iterations: usize,
 }
 
+impl NewtonSettings {
+    /// These settings for a shooting problem with (`degenerate`) or without a junction of a
+    /// norm group's singular arc: the junction tolerance replaces the tolerance there.
+    pub fn for_junctions(&self, degenerate: bool) -> NewtonSettings {
+        let mut s = self.clone();
+        if degenerate {
+            s.tolerance = s.tolerance.max(s.junction_tolerance);
+            s.extra_steps = s.junction_extra_steps;
+            s.max_iterations = s.max_iterations.max(s.junction_max_iterations);
+            s.extra_decrease = s.junction_extra_decrease;
+        }
+        s
+    }
+}
+
 impl Default for NewtonSettings {
     fn default() -> NewtonSettings {
         NewtonSettings {
             tolerance: 1e-11,
+            junction_tolerance: 1e-6,
+            junction_max_iterations: 150,
+            junction_extra_steps: 40,
+            junction_extra_decrease: 0.9,
             max_iterations: 60,
             extra_steps: 2,
+            extra_decrease: 0.1,
             initial_damping: 1e-8,
             minimum_damping: 1e-15,
             maximum_damping: 1e12,
@@ -219,7 +256,7 @@ pub fn solve(
         records.push(record);
         let was_converged = converged;
         converged = max_abs(&it.r) <= settings.tolerance;
-        if was_converged && (!accepted || max_abs(&it.r) > 0.1 * before) {
+        if was_converged && (!accepted || max_abs(&it.r) > settings.extra_decrease * before) {
             break;
         }
         if converged {

@@ -60,6 +60,8 @@ fn describe_arc(a: &ReferenceArc) -> String {
         ReferenceArc::Bang(b) => format!("bang({})", crate::expr::format_number(*b)),
         ReferenceArc::Singular => "singular".into(),
         ReferenceArc::Interior => "interior".into(),
+        ReferenceArc::Saturated => "saturated".into(),
+        ReferenceArc::Coast => "coast".into(),
         ReferenceArc::Free => "free".into(),
     }
 }
@@ -105,6 +107,8 @@ fn reference_sequence(
                     ReferenceArc::Bang(b) => (ArcKind::Bang, Some(*b)),
                     ReferenceArc::Singular => (ArcKind::Singular, None),
                     ReferenceArc::Interior => (ArcKind::Interior, None),
+                    ReferenceArc::Saturated => (ArcKind::Saturated, None),
+                    ReferenceArc::Coast => (ArcKind::Coast, None),
                     ReferenceArc::Free => (ArcKind::Free, None),
                 };
                 Arc {

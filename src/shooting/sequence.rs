@@ -67,7 +67,8 @@ impl PhaseSequence {
                     ArcKind::Singular => ControlMode::Singular,
                     ArcKind::Interior => ControlMode::Interior,
                     ArcKind::Saturated => ControlMode::Saturated,
-                    ArcKind::Coast => return Err(SetupError::CoastArc(c.name.clone())),
+                    // A coast of a norm group is its singular arc with the law u_g = 0.
+                    ArcKind::Coast => ControlMode::Singular,
                     ArcKind::Free => return Err(SetupError::FreeControl(c.name.clone())),
                 });
             }

@@ -7,7 +7,7 @@
 //! (p new unknowns, p new rows). Their Jacobians need `∇g` and the second derivatives
 //! `∂²gⱼ/∂xᵢ∂xₐ`: both are compiled here, as the gradients of `g` and of its normals.
 
-use super::equations::{unknown_column, Condition, PhaseSweep, ShootingProblem};
+use super::equations::{Condition, PhaseSweep, ShootingProblem, Side};
 use super::error::{SetupError, TapeRole};
 use super::functions::{GradientTape, ShotVariables};
 use crate::expr::Context;
@@ -181,34 +181,9 @@ impl ShootingProblem<'_> {
                     *a += m * v;
                 }
             }
-            self.end_function_row(jm, row, sweep, &grad, -1.0, &unknown_column(n), tau0);
+            let last = (self.phases.len() - 1, Side::End);
+            self.point_row(jm, row, sweep, last, &grad, -1.0, tau0);
         }
         value
-    }
-
-    /// Adds `sign · ∇φ · ∂(end of the last phase)/∂(unknowns)` to row `row`, for a function φ
-    /// of the final `z` with gradient `grad`.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn end_function_row(
-        &self,
-        jm: &mut DMatrix<f64>,
-        row: usize,
-        sweep: &PhaseSweep,
-        grad: &[f64],
-        sign: f64,
-        column: &dyn Fn(usize, usize) -> Option<usize>,
-        tau0: usize,
-    ) {
-        let d = 2 * self.initial_state.len();
-        let last = self.phases.len() - 1;
-        let phi = &sweep.sensitivities[last];
-        for c in 0..d {
-            if let Some(col) = column(last, c) {
-                let dv: f64 = (0..d).map(|a| grad[a] * phi[c * d + a]).sum();
-                jm[(row, col)] += sign * dv;
-            }
-        }
-        let f = &sweep.end_fields[last];
-        jm[(row, tau0 + last)] += sign * (0..d).map(|a| grad[a] * f[a]).sum::<f64>();
     }
 }

@@ -66,6 +66,26 @@ pub enum CheckKind {
         /// The group, as its components.
         group: String,
     },
+    /// `ν_g = 0` on a singular arc (or coast) of a norm-bounded group.
+    GroupSingularSwitching {
+        /// The group, as its components.
+        group: String,
+    },
+    /// `ν̇_g = 0` on a singular arc of a norm-bounded group.
+    GroupSingularSwitchingRate {
+        /// The group.
+        group: String,
+    },
+    /// The singular control of a group inside its ball `‖u_g‖ ≤ F`.
+    GroupSingularBall {
+        /// The group.
+        group: String,
+    },
+    /// The generalised Legendre–Clebsch condition: the symmetric part of `(−1)^q B` ≤ 0.
+    GroupKelley {
+        /// The group.
+        group: String,
+    },
     /// `g(x(T)) = 0`: the final state lies on the target manifold.
     TargetManifold,
     /// `λ(T)` in the span of the constraints' normals over the free final states.

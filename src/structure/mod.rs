@@ -288,17 +288,17 @@ fn control_structures(
                 };
                 match problem.norm_groups.iter().find(|g| g.controls.contains(&j)) {
                     Some(group) => {
-                        let norms: Vec<f64> = (0..nodes - 1)
+                        let averages: Vec<Vec<f64>> = (0..nodes - 1)
                             .map(|k| {
-                                let average = |i: usize| {
-                                    0.5 * (traj.controls[k][i] + traj.controls[k + 1][i])
-                                };
-                                let squares: f64 =
-                                    group.controls.iter().map(|&i| average(i).powi(2)).sum();
-                                squares.sqrt() / group.max
+                                (group.controls.iter())
+                                    .map(|&i| {
+                                        0.5 * (traj.controls[k][i] + traj.controls[k + 1][i])
+                                            / group.max
+                                    })
+                                    .collect()
                             })
                             .collect();
-                        norm_arcs::classify_norm(node_times, &norms, &settings.arcs)
+                        norm_arcs::classify_norm(node_times, &averages, &settings.arcs)
                     }
                     None => classify(&series, &settings.arcs),
                 }
