@@ -1,7 +1,8 @@
 //! The least-squares straight line: `y ≈ a + b x` minimising `Σ (yᵢ - a - b xᵢ)²`, by
 //! `b = Σ (xᵢ - x̄)(yᵢ - ȳ) / Σ (xᵢ - x̄)²` and `a = ȳ - b x̄`. The one fit of the crate (the
 //! level and slope of a control at a junction, the quadratic approach of a switching
-//! function, convergence orders and time exponents).
+//! function, convergence orders and time exponents); and the median of a list (benchmark
+//! times, the level of a control on an arc).
 
 /// `(a, b)` of the line through the pairs `(xs[i], ys[i])`; `None` with fewer than two pairs
 /// or no spread in `x`.
@@ -20,6 +21,21 @@ pub fn line_fit(xs: &[f64], ys: &[f64]) -> Option<(f64, f64)> {
         let b = sxy / sxx;
         (my - b * mx, b)
     })
+}
+
+/// Median of a non-empty list (NaN for an empty one).
+pub fn median(values: &[f64]) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
 }
 
 #[cfg(test)]

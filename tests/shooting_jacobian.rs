@@ -19,6 +19,18 @@ fn system(name: &str) -> (Problem, PontryaginSystem) {
     (problem, system)
 }
 
+/// The compiled flow of the shot subsystem `states` driven by the first controls of the system,
+/// named and bounded as in `controls`.
+fn flow(system: &PontryaginSystem, states: &[usize], controls: &[(&str, f64, f64)]) -> Flow {
+    let shot = ShotVariables {
+        states: states.to_vec(),
+        controls: (0..controls.len()).collect(),
+    };
+    let names = controls.iter().map(|c| c.0.to_string()).collect();
+    let bounds = controls.iter().map(|c| (c.1, c.2)).collect();
+    Flow::new(system, shot, names, bounds).expect("the subsystem compiles")
+}
+
 /// Compares the Jacobian at `w` with central differences, column by column.
 fn check(shooting: &mut ShootingProblem, w: &[f64]) {
     let (_, jacobian) = shooting.evaluate(w, true).expect("evaluates");
@@ -49,13 +61,11 @@ fn check(shooting: &mut ShootingProblem, w: &[f64]) {
 #[test]
 fn manipulator3_jacobian_with_a_singular_arc_matches_differences() {
     let (_problem, system) = system("manipulator3");
-    let shot = ShotVariables {
-        states: vec![0, 1, 3, 4],
-        controls: vec![0, 1],
-    };
-    let bounds = vec![(-1.0, 1.0), (-6.0, 6.0)];
-    let mut flow = Flow::new(&system, shot, vec!["u1".into(), "u2".into()], bounds)
-        .expect("the {q1, q2, p1, p2} subsystem compiles");
+    let mut flow = flow(
+        &system,
+        &[0, 1, 3, 4],
+        &[("u1", -1.0, 1.0), ("u2", -6.0, 6.0)],
+    );
     use ControlMode::{Fixed, Singular};
     let phases = vec![
         vec![Fixed(-1.0), Fixed(-6.0)],
@@ -90,12 +100,11 @@ fn manipulator3_jacobian_with_a_singular_arc_matches_differences() {
 #[test]
 fn brachistochrone_jacobian_on_an_interior_arc_matches_differences() {
     let (_problem, system) = system("brachistochrone");
-    let shot = ShotVariables {
-        states: vec![0, 1, 2],
-        controls: vec![0],
-    };
-    let bounds = vec![(-std::f64::consts::FRAC_PI_2, std::f64::consts::PI)];
-    let mut flow = Flow::new(&system, shot, vec!["theta".into()], bounds).expect("compiles");
+    let mut flow = flow(
+        &system,
+        &[0, 1, 2],
+        &[("theta", -std::f64::consts::FRAC_PI_2, std::f64::consts::PI)],
+    );
     let phases = vec![vec![ControlMode::Interior]];
     let x0 = vec![0.0, 10.0, 0.0];
     let xf = vec![Some(10.0), Some(5.0), None];
@@ -132,13 +141,11 @@ constraints = ["x*y + sin(x) - 0.5", "x + vx^2*y - 1"]
     let problem = Problem::parse("plane.toml", text).expect("parses");
     let model = Model::new(&problem);
     let system = PontryaginSystem::derive(&problem, &model);
-    let shot = ShotVariables {
-        states: vec![0, 1, 2, 3],
-        controls: vec![0, 1],
-    };
-    let bounds = vec![(-1.0, 1.0), (-1.0, 1.0)];
-    let mut flow =
-        Flow::new(&system, shot, vec!["ux".into(), "uy".into()], bounds).expect("compiles");
+    let mut flow = flow(
+        &system,
+        &[0, 1, 2, 3],
+        &[("ux", -1.0, 1.0), ("uy", -1.0, 1.0)],
+    );
     use ControlMode::Fixed;
     let phases = vec![
         vec![Fixed(-1.0), Fixed(-1.0)],
@@ -163,13 +170,11 @@ constraints = ["x*y + sin(x) - 0.5", "x + vx^2*y - 1"]
 fn a_saturated_arc_of_a_norm_group_jacobian_matches_differences() {
     // u = F ν/‖ν‖ turns with ν = (λ_vx, λ_vy): ∂u/∂z = (F/‖ν‖)(I − n nᵀ) ∂ν/∂z in Φ.
     let (_problem, system) = system("planar_intercept");
-    let shot = ShotVariables {
-        states: vec![0, 1, 2, 3],
-        controls: vec![0, 1],
-    };
-    let bounds = vec![(-1.0, 1.0), (-1.0, 1.0)];
-    let mut flow =
-        Flow::new(&system, shot, vec!["ux".into(), "uy".into()], bounds).expect("compiles");
+    let mut flow = flow(
+        &system,
+        &[0, 1, 2, 3],
+        &[("ux", -1.0, 1.0), ("uy", -1.0, 1.0)],
+    );
     let phases = vec![vec![ControlMode::Saturated, ControlMode::Saturated]];
     let x0 = vec![0.0, 0.0, 0.0, 1.0];
     let xf = vec![Some(2.0), Some(0.0), None, None];
@@ -186,13 +191,7 @@ fn a_singular_arc_of_a_norm_group_and_the_backward_phase_after_it_match_differen
     // from z(T): its unknowns are the end point, its Φ the backward sensitivity, its duration
     // moves its start by -F.
     let (_problem, system) = system("norm_singular");
-    let shot = ShotVariables {
-        states: vec![0, 1, 2],
-        controls: vec![0, 1],
-    };
-    let bounds = vec![(-1.0, 1.0), (-1.0, 1.0)];
-    let mut flow =
-        Flow::new(&system, shot, vec!["uy".into(), "uw".into()], bounds).expect("compiles");
+    let mut flow = flow(&system, &[0, 1, 2], &[("uy", -1.0, 1.0), ("uw", -1.0, 1.0)]);
     use ControlMode::{Saturated, Singular};
     let phases = vec![
         vec![Saturated, Saturated],

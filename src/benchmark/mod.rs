@@ -47,20 +47,7 @@ pub fn time_exponent(times: &[(usize, f64)]) -> Option<f64> {
     slope(&pts)
 }
 
-/// Median of a non-empty list (NaN for an empty one).
-pub fn median(values: &[f64]) -> f64 {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
-}
+pub use crate::fit::median;
 
 /// The largest distance from a switch of `direct` to the nearest switch of `polished`, over
 /// controls (given as lists per control in the same order); `None` when no control switches.

@@ -1,6 +1,7 @@
 //! Arc classification of a norm-bounded group of controls (docs/numerics.md §16).
 
 use super::arcs::{Arc, ArcKind, ArcSettings};
+use crate::fit::median;
 
 /// Classifies a norm-bounded group into arcs covering `[0, T]` from the interval averages of
 /// its controls relative to its bound, `ū_{g,k+½} / F` (`averages`), and their norms: runs within `bound_tolerance` of 1 are
@@ -141,17 +142,6 @@ fn place_ball_junctions(arcs: &mut [Arc], node_times: &[f64], averages: &[Vec<f6
             arcs[j - 1].end = t;
             arcs[j].start = t;
         }
-    }
-}
-
-/// The median of a non-empty slice.
-fn median(values: &[f64]) -> f64 {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let k = sorted.len() / 2;
-    match sorted.len() % 2 {
-        1 => sorted[k],
-        _ => 0.5 * (sorted[k - 1] + sorted[k]),
     }
 }
 
