@@ -88,12 +88,14 @@ fn the_catalogue_pendulum_has_one_extremal_below_9_and_it_is_the_reference() {
 
 #[test]
 fn a_failing_start_as_given_brings_in_the_portfolio_automatically() {
-    // umax = 0.65: the straight line does not converge; two of the portfolio's starts reach
-    // the swing-back extremal.
+    // umax = 0.65: SCP from the straight line does not converge (without the search for a
+    // feasible start in T, which rescues it and is turned off here so that the start as
+    // given fails); two of the portfolio's starts reach the swing-back extremal.
     let text = std::fs::read_to_string("problems/pendulum_strong.toml")
         .unwrap()
         .replace("umax = \"0.75*m*g*l\"", "umax = \"0.65*m*g*l\"")
-        .replace("final_time = 16.0", "final_time = 8.0");
+        .replace("final_time = 16.0", "final_time = 8.0")
+        + "\n[solver.direct.restoration]\nenabled = false\n";
     let path = scratch("portfolio-auto").join("weak.toml");
     std::fs::write(&path, text).unwrap();
     let file = path.to_str().unwrap();

@@ -314,8 +314,36 @@ impl PontryaginSystem {
     }
 }
 
+/// The size against which a switching function `νᵏ` is judged small: the largest `|νᵏ|`
+/// over the horizon, except where that is itself negligible. `|λ0| / half_range` is the
+/// switching function that changes H by `|λ0|` (the size of its terms on a normal extremal)
+/// when `uₖ` moves from the middle of its box to a bound (`half_range`: half the box, or the
+/// bound of a norm group). When the largest `|νᵏ|` is below `tolerance` times that, νᵏ
+/// vanishes identically at the tolerance (a control singular over the whole horizon, like a
+/// straight Dubins path with `ν ≡ 0`): a test relative to its own maximum would compare
+/// rounding with rounding, so the natural size is returned and the test is absolute.
+pub fn switching_scale(largest: f64, lambda0: f64, half_range: f64, tolerance: f64) -> f64 {
+    let natural = lambda0.abs() / half_range;
+    // A NaN largest is negligible too: there is nothing to be relative to.
+    let negligible = largest.is_nan() || largest <= tolerance * natural;
+    if natural.is_finite() && natural > 0.0 && negligible {
+        natural
+    } else {
+        largest.max(f64::MIN_POSITIVE)
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_switching_function_at_rounding_level_is_judged_absolutely() {
+        use super::switching_scale;
+        assert_eq!(switching_scale(0.3, -1.0, 2.0, 1e-7), 0.3);
+        assert_eq!(switching_scale(4e-62, -1.0, 2.0, 1e-7), 0.5);
+        assert_eq!(switching_scale(0.0, -1.0, 2.0, 1e-7), 0.5);
+        assert_eq!(switching_scale(1e-9, -1.0, 0.0, 1e-7), 1e-9);
+    }
+
     use super::*;
 
     fn derive(text: &str) -> (Problem, PontryaginSystem) {

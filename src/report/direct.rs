@@ -61,6 +61,10 @@ pub struct DirectSummary {
     /// Why the start's controls were perturbed before the solve (absent when they were not).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_perturbation: Option<StartPerturbationReport>,
+    /// The search for a feasible start in T when SCP from the start could not close the
+    /// defects on the first mesh (absent when it did not run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restoration: Option<crate::scp::Restoration>,
     /// The terminal constraints of a target manifold at the discrete solution (absent
     /// without one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -231,6 +235,7 @@ impl SolutionReport {
                     .start_perturbation
                     .as_ref()
                     .map(|p| StartPerturbationReport::new(problem, p)),
+                restoration: s.restoration.clone(),
                 target_manifold: (!problem.terminal.is_empty()).then(|| ManifoldSummary {
                     constraints: problem.terminal.iter().map(|c| c.text.clone()).collect(),
                     max_violation: s.terminal_violation,
@@ -401,6 +406,9 @@ impl SolutionReport {
         if let Some(p) = &d.start_perturbation {
             let _ = writeln!(s, "  degenerate start  {}", p.describe());
         }
+        if let Some(r) = &d.restoration {
+            let _ = writeln!(s, "  feasible start    {}", describe_restoration(r));
+        }
         if let Some(eps) = d.perturbed_start {
             let _ = writeln!(
                 s,
@@ -421,5 +429,20 @@ impl SolutionReport {
         );
         let _ = writeln!(s, "  wall time         {:.3} s", d.wall_time_s);
         s
+    }
+}
+
+/// The summary's line on the restoration of a feasible start in T.
+fn describe_restoration(r: &crate::scp::Restoration) -> String {
+    let head = format!(
+        "SCP from the start (T = {:.6}) could not close the defects; {} feasibility solve(s) at fixed T",
+        r.start_time, r.solves
+    );
+    match (r.feasible_time, r.infeasible_time) {
+        (Some(hi), Some(lo)) => {
+            format!("{head}: infeasible at T = {lo:.6}, feasible at T = {hi:.6}, solved from there")
+        }
+        (Some(hi), None) => format!("{head}: feasible at T = {hi:.6}, solved from there"),
+        (None, _) => format!("{head}: none closed the defects"),
     }
 }

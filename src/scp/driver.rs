@@ -12,6 +12,7 @@ use super::interior::{self, InteriorOutcome, InteriorStart, InteriorStop};
 use super::nlp::Nlp;
 use super::ptr::{solve_on_mesh, MeshOutcome, MeshStop};
 use super::residual::kkt_residual;
+use super::restoration::restore;
 use super::saddle;
 use super::{
     straight_line, DirectOptions, DirectSolution, DirectStatus, MeshStatistics, Phase, ScpObserver,
@@ -409,6 +410,7 @@ fn solve_over(
     };
     let mut mesh_statistics = Vec::new();
     let mut result = None;
+    let mut restoration = None;
     for (level, mesh) in meshes.into_iter().enumerate() {
         let mesh_started = Instant::now();
         let mut tr = Transcription::new(problem, model, mesh, scaling.clone(), minimum_time);
@@ -423,7 +425,23 @@ fn solve_over(
             ..MeshStatistics::default()
         };
         let warm = (level > 0 && settings.newton_on_refined_meshes) || (level == 0 && warm_first);
-        let settled = settle_mesh(&mut nlp, start, warm, settings, &mut stats, observer);
+        let cold_y = (level == 0 && !warm).then(|| start.0.clone());
+        let mut settled = settle_mesh(&mut nlp, start, warm, settings, &mut stats, observer);
+        if let Some(y0) = cold_y.filter(|_| restorable(&settled.status, settings)) {
+            let restored = restore(&tr, settings, &y0, &mut stats, observer);
+            if let Some(y) = restored.y {
+                let zeros = (vec![0.0; tr.constraints()], vec![0.0; tr.layout.len()]);
+                settled = settle_mesh(
+                    &mut nlp,
+                    (y, zeros.0, zeros.1),
+                    false,
+                    settings,
+                    &mut stats,
+                    observer,
+                );
+            }
+            restoration = Some(restored.record);
+        }
         drop(nlp);
         stats.wall_time = mesh_started.elapsed().as_secs_f64();
         mesh_statistics.push(stats);
@@ -431,14 +449,31 @@ fn solve_over(
         result = Some((tr, settled));
     }
     let (tr, settled) = result.expect("mesh_sequence yields at least one mesh");
-    finish(
+    let mut solution = finish(
         problem,
         tr,
         settled,
         levels,
         mesh_statistics,
         started.elapsed().as_secs_f64(),
-    )
+    );
+    solution.restoration = restoration;
+    solution
+}
+
+/// Whether a first mesh that ended with `status` from a cold start gets the restoration of a
+/// feasible start in T (§2e): SCP could not close the defects.
+fn restorable(status: &DirectStatus, settings: &ScpSettings) -> bool {
+    settings.restoration.enabled
+        && matches!(
+            status,
+            DirectStatus::Unreachable { .. }
+                | DirectStatus::IterationLimit {
+                    phase: Phase::Scp,
+                    ..
+                }
+                | DirectStatus::SubproblemFailed { .. }
+        )
 }
 
 /// The solution of the last mesh in the problem's units, with its certificate.
@@ -534,6 +569,7 @@ fn finish(
         wall_time,
         perturbed_start: None,
         start_perturbation: None,
+        restoration: None,
     }
 }
 

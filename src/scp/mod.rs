@@ -30,6 +30,7 @@ mod nlp;
 mod psd;
 mod ptr;
 mod residual;
+mod restoration;
 mod saddle;
 mod settings;
 mod subproblem;
@@ -40,6 +41,7 @@ pub use driver::{solve_direct, solve_direct_on_mesh};
 pub use guess::{
     estimate_final_time, guessed_final_time, interpolate, straight_line, ControlGuess, Trajectory,
 };
+pub use restoration::{Restoration, RestorationSettings};
 pub use settings::{
     at_least_one, positive, read_toml, InteriorSettings, InvalidSetting, ScpSettings, SettingsError,
 };
@@ -348,6 +350,9 @@ pub struct DirectSolution {
     /// Why the start was perturbed before this solve (a degenerate linearisation at the
     /// start, or a first solve that ended "unreachable"); `None` when it was not.
     pub start_perturbation: Option<StartPerturbation>,
+    /// The search for a feasible start in T on the first mesh, when SCP from the start could
+    /// not close the defects (docs/numerics.md §2e); `None` when it did not run.
+    pub restoration: Option<Restoration>,
 }
 
 /// The convex subproblem of one SCP iteration at the scaled unknowns `y` of `tr` (trust-region

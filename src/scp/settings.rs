@@ -136,6 +136,9 @@ pub struct ScpSettings {
     pub degenerate_perturbation: f64,
     /// The interior-point Newton method.
     pub interior: InteriorSettings,
+    /// The search for a feasible start in T when SCP from the start cannot close the
+    /// defects (docs/numerics.md §2e).
+    pub restoration: super::restoration::RestorationSettings,
 }
 
 impl Default for ScpSettings {
@@ -179,6 +182,7 @@ impl Default for ScpSettings {
             saddle_perturbation: 1e-2,
             degenerate_perturbation: 0.1,
             interior: InteriorSettings::default(),
+            restoration: Default::default(),
         }
     }
 }
@@ -550,7 +554,8 @@ impl ScpSettings {
                     "a backend of this build (`faer` needs the crate feature clarabel-faer)",
             });
         }
-        self.interior.validate()
+        self.interior.validate()?;
+        self.restoration.validate()
     }
 }
 

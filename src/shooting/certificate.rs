@@ -11,6 +11,7 @@
 //! tolerance and a verdict.
 
 use super::dop853::DenseOutput;
+use crate::pmp::switching_scale;
 #[path = "group_certificate.rs"]
 mod group_certificate;
 
@@ -200,7 +201,7 @@ pub fn certify(
     let degenerate = sequence.phases.iter().any(|m| flow.has_group_singular(m));
     let tolerances = &tolerances.for_junctions(degenerate);
     let (max_h, max_nu) = grid_maxima(flow, sequence, samples, warm_starts)?;
-    let group_scale = group_scales(flow, &max_nu);
+    let group_scale = group_scales(flow, &max_nu, tolerances.singular);
     let mut out = vec![
         Check::at_most(
             CheckKind::Hamiltonian,
@@ -219,11 +220,22 @@ pub fn certify(
     ];
     for k in 0..flow.variables.m() {
         for (mode, start, end) in sequence.control_arcs(k) {
+            let (lo, hi) = flow.bounds[k];
+            let scale = switching_scale(
+                max_nu[k],
+                flow.lambda0,
+                0.5 * (hi - lo),
+                tolerances.singular,
+            );
             let arc = ArcSamples {
                 control: k,
                 name: flow.control_names[k].clone(),
                 bounds: flow.bounds[k],
-                scale: max_nu[k].max(1e-300),
+                scale,
+                scale_words: match scale == max_nu[k] {
+                    true => "relative to max|ν|",
+                    false => "relative to |λ0|/half range: ν vanishes on the whole horizon",
+                },
                 span: format!("[{start:.6}, {end:.6}]"),
                 inside: inside(sequence, samples, k, mode, (start, end), 1e-6),
                 closed: inside(sequence, samples, k, mode, (start, end), -1e-12),
@@ -274,12 +286,13 @@ fn flow_group(visitor: &Visitor, k: usize) -> Option<usize> {
     (visitor.flow.norm_groups.iter()).position(|(components, _)| components.contains(&k))
 }
 
-/// Per norm group, `sqrt(Σₖ max|νᵏ|²)` over its components: the scale of `‖ν_g‖`.
-fn group_scales(flow: &Flow, max_nu: &[f64]) -> Vec<f64> {
+/// Per norm group, `sqrt(Σₖ max|νᵏ|²)` over its components: the scale of `‖ν_g‖` (or
+/// `|λ0| / F` where that is negligible, [`crate::pmp::switching_scale`]).
+fn group_scales(flow: &Flow, max_nu: &[f64], tolerance: f64) -> Vec<f64> {
     (flow.norm_groups.iter())
-        .map(|(components, _)| {
+        .map(|(components, bound)| {
             let s: f64 = components.iter().map(|&k| max_nu[k] * max_nu[k]).sum();
-            s.sqrt().max(1e-300)
+            switching_scale(s.sqrt(), flow.lambda0, *bound, tolerance)
         })
         .collect()
 }
@@ -342,8 +355,11 @@ struct ArcSamples {
     control: usize,
     name: String,
     bounds: (f64, f64),
-    /// `max |νᵏ|` over the horizon.
+    /// `max |νᵏ|` over the horizon, or `|λ0|` over half the control's range where that is
+    /// negligible ([`crate::pmp::switching_scale`]).
     scale: f64,
+    /// What `scale` is, for the checks' words.
+    scale_words: &'static str,
     span: String,
     inside: Vec<(usize, Vec<f64>)>,
     /// The samples including the arc's end points: a singular control is continuous on the
@@ -489,13 +505,13 @@ impl Visitor<'_> {
         Ok(vec![
             Check::at_most(
                 CheckKind::SingularSwitching { control: control() },
-                format!("|ν({name})| on singular {span} (relative to max|ν|)"),
+                format!("|ν({name})| on singular {span} ({})", arc.scale_words),
                 nu_max / arc.scale,
                 tolerances.singular,
             ),
             Check::at_most(
                 CheckKind::SingularSwitchingRate { control: control() },
-                format!("|dν({name})/dt| on singular {span} (relative to max|ν|)"),
+                format!("|dν({name})/dt| on singular {span} ({})", arc.scale_words),
                 dnu_max / arc.scale,
                 tolerances.singular,
             ),

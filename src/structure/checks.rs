@@ -183,13 +183,14 @@ pub(super) fn run(
         let c = &problem.controls[j];
         let sigma = &a.midpoint_switching[j];
         let largest = sigma.iter().fold(0.0f64, |m, s| m.max(s.abs()));
-        let normalised = |k: usize| {
-            if largest > 0.0 {
-                sigma[k] / largest
-            } else {
-                0.0
-            }
+        // The half range of a component of a norm group is its group's bound.
+        let half_range = match problem.norm_groups.iter().find(|g| g.controls.contains(&j)) {
+            Some(g) => g.max,
+            None => 0.5 * (c.max - c.min),
         };
+        let size =
+            crate::pmp::switching_scale(largest, lambda0, half_range, settings.switching_tolerance);
+        let normalised = |k: usize| sigma[k] / size;
         let bangs: Vec<_> = control
             .arcs
             .iter()

@@ -9,10 +9,12 @@
 //! * control j: offset the middle of its box, scale half its width;
 //! * time: the guess of T;
 //! * state i: offset `x⁰ᵢ`, scale the largest of `|xᵢᵀ - x⁰ᵢ|`, `|x⁰ᵢ|`, half the width of
-//!   its bounds (both finite), and `|xⱼᵀ - x⁰ⱼ| / (T_ref |∂fⱼ/∂xᵢ|)` over the states j whose
-//!   rate depends on it (at the initial and the final state, controls at the middle of their
-//!   box): the size xᵢ must reach to move xⱼ over its travel in the guessed time. When the
-//!   boundary data and bounds give nothing (a momentum from rest to rest), also
+//!   its bounds (both finite), and `|xⱼᵀ - x⁰ⱼ| / (T_ref max|∂fⱼ/∂xᵢ|)` over the states j whose
+//!   rate depends on it (the largest sensitivity along the straight line from the initial to
+//!   the final state, controls at the middle of their box): the size xᵢ must reach to move xⱼ
+//!   over its travel in the guessed time, cut to `T_ref · maxᵤ |fᵢ(x, u)|` (how far the
+//!   controls can drive xᵢ at all) when a sensitivity at rounding level would make it huge.
+//!   When the boundary data and bounds give nothing (a momentum from rest to rest), also
 //!   `½ T_ref · maxᵤ |fᵢ(x, u)|` over the corners of the control box at the initial and the
 //!   final state: how far the controls can drive it (the peak of a bang-bang rest-to-rest
 //!   motion).
@@ -77,12 +79,9 @@ fn corner_rates(problem: &Problem, model: &Model, x: &[f64]) -> Vec<f64> {
     rate
 }
 
-/// For every state i, the values `|Δxⱼ| / |∂fⱼ/∂xᵢ|` over the other states j whose rate
-/// depends on it, at the point `x` with the controls at the middle of their box (`Δ` from
-/// the initial state to `end`): divided by T, the size xᵢ must reach to move xⱼ over its
-/// travel in the guessed time (a momentum that starts and ends at rest is sized by the
-/// distance its coordinate travels).
-fn driven_travel(problem: &Problem, model: &Model, x: &[f64], end: &[f64]) -> Vec<Vec<f64>> {
+/// `|∂fⱼ/∂xᵢ|` for every pair of distinct states whose rate depends on the other, at the
+/// point `x` with the controls at the middle of their box, as `(i, j, value)`.
+fn rate_sensitivities(problem: &Problem, model: &Model, x: &[f64]) -> Vec<(usize, usize, f64)> {
     let n = model.n_states();
     let mut ws = model.workspace();
     let mut f = vec![0.0; n];
@@ -94,24 +93,98 @@ fn driven_travel(problem: &Problem, model: &Model, x: &[f64], end: &[f64]) -> Ve
         .map(|c| 0.5 * (c.min + c.max))
         .collect();
     model.evaluate(x, &u, &mut ws, &mut f, &mut jx, &mut ju);
-    let mut out = vec![Vec::new(); n];
     let js = &model.jacobian_states;
-    for (e, (&j, &i)) in js.rows.iter().zip(&js.cols).enumerate() {
-        if i != j && jx[e].is_finite() && jx[e] != 0.0 {
-            out[i].push((end[j] - problem.initial[j]).abs() / jx[e].abs());
+    js.rows
+        .iter()
+        .zip(&js.cols)
+        .zip(&jx)
+        .filter(|((j, i), d)| i != j && d.is_finite())
+        .map(|((&j, &i), d)| (i, j, d.abs()))
+        .collect()
+}
+
+/// Points at which the dynamics are sampled for the scales: the straight line from the
+/// initial state to `end` at `SAMPLES` equal steps (both ends included).
+const SAMPLES: usize = 8;
+
+fn straight_line_points(problem: &Problem, end: &[f64]) -> Vec<Vec<f64>> {
+    (0..=SAMPLES)
+        .map(|k| {
+            let s = k as f64 / SAMPLES as f64;
+            problem
+                .initial
+                .iter()
+                .zip(end)
+                .map(|(a, b)| a + s * (b - a))
+                .collect()
+        })
+        .collect()
+}
+
+/// For every state i, the values `|Δxⱼ| / |∂fⱼ/∂xᵢ|` over the other states j whose rate
+/// depends on it (`Δ` from the initial state to `end`), with the largest sensitivity along
+/// the straight line between them: divided by T, the size xᵢ must reach to move xⱼ over its
+/// travel in the guessed time (a momentum that starts and ends at rest is sized by the
+/// distance its coordinate travels). The largest, because a sensitivity that vanishes at a
+/// point (`∂ẏ/∂θ = cos θ` at θ = π/2, which is 6e-17 in floating point) says nothing about
+/// the size of xᵢ.
+fn driven_travel(problem: &Problem, model: &Model, end: &[f64]) -> Vec<Vec<f64>> {
+    let n = model.n_states();
+    let mut largest: Vec<((usize, usize), f64)> = Vec::new();
+    for point in &straight_line_points(problem, end) {
+        for (i, j, d) in rate_sensitivities(problem, model, point) {
+            match largest.iter_mut().find(|(pair, _)| *pair == (i, j)) {
+                Some((_, v)) => *v = v.max(d),
+                None => largest.push(((i, j), d)),
+            }
+        }
+    }
+    let mut out = vec![Vec::new(); n];
+    for ((i, j), d) in largest {
+        if d > 0.0 {
+            out[i].push((end[j] - problem.initial[j]).abs() / d);
         }
     }
     out
 }
 
+/// The largest rate `maxᵤ |fᵢ|` of every state reached at the boundary states (`ends`) and
+/// along the straight line between them (`line`).
+struct Reach {
+    ends: Vec<f64>,
+    line: Vec<f64>,
+}
+
+impl Reach {
+    fn of(problem: &Problem, model: &Model, end: &[f64]) -> Reach {
+        let n = model.n_states();
+        let mut reach = Reach {
+            ends: vec![0.0; n],
+            line: vec![0.0; n],
+        };
+        let points = straight_line_points(problem, end);
+        for (k, point) in points.iter().enumerate() {
+            let at_end = k == 0 || k + 1 == points.len();
+            for (i, v) in corner_rates(problem, model, point).into_iter().enumerate() {
+                reach.line[i] = reach.line[i].max(v);
+                if at_end {
+                    reach.ends[i] = reach.ends[i].max(v);
+                }
+            }
+        }
+        reach
+    }
+}
+
 /// What the problem data say about the size of state `i`: the largest of its boundary
 /// travel, its initial magnitude, its half bound width and the kinematic travels in `drive`
-/// (per unit time); the controls' reach in the guessed time only when the rest says nothing.
+/// (per unit time); the controls' reach at the boundary states in the guessed time only when
+/// the rest says nothing.
 fn state_magnitude(
     problem: &Problem,
     i: usize,
     end: &[f64],
-    reach: f64,
+    reach: &Reach,
     drive: &[f64],
     time_scale: f64,
 ) -> (f64, ScaleSource) {
@@ -131,12 +204,20 @@ fn state_magnitude(
     // A state the boundary data and bounds say nothing about (a momentum from rest to rest)
     // is sized by how far the controls can drive it in the guessed time.
     if !candidates.iter().any(|(v, _)| v.is_finite() && *v > 0.0) {
-        candidates.push((0.5 * time_scale * reach, ScaleSource::Dynamics));
+        candidates.push((0.5 * time_scale * reach.ends[i], ScaleSource::Dynamics));
     }
+    // A kinematic size beyond what the controls can drive the state to in the guessed time
+    // anywhere along the straight line comes from a rate that barely depends on it (a
+    // sensitivity at rounding level): it is cut to that reach.
+    let line = reach.line[i];
+    let reachable = match line.is_finite() && line > 0.0 {
+        true => time_scale * line,
+        false => f64::INFINITY,
+    };
     candidates.extend(
         drive
             .iter()
-            .map(|&d| (d / time_scale, ScaleSource::Kinematics)),
+            .map(|&d| ((d / time_scale).min(reachable), ScaleSource::Kinematics)),
     );
     let (s, source) = candidates
         .into_iter()
@@ -162,20 +243,10 @@ impl Scaling {
             (1.0, ScaleSource::Unit)
         };
         let end = model.target_point(problem);
-        let start_rates = corner_rates(problem, model, &problem.initial);
-        let end_rates = corner_rates(problem, model, &end);
-        let mut drive = driven_travel(problem, model, &problem.initial, &end);
-        for (d, e) in drive
-            .iter_mut()
-            .zip(driven_travel(problem, model, &end, &end))
-        {
-            d.extend(e);
-        }
+        let reach = Reach::of(problem, model, &end);
+        let drive = driven_travel(problem, model, &end);
         let (state_scale, state_source): (Vec<f64>, Vec<ScaleSource>) = (0..n)
-            .map(|i| {
-                let reach = start_rates[i].max(end_rates[i]);
-                state_magnitude(problem, i, &end, reach, &drive[i], time_scale)
-            })
+            .map(|i| state_magnitude(problem, i, &end, &reach, &drive[i], time_scale))
             .unzip();
         let (control_scale, control_source): (Vec<f64>, Vec<ScaleSource>) = problem
             .controls
@@ -290,6 +361,45 @@ p = 0.0
         assert!((sb.state_scale[1] / sa.state_scale[1] - 1e4).abs() < 1e-12);
         assert!((sb.control_scale[0] / sa.control_scale[0] - 1e4).abs() < 1e-12);
         assert!(sa.unit_fallbacks(&a).is_empty());
+    }
+
+    fn car(heading: (&str, &str)) -> Problem {
+        let text = format!(
+            r#"
+name = "car"
+[dynamics]
+x = "cos(th)"
+y = "sin(th)"
+th = "u"
+[controls]
+u = {{ min = -1, max = 1 }}
+[initial]
+x = 0.0
+y = 0.0
+th = {}
+[final]
+x = 4.0
+y = -4.0
+th = {}
+"#,
+            heading.0, heading.1
+        );
+        Problem::parse("car.toml", &text).unwrap()
+    }
+
+    #[test]
+    fn a_sensitivity_at_rounding_level_does_not_size_a_state() {
+        // ∂ẏ/∂θ = cos θ is 6e-17 at θ = π/2: the heading is sized by its travel, π/2, and the
+        // kinematic 4 / (7 cos θ) of the initial state, not by 4 / (7 · 6e-17) = 1e16.
+        let p = car(("0.0", "\"pi/2\""));
+        let s = Scaling::from_problem(&p, &Model::new(&p), 7.0);
+        assert_eq!(s.state_scale[2], std::f64::consts::FRAC_PI_2);
+        // With the heading at π/2 at both ends every sensitivity of ẏ to θ is at rounding
+        // level: the kinematic size is cut to the reach of the control in the guessed time.
+        let p = car(("\"pi/2\"", "\"pi/2\""));
+        let s = Scaling::from_problem(&p, &Model::new(&p), 7.0);
+        assert_eq!(s.state_scale[2], 7.0);
+        assert_eq!(s.state_source[2], ScaleSource::Kinematics);
     }
 
     #[test]
