@@ -131,12 +131,16 @@ fn dashboard_goes_on_past_an_invalid_file_with_a_row_of_its_error() {
 
 #[test]
 fn a_mesh_too_coarse_for_the_cross_check_prints_no_nan() {
-    let (code, stdout, stderr) = rigid_tmin(&[
-        "bench",
-        "problems/double_integrator.toml",
-        "--intervals",
-        "2",
-    ]);
+    // Without the polish of the readings on 2N that rescues a failed polish (it would take
+    // the cross-check from N = 4).
+    let text = std::fs::read_to_string("problems/double_integrator.toml").unwrap()
+        + "\n[solver.structure.hypotheses]\nrefine_on_failure = false\n";
+    let dir = std::env::temp_dir().join(format!("rigid-tmin-coarse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("double_integrator.toml");
+    std::fs::write(&file, text).unwrap();
+    let (code, stdout, stderr) = rigid_tmin(&["bench", file.to_str().unwrap(), "--intervals", "2"]);
+    std::fs::remove_dir_all(&dir).ok();
     assert_eq!(code, 0, "{stderr}");
     assert!(!stdout.contains("NaN"), "{stdout}");
     assert!(stdout.contains("not cross-checked"), "{stdout}");

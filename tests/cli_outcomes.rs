@@ -65,12 +65,13 @@ fn a_polish_that_does_not_converge_exits_1_and_is_not_drawn() {
     // optimum reached is too coarse to show the structure (an interior arc u = 0, then
     // bang(-1); from 6 intervals on it is found and certified) and reads bang(1) → bang(-1),
     // whose shooting has no solution. (From u = 0 the linearisation does not see u at all:
-    // ∂(u² - 1/2)/∂u = 0.)
+    // ∂(u² - 1/2)/∂u = 0.) The polish of the readings on 2N, which finds the structure on 10
+    // intervals, is turned off here.
     let dir = scratch("unconverged");
     let file = dir.join("usq.toml");
     std::fs::write(
         &file,
-        "name = \"usq\"\n[dynamics]\nx = \"v\"\nv = \"u^2 - 0.5\"\n[controls]\nu = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 0\n[final]\nx = 0\nv = 0\n",
+        "name = \"usq\"\n[dynamics]\nx = \"v\"\nv = \"u^2 - 0.5\"\n[controls]\nu = { min = -1, max = 1 }\n[initial]\nx = 1\nv = 0\n[final]\nx = 0\nv = 0\n[solver.structure.hypotheses]\nrefine_on_failure = false\n",
     )
     .unwrap();
     let (n, t) = (10, 2.9);

@@ -5,11 +5,12 @@ use super::output::OutputDir;
 use super::progress::Progress;
 use super::{emit, load, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::pipeline::{Pipeline, PipelineSettings, Solution, StageError, Start};
-use crate::portfolio::{solve_portfolio_after, PortfolioSettings, PortfolioSummary};
+use crate::portfolio::{solve_run, PortfolioReason, PortfolioSettings, PortfolioSummary};
 use crate::problem::{parse_normalization, Problem};
 use crate::report::direct::SolutionReport;
 use crate::report::indirect::PolishOutputs;
 use crate::report::structure_summary::StructureOutputs;
+use crate::scp::{advice, Tried};
 use crate::scp::{ControlGuess, DirectStatus};
 use clap::Args;
 use std::path::PathBuf;
@@ -216,8 +217,8 @@ impl Outputs {
     }
 
     /// Adds the portfolio's extremals and starts to the report and `structure.md`.
-    fn add_portfolio(&mut self, summary: &PortfolioSummary, automatic: bool) {
-        let (extremals, report) = crate::report::portfolio::reports(summary, automatic);
+    fn add_portfolio(&mut self, summary: &PortfolioSummary, reason: PortfolioReason) {
+        let (extremals, report) = crate::report::portfolio::reports(summary, reason);
         if let Some(s) = &mut self.structure {
             s.markdown
                 .push_str(&crate::report::portfolio::markdown(&extremals, &report));
@@ -257,7 +258,12 @@ impl Outputs {
 
     /// The exit code, with the message of the first failure: a failed stage, an unconverged
     /// polish, a failed certificate check, an unconverged direct solve.
-    fn exit_code(&self, args: &TranscribeArgs, direct: &DirectStatus) -> ExitCode {
+    fn exit_code(
+        &self,
+        args: &TranscribeArgs,
+        direct: &DirectStatus,
+        advice: &[String],
+    ) -> ExitCode {
         let file = &args.file;
         if let Some(e) = &self.failure {
             eprintln!("error: {file}: {e}");
@@ -307,6 +313,9 @@ impl Outputs {
                     ""
                 }
             );
+            for a in advice {
+                eprintln!("  what may help: {a}");
+            }
             return ExitCode::from(EXIT_FAILED);
         }
         ExitCode::SUCCESS
@@ -342,8 +351,8 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
         Err(code) => return code,
     };
     let mut outputs = Outputs::new(&problem, &settings, &solution);
-    if let Some((summary, automatic)) = &portfolio {
-        outputs.add_portfolio(summary, *automatic);
+    if let Some((summary, reason)) = &portfolio {
+        outputs.add_portfolio(summary, *reason);
     }
     let json = match serde_json::to_string_pretty(&outputs.report) {
         Ok(j) => j,
@@ -376,16 +385,22 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             emit(&crate::report::portfolio::summary_lines(e, p));
         }
     }
-    outputs.exit_code(args, &solution.direct.status)
+    let tried = Tried {
+        controls: start.controls,
+        guess: start.guess.is_some(),
+        portfolio: portfolio.is_some(),
+    };
+    let advice = advice(&solution.direct, &problem, &settings.direct, tried);
+    outputs.exit_code(args, &solution.direct.status, &advice)
 }
 
 /// The run's solution: from the start as given, or from a portfolio of starts (asked for with
-/// `--starts K`, or tried when the start as given gives no certified extremal).
+/// `--starts K`, or by the default policy of [`crate::portfolio::solve_run`]).
 fn solve(
     args: &TranscribeArgs,
     pipeline: &Pipeline,
     start: &Start,
-) -> Result<(Solution, Option<(PortfolioSummary, bool)>), ExitCode> {
+) -> Result<(Solution, Option<(PortfolioSummary, PortfolioReason)>), ExitCode> {
     let mut portfolio = PortfolioSettings::default();
     if let Some(k) = args.starts {
         portfolio.starts = k;
@@ -397,46 +412,42 @@ fn solve(
             return Err(ExitCode::from(EXIT_INVALID_INPUT));
         }
     }
-    let run = |portfolio: &PortfolioSettings, given: Option<Solution>, automatic: bool| {
-        solve_portfolio_after(pipeline, start, portfolio, given)
-            .map(|p| {
-                let (solution, summary) = p.into_result();
-                (solution, Some((summary, automatic)))
-            })
-            .map_err(|e| {
-                eprintln!("error: {e}");
-                ExitCode::from(EXIT_INVALID_INPUT)
-            })
-    };
-    if args.starts.is_some_and(|k| k > 1) {
-        if !args.json && !args.quiet {
-            eprintln!(
-                "solving from {} starts on threads (no progress per start)",
-                portfolio.starts
-            );
-        }
-        return run(&portfolio, None, false);
+    let talk = !args.json && !args.quiet;
+    if talk && args.starts.is_some_and(|k| k > 1) {
+        eprintln!(
+            "solving from {} starts on threads (no progress per start)",
+            portfolio.starts
+        );
     }
-    let solution = if !args.json && !args.quiet {
+    let mut announce = |line: &str| {
+        if talk {
+            eprintln!("{line}");
+        }
+    };
+    let result = if talk {
         let mut progress = Progress::new();
-        let s = pipeline.solve(start, &mut progress);
+        let r = solve_run(
+            pipeline,
+            start,
+            &portfolio,
+            args.starts,
+            &mut progress,
+            &mut announce,
+        );
         progress.finish();
-        s
+        r
     } else {
-        pipeline.solve(start, &mut ())
+        solve_run(
+            pipeline,
+            start,
+            &portfolio,
+            args.starts,
+            &mut (),
+            &mut announce,
+        )
     };
-    let settings = pipeline.settings();
-    let stages_on = settings.run_structure && settings.run_polish;
-    if args.starts.is_none() && stages_on && solution.extremal().is_none() {
-        if !args.json && !args.quiet {
-            eprintln!(
-                "the start as given gave no certified extremal; trying a portfolio of {} starts",
-                portfolio.starts
-            );
-        }
-        // The portfolio's first start is this one, already solved: its solution moves in.
-        // (When nothing is certified, the result is the start as given again.)
-        return run(&portfolio, Some(solution), true);
-    }
-    Ok((solution, None))
+    result.map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(EXIT_INVALID_INPUT)
+    })
 }

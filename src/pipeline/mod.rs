@@ -52,7 +52,7 @@ mod polish;
 mod settings;
 mod structure;
 
-pub use polish::PolishStage;
+pub use polish::{PolishStage, ReadingOutcome, ReadingVerdict};
 pub use settings::PipelineSettings;
 pub use structure::{JunctionRefinement, RefinementOutcome, StructureStage};
 
@@ -246,7 +246,7 @@ impl<'a> Pipeline<'a> {
         let system = PontryaginSystem::derive(self.problem, &self.model);
         let stage = structure::run(self, system, &options, &solution.direct, observer);
         if let (Ok(found), true) = (&stage, self.settings.run_polish) {
-            solution.polish = Some(polish::run(self, found, observer));
+            solution.polish = Some(polish::run(self, found, &options, observer));
         }
         solution.structure = Some(stage);
         solution

@@ -67,6 +67,7 @@ impl PipelineSettings {
             s.arcs.transition_fraction,
         )?;
         at_least_one("structure.junction_refinement", s.junction_refinement)?;
+        s.hypotheses.validate()?;
         at_least_one(
             "structure.arcs.junction_fit_points",
             s.arcs.junction_fit_points,

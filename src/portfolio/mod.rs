@@ -10,8 +10,10 @@
 //! extremal of least T; the others are reported with their T, arcs, verdict and the starts that
 //! reached them, and a start that fails is a failed start, never the end of the run.
 
+mod policy;
 mod starts;
 
+pub use policy::{solve_run, PortfolioReason};
 pub use starts::{first_trajectory, profiles, start_of, StartProfile};
 
 use crate::pipeline::arcs::{indirect_structure, same_arcs, Structure};
@@ -38,6 +40,12 @@ pub struct PortfolioSettings {
     pub merge_tolerance: f64,
     /// Threads that solve starts at once (0: one per core).
     pub threads: usize,
+    /// Starts of the small portfolio a run solves by default when the start as given was
+    /// certified in less than `budget_s` (1: none; [`solve_run`]).
+    pub default_starts: usize,
+    /// See `default_starts`: the wall time of the start as given's pipeline, in seconds,
+    /// under which the small portfolio runs (0: never).
+    pub budget_s: f64,
 }
 
 impl Default for PortfolioSettings {
@@ -47,6 +55,8 @@ impl Default for PortfolioSettings {
             seed: 1,
             merge_tolerance: 1e-9,
             threads: 0,
+            default_starts: 4,
+            budget_s: 1.0,
         }
     }
 }
@@ -59,6 +69,20 @@ impl PortfolioSettings {
                 name: "starts",
                 value: self.starts.to_string(),
                 requirement: "an integer from 1 to 256",
+            });
+        }
+        if !(1..=MAX_STARTS).contains(&self.default_starts) {
+            return Err(InvalidSetting {
+                name: "default_starts",
+                value: self.default_starts.to_string(),
+                requirement: "an integer from 1 to 256",
+            });
+        }
+        if !(self.budget_s.is_finite() && self.budget_s >= 0.0 && self.budget_s <= 86_400.0) {
+            return Err(InvalidSetting {
+                name: "budget_s",
+                value: self.budget_s.to_string(),
+                requirement: "a number of seconds from 0 to 86400",
             });
         }
         let tol = self.merge_tolerance;
@@ -192,7 +216,8 @@ pub fn solve_portfolio_after(
     let mut chosen: Vec<(StartProfile, Start)> = Vec::new();
     let mut duplicates = Vec::new();
     let mut seen = Vec::new();
-    for profile in profiles(settings.starts, settings.seed) {
+    let periodic = problem.terminal.iter().any(|c| c.periodic.is_some());
+    for profile in profiles(settings.starts, settings.seed, periodic) {
         let start = start_of(problem, model, given, profile);
         let first = first_trajectory(problem, model, &start);
         if seen.contains(&first) {

@@ -45,6 +45,14 @@ pub enum StartProfile {
         /// The upper bound on the outer thirds (else the lower).
         upper_outside: bool,
     },
+    /// The start as given, ending on another branch of every periodic final value
+    /// (`[final] x = { value, modulo }`): `turns` periods added to its final value, so that a
+    /// motion with another number of turns (a Dubins path that turns the other way round) has
+    /// a start in its basin.
+    Branch {
+        /// Periods added to each periodic final value (±1).
+        turns: i32,
+    },
     /// Controls drawn uniformly in their bounds, constant on each of 8 equal pieces.
     Random {
         /// The seed of the generator (the portfolio's seed plus the start's rank).
@@ -69,14 +77,21 @@ impl StartProfile {
             StartProfile::ThreeArcs {
                 upper_outside: false,
             } => "bang-bang min, max, min".into(),
+            StartProfile::Branch { turns } => format!("final angle {turns:+} period(s)"),
             StartProfile::Random { seed } => format!("random (seed {seed})"),
         }
     }
 }
 
-/// The first `count` profiles, in the order they are tried: the given start, then the ones
-/// that differ most from it (T scaled, bang-bang, bounds), then random ones.
-pub fn profiles(count: usize, seed: u64) -> Vec<StartProfile> {
+/// The first `count` profiles, in the order they are tried: the given start, then (with
+/// `periodic` final values) the neighbouring branches of the target, then the ones that differ
+/// most from it (T scaled, bang-bang, bounds), then random ones.
+pub fn profiles(count: usize, seed: u64, periodic: bool) -> Vec<StartProfile> {
+    let branches = [
+        StartProfile::Branch { turns: 1 },
+        StartProfile::Branch { turns: -1 },
+    ];
+    let branches = &branches[..if periodic { 2 } else { 0 }];
     let fixed = [
         StartProfile::Given,
         StartProfile::TimeScaled { factor: 2.0 },
@@ -93,8 +108,11 @@ pub fn profiles(count: usize, seed: u64) -> Vec<StartProfile> {
             upper_outside: true,
         },
     ];
-    fixed
-        .into_iter()
+    fixed[..1]
+        .iter()
+        .chain(branches)
+        .chain(&fixed[1..])
+        .copied()
         .chain((1..).map(|r| StartProfile::Random {
             seed: seed.wrapping_add(r),
         }))
@@ -149,6 +167,19 @@ pub fn start_of(problem: &Problem, model: &Model, given: &Start, profile: StartP
             let c = &problem.controls[j];
             0.5 * (c.min + c.max)
         }),
+        StartProfile::Branch { turns } => {
+            let mut t = first_trajectory(problem, model, given);
+            for p in problem.terminal.iter().filter_map(|c| c.periodic.as_ref()) {
+                for (s, x) in t.s.iter().zip(t.states.iter_mut()) {
+                    x[p.state] += s * f64::from(turns) * p.period;
+                }
+            }
+            Start {
+                guess: Some(t),
+                final_time: None,
+                ..given.clone()
+            }
+        }
         StartProfile::Random { seed } => {
             let values = random_pieces(problem, seed);
             explicit(&|j, s| {
@@ -208,7 +239,7 @@ mod tests {
 
     #[test]
     fn profiles_are_the_given_start_then_the_fixed_ones_then_random() {
-        let p = profiles(12, 7);
+        let p = profiles(12, 7, false);
         assert_eq!(p[10], StartProfile::Random { seed: 8 });
         assert_eq!(p[11], StartProfile::Random { seed: 9 });
         assert_eq!(p[0], StartProfile::Given);
@@ -225,7 +256,11 @@ mod tests {
                 upper_outside: true
             }
         );
-        assert_eq!(profiles(1, 7), vec![StartProfile::Given]);
+        assert_eq!(profiles(1, 7, false), vec![StartProfile::Given]);
+        let p = profiles(4, 7, true);
+        assert_eq!(p[1], StartProfile::Branch { turns: 1 });
+        assert_eq!(p[2], StartProfile::Branch { turns: -1 });
+        assert_eq!(p[3], StartProfile::TimeScaled { factor: 2.0 });
     }
 
     #[test]

@@ -70,6 +70,7 @@ pub(super) fn final_state(
     states: &[State],
 ) -> Result<(Vec<Option<f64>>, Vec<TerminalConstraint>), ProblemError> {
     let mut fin = vec![None; states.len()];
+    let mut periodic = Vec::new();
     let mut listed = None;
     for (name, value) in raw.final_state.get_ref() {
         match value.get_ref() {
@@ -96,12 +97,34 @@ pub(super) fn final_state(
                 let spanned = Spanned::new(value.span(), scalar.clone());
                 fin[i] = Some(v.constant(&spanned, &format!("final.{}", name.get_ref()))?);
             }
+            FinalEntry::Periodic { value: x, modulo } => {
+                let i = state_named(v, name, "[final]", states)?;
+                let key = name.get_ref();
+                let x = v.constant(x, &format!("final.{key}.value"))?;
+                let period = v.constant(modulo, &format!("final.{key}.modulo"))?;
+                if period <= 0.0 {
+                    return Err(v.src.error(
+                        modulo.span(),
+                        format!("final.{key}.modulo must be a positive period, found {}", shown(period)),
+                    ));
+                }
+                periodic.push((value.span(), PeriodicFinal { state: i, value: x, period }));
+            }
         }
     }
-    let terminal = match listed {
+    let mut terminal = match listed {
         Some((span, list)) => terminal_constraints(v, span, &list, states, &fin)?,
         None => Vec::new(),
     };
+    for (span, p) in periodic {
+        if fin.iter().filter(|x| x.is_some()).count() + terminal.len() + 1 > states.len() {
+            return Err(v.src.error(
+                span,
+                format!("[final] gives more conditions than the {} states: the target is overdetermined", states.len()),
+            ));
+        }
+        terminal.push(periodic_constraint(v, span, states, p));
+    }
     if fin.iter().all(|x| x.is_none()) && terminal.is_empty() {
         return Err(v.src.error(
             raw.final_state.span(),
@@ -186,9 +209,39 @@ fn terminal_constraints(
         out.push(TerminalConstraint {
             expr,
             text: text.get_ref().clone(),
+            periodic: None,
         });
     }
     Ok(out)
+}
+
+/// The terminal constraint `sin(π (x - v) / P) = 0` of a final value `v` modulo `P`: its zeros
+/// are exactly the values `v + kP`, and its gradient `±π/P` there never vanishes, so the
+/// target manifold's rows, multiplier and transversality (`λ(T) = μ ∂g/∂x`: a free `λ(T)`, as
+/// for a fixed final value) apply unchanged.
+fn periodic_constraint(
+    v: &mut Validator,
+    span: std::ops::Range<usize>,
+    states: &[State],
+    p: PeriodicFinal,
+) -> TerminalConstraint {
+    let x = v.ctx.symbol_expr(states[p.state].symbol);
+    let value = v.ctx.number(p.value);
+    let offset = v.ctx.sub(x, value);
+    let angle = v.ctx.scale(offset, std::f64::consts::PI / p.period);
+    let expr = v.ctx.call(crate::expr::Func::Sin, angle);
+    v.located.push(super::validate::Located {
+        expr,
+        span,
+        label: format!("final.{}", states[p.state].name),
+        order: 2,
+        at_start: false,
+    });
+    TerminalConstraint {
+        expr,
+        text: v.ctx.display(expr),
+        periodic: Some(p),
+    }
 }
 
 fn free_state(states: &[State], symbols: &[crate::expr::SymbolId]) -> bool {

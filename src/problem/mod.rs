@@ -300,8 +300,23 @@ pub struct Problem {
 pub struct TerminalConstraint {
     /// `g`.
     pub expr: ExprId,
-    /// The equation as written.
+    /// The equation as written (for a periodic final value, `g` as the tool prints it).
     pub text: String,
+    /// Set when the constraint is a final value modulo a period, `[final] x = { value = v,
+    /// modulo = P }`, written as `g = sin(π (x - v) / P)`, whose zeros are exactly
+    /// `x = v + kP` and whose gradient `±π/P` never vanishes there.
+    pub periodic: Option<PeriodicFinal>,
+}
+
+/// A final value up to a whole number of periods.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PeriodicFinal {
+    /// The state.
+    pub state: usize,
+    /// Its final value v.
+    pub value: f64,
+    /// The period P.
+    pub period: f64,
 }
 
 /// The `[solver]` table of a problem file, with where it starts.

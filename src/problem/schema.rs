@@ -41,14 +41,30 @@ impl<'de> Deserialize<'de> for Scalar {
     }
 }
 
-/// A value of `[final]`: a state's final value, or (key `constraints`) the list of terminal
-/// constraints `g(x(T)) = 0`, each an expression string.
+/// A value of `[final]`: a state's final value, a final value modulo a period (an angle), or
+/// (key `constraints`) the list of terminal constraints `g(x(T)) = 0`, each an expression
+/// string.
 #[derive(Clone, Debug, PartialEq)]
 pub enum FinalEntry {
     /// A number or an expression: the final value of the state named by the key.
     Value(Scalar),
+    /// `{ value = ..., modulo = ... }`: the final value up to a whole number of periods.
+    Periodic {
+        /// The value.
+        value: Spanned<Scalar>,
+        /// The period.
+        modulo: Spanned<Scalar>,
+    },
     /// An array of expression strings.
     Constraints(Vec<Spanned<String>>),
+}
+
+/// The table of a final value modulo a period (unknown keys are errors).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PeriodicEntry {
+    value: Spanned<Scalar>,
+    modulo: Spanned<Scalar>,
 }
 
 impl<'de> Deserialize<'de> for FinalEntry {
@@ -57,7 +73,7 @@ impl<'de> Deserialize<'de> for FinalEntry {
         impl<'de> Visitor<'de> for FinalVisitor {
             type Value = FinalEntry;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a number or an expression string (a final value), or an array of expression strings (`constraints`)")
+                f.write_str("a number or an expression string (a final value), a table { value = ..., modulo = ... } (a final value up to a period), or an array of expression strings (`constraints`)")
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<FinalEntry, E> {
                 Ok(FinalEntry::Value(Scalar::Number(v as f64)))
@@ -77,6 +93,13 @@ impl<'de> Deserialize<'de> for FinalEntry {
                     list.push(e);
                 }
                 Ok(FinalEntry::Constraints(list))
+            }
+            fn visit_map<A: de::MapAccess<'de>>(self, map: A) -> Result<FinalEntry, A::Error> {
+                let entry = PeriodicEntry::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                Ok(FinalEntry::Periodic {
+                    value: entry.value,
+                    modulo: entry.modulo,
+                })
             }
         }
         d.deserialize_any(FinalVisitor)

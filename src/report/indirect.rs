@@ -121,6 +121,10 @@ pub struct IndirectReport {
     /// Why the published structure could not be checked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_structure_failure: Option<String>,
+    /// The readings of the structure polished, in order, with their verdicts (the last is
+    /// this extremal's when it is certified).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub readings: Vec<crate::pipeline::ReadingOutcome>,
 }
 
 impl IndirectReport {
@@ -205,6 +209,7 @@ impl IndirectReport {
                 .reference_structure
                 .as_ref()
                 .and_then(|r| r.as_ref().err().map(|e| e.to_string())),
+            readings: Vec::new(),
         }
     }
 }
@@ -419,6 +424,7 @@ impl PolishOutputs {
         let solution = &stage.indirect;
         let mut report = IndirectReport::new(problem, solution, rtol);
         report.reference = stage.reference.clone();
+        report.readings = stage.readings.clone();
         let certificate = solution.certificate.clone();
         let markdown = to_markdown(problem, &report, &certificate);
         let csv = to_csv(problem, solution);
@@ -469,6 +475,25 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
     }
     for r in &report.repairs {
         let _ = writeln!(s, "  repair: {r}");
+    }
+    // The classification's reading alone needs no list.
+    let alternative =
+        |r: &crate::pipeline::ReadingOutcome| r.reading != crate::structure::Reading::AsClassified;
+    if report.readings.len() > 1 || report.readings.iter().any(alternative) {
+        let _ = writeln!(
+            s,
+            "  readings of the structure tried: {}",
+            report.readings.len()
+        );
+        for r in &report.readings {
+            let _ = writeln!(
+                s,
+                "    {} (N = {}): {}",
+                r.reading.describe(),
+                r.intervals,
+                r.verdict.describe()
+            );
+        }
     }
     if !certificate.is_empty() {
         let failed: Vec<&CertificateCheck> = certificate.iter().filter(|c| !c.passed).collect();

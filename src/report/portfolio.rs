@@ -2,7 +2,7 @@
 //! how the best certified one compares with the others (JSON, summary lines, Markdown).
 
 use crate::pipeline::arcs::structure_text;
-use crate::portfolio::{PortfolioSummary, StartOutcome};
+use crate::portfolio::{PortfolioReason, PortfolioSummary, StartOutcome};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 
@@ -43,9 +43,15 @@ pub struct StartReport {
 /// The `portfolio` object of the JSON.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PortfolioReport {
-    /// Whether the portfolio ran because the start as given gave no certified extremal
-    /// (rather than being asked for with `--starts`).
+    /// Whether the portfolio ran without being asked for with `--starts` (see `reason`).
     pub automatic: bool,
+    /// Why it ran: asked for, the start as given certified nothing, or the start as given
+    /// was certified within the budget of the small default portfolio.
+    #[serde(default = "asked")]
+    pub reason: PortfolioReason,
+    /// How many starts reached the result (0 when nothing is certified).
+    #[serde(default)]
+    pub result_reached_by: usize,
     /// Every start solved.
     pub starts: Vec<StartReport>,
     /// Starts not solved because they equal an earlier one.
@@ -56,10 +62,14 @@ pub struct PortfolioReport {
     pub comparison: Option<String>,
 }
 
+fn asked() -> PortfolioReason {
+    PortfolioReason::Asked
+}
+
 /// The report of a portfolio: its extremals and its starts.
 pub fn reports(
     summary: &PortfolioSummary,
-    automatic: bool,
+    reason: PortfolioReason,
 ) -> (Vec<ExtremalReport>, PortfolioReport) {
     let best = summary
         .extremals
@@ -102,7 +112,9 @@ pub fn reports(
         })
         .collect();
     let report = PortfolioReport {
-        automatic,
+        automatic: reason != PortfolioReason::Asked,
+        reason,
+        result_reached_by: summary.best().map_or(0, |e| e.starts.len()),
         starts,
         duplicates: summary.duplicates.iter().map(|p| p.label()).collect(),
         wall_time_s: summary.wall_time,
@@ -147,10 +159,17 @@ fn comparison(summary: &PortfolioSummary) -> Option<String> {
 pub fn summary_lines(extremals: &[ExtremalReport], report: &PortfolioReport) -> String {
     let mut s = String::new();
     let failed = report.starts.iter().filter(|r| r.failure.is_some()).count();
-    let why = if report.automatic {
-        "the start as given gave no certified extremal, so a portfolio was tried: "
-    } else {
-        ""
+    let why = match report.reason {
+        PortfolioReason::Asked => String::new(),
+        PortfolioReason::NothingCertified => {
+            "the start as given gave no certified extremal, so a portfolio was tried: ".into()
+        }
+        PortfolioReason::WithinBudget {
+            first_solve_s,
+            budget_s,
+        } => format!(
+            "the start as given was certified in {first_solve_s:.2} s, under the {budget_s} s budget, so a small portfolio looked for a better extremal: "
+        ),
     };
     let _ = writeln!(
         s,
@@ -185,6 +204,14 @@ pub fn summary_lines(extremals: &[ExtremalReport], report: &PortfolioReport) -> 
             "  failed start {}{direct}: {}",
             r.start,
             r.failure.as_deref().unwrap_or("")
+        );
+    }
+    if report.result_reached_by > 0 {
+        let _ = writeln!(
+            s,
+            "  the result was reached by {} of {} starts",
+            report.result_reached_by,
+            report.starts.len()
         );
     }
     if let Some(c) = &report.comparison {

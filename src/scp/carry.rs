@@ -18,6 +18,26 @@ pub(super) struct Carried {
     pub(super) time_bound: f64,
 }
 
+impl Carried {
+    /// Nothing carried: a straight-line trajectory of no nodes, no multipliers (replace
+    /// `trajectory`).
+    pub(super) fn empty() -> Carried {
+        Carried {
+            trajectory: super::guess::Trajectory {
+                s: Vec::new(),
+                states: Vec::new(),
+                controls: Vec::new(),
+                final_time: 0.0,
+            },
+            midpoints: Vec::new(),
+            defect_multipliers: Vec::new(),
+            terminal_multipliers: Vec::new(),
+            bound_densities: Vec::new(),
+            time_bound: 0.0,
+        }
+    }
+}
+
 /// The scaled start of a mesh: the resampled trajectory and the carried multipliers.
 pub(super) fn start_on(tr: &Transcription, carried: &Carried) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let mesh = &tr.mesh;

@@ -95,7 +95,10 @@ pub fn state_names(problem: &Problem, states: &[usize]) -> Vec<String> {
 
 /// Whether `solution` is worth a retry from a perturbed start: its defects stayed open.
 pub(super) fn ended_unreachable(solution: &DirectSolution) -> bool {
-    matches!(solution.status, super::DirectStatus::Unreachable { .. })
+    matches!(
+        solution.status,
+        super::DirectStatus::Unreachable { .. } | super::DirectStatus::NotReachedInTime { .. }
+    )
 }
 
 #[cfg(test)]

@@ -6,13 +6,13 @@
 //! up to two more rounds of SCP at 10× tighter hand-over tolerances. On a coarse mesh a point that
 //! did not converge is still passed on as the next mesh's start; only the last mesh decides.
 
-use super::carry::{carry, start_on, unpack, unscale_multipliers, Carried};
+use super::carry::{carry, unpack, unscale_multipliers, Carried};
 use super::degenerate::{self, StartPerturbation};
 use super::interior::{self, InteriorOutcome, InteriorStart, InteriorStop};
+use super::level::solve_level;
 use super::nlp::Nlp;
 use super::ptr::{solve_on_mesh, MeshOutcome, MeshStop};
 use super::residual::kkt_residual;
-use super::restoration::restore;
 use super::saddle;
 use super::{
     straight_line, DirectOptions, DirectSolution, DirectStatus, MeshStatistics, Phase, ScpObserver,
@@ -362,7 +362,7 @@ pub(super) fn first_trajectory(
 
 /// One mesh from the carried start: the warm interior-point method when `warm`, and the
 /// SCP-then-interior-point `settle` when that is not asked for or does not converge.
-fn settle_mesh(
+pub(super) fn settle_mesh(
     nlp: &mut Nlp,
     start: (Vec<f64>, Vec<f64>, Vec<f64>),
     warm: bool,
@@ -399,7 +399,7 @@ fn solve_over(
     let first = first_trajectory(problem, model, options);
     let scaling = Scaling::from_problem(problem, model, first.final_time);
     let minimum_time = settings.minimum_time_fraction * scaling.time_scale;
-    let levels: Vec<usize> = meshes.iter().map(Mesh::intervals).collect();
+    let mut levels: Vec<usize> = meshes.iter().map(Mesh::intervals).collect();
     let mut carried = Carried {
         trajectory: first,
         midpoints: Vec::new(),
@@ -411,42 +411,32 @@ fn solve_over(
     let mut mesh_statistics = Vec::new();
     let mut result = None;
     let mut restoration = None;
+    let mut perturbed = None;
     for (level, mesh) in meshes.into_iter().enumerate() {
         let mesh_started = Instant::now();
         let mut tr = Transcription::new(problem, model, mesh, scaling.clone(), minimum_time);
         tr.variation_weight = settings.control_variation_weight;
-        let start = start_on(&tr, &carried);
-        let mut nlp = Nlp::new(&tr, settings.interior.factorisation);
-        nlp.certify = level + 1 == levels.len();
-        let mut stats = MeshStatistics {
-            intervals: tr.mesh.intervals(),
-            factor_entries: nlp.kkt.stored_entries(),
-            minimum_degree: nlp.kkt.is_sparse(),
-            ..MeshStatistics::default()
-        };
         let warm = (level > 0 && settings.newton_on_refined_meshes) || (level == 0 && warm_first);
-        let cold_y = (level == 0 && !warm).then(|| start.0.clone());
-        let mut settled = settle_mesh(&mut nlp, start, warm, settings, &mut stats, observer);
-        if let Some(y0) = cold_y.filter(|_| restorable(&settled.status, settings)) {
-            let restored = restore(&tr, settings, &y0, &mut stats, observer);
-            if let Some(y) = restored.y {
-                let zeros = (vec![0.0; tr.constraints()], vec![0.0; tr.layout.len()]);
-                settled = settle_mesh(
-                    &mut nlp,
-                    (y, zeros.0, zeros.1),
-                    false,
-                    settings,
-                    &mut stats,
-                    observer,
-                );
-            }
-            restoration = Some(restored.record);
-        }
-        drop(nlp);
+        let out = solve_level(
+            problem,
+            &tr,
+            &carried,
+            (warm, level == 0),
+            settings,
+            observer,
+        );
+        let mut stats = out.stats;
         stats.wall_time = mesh_started.elapsed().as_secs_f64();
         mesh_statistics.push(stats);
-        carried = carry(&tr, &settled);
-        result = Some((tr, settled));
+        restoration = restoration.or(out.restoration);
+        perturbed = perturbed.or(out.perturbed);
+        carried = carry(&tr, &out.settled);
+        result = Some((tr, out.settled));
+        if out.unreachable {
+            // No T tried closed the defects on this mesh: finer meshes cannot change that.
+            levels.truncate(level + 1);
+            break;
+        }
     }
     let (tr, settled) = result.expect("mesh_sequence yields at least one mesh");
     let mut solution = finish(
@@ -458,22 +448,8 @@ fn solve_over(
         started.elapsed().as_secs_f64(),
     );
     solution.restoration = restoration;
+    solution.perturbed_start = perturbed;
     solution
-}
-
-/// Whether a first mesh that ended with `status` from a cold start gets the restoration of a
-/// feasible start in T (§2e): SCP could not close the defects.
-fn restorable(status: &DirectStatus, settings: &ScpSettings) -> bool {
-    settings.restoration.enabled
-        && matches!(
-            status,
-            DirectStatus::Unreachable { .. }
-                | DirectStatus::IterationLimit {
-                    phase: Phase::Scp,
-                    ..
-                }
-                | DirectStatus::SubproblemFailed { .. }
-        )
 }
 
 /// The solution of the last mesh in the problem's units, with its certificate.

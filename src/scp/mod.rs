@@ -15,6 +15,7 @@
 //!
 //! The library never prints: every iteration is reported to a [`ScpObserver`].
 
+mod advice;
 mod barrier;
 mod carry;
 mod crossover;
@@ -25,6 +26,7 @@ mod filter;
 mod guess;
 mod interior;
 pub mod kkt;
+mod level;
 mod linesearch;
 mod nlp;
 mod psd;
@@ -35,6 +37,7 @@ mod saddle;
 mod settings;
 mod subproblem;
 
+pub use advice::{advice, Tried};
 pub use crossover::SecondOrder;
 pub use degenerate::{blind_states, state_names, StartPerturbation};
 pub use driver::{solve_direct, solve_direct_on_mesh};
@@ -198,6 +201,15 @@ pub enum DirectStatus {
         /// Intervals of the mesh.
         intervals: usize,
     },
+    /// SCP could not close the defects, and neither could the feasibility solves with T fixed
+    /// at the start's T and at every larger T tried (docs/numerics.md §2e): the final state
+    /// is not reached in any time tried.
+    NotReachedInTime {
+        /// The largest T tried.
+        largest_time: f64,
+        /// Intervals of the mesh.
+        intervals: usize,
+    },
     /// No step of the interior-point method lowered its merit function.
     LineSearchFailed {
         /// Intervals of the mesh.
@@ -247,8 +259,9 @@ impl DirectStatus {
                     Some(v) => format!("the iterates settled with a virtual control of {v:.2e}"),
                     None => "the linearised boundary conditions could not be met".into(),
                 };
-                format!("the defects could not be closed on the mesh of {intervals} intervals: {left} (the final state may be unreachable under the bounds, or the straight-line start is too far from a solution: try --final-time, --controls midpoint or --guess)")
+                format!("the defects could not be closed on the mesh of {intervals} intervals: {left}")
             }
+            DirectStatus::NotReachedInTime { largest_time, intervals } => format!("the final state was reached in no time tried: with T fixed at the guess and at larger values up to {largest_time:.6e} the defects stayed open on the mesh of {intervals} intervals"),
             DirectStatus::LineSearchFailed { intervals } => format!("the interior-point method found no step that lowers its merit function on the mesh of {intervals} intervals"),
             DirectStatus::NewtonSystemFailed { intervals } => format!("the Newton system could not be factorised with the right inertia on the mesh of {intervals} intervals, even with the largest regularisation"),
             DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics (or, at the final node, the terminal constraints) are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),

@@ -120,6 +120,8 @@ pub struct Restoration {
     /// The largest T found infeasible below `feasible_time` (`None` when the start's T itself
     /// was feasible).
     pub infeasible_time: Option<f64>,
+    /// The largest T tried.
+    pub largest_time: f64,
     /// Fixed-T feasibility solves.
     pub solves: usize,
 }
@@ -185,12 +187,14 @@ pub(super) fn restore(
         start_time: scale * y0[t],
         feasible_time: None,
         infeasible_time: None,
+        largest_time: scale * y0[t],
         solves: 0,
     };
     let (mut low, mut high) = (None, None);
     let mut time = y0[t];
     for _ in 0..r.attempts {
         record.solves += 1;
+        record.largest_time = scale * time;
         if let Some(y) = feasible_at(tr, settings, y0, time, stats, observer) {
             high = Some((time, y));
             break;

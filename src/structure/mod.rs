@@ -11,6 +11,7 @@
 mod arcs;
 mod checks;
 mod costates;
+mod hypotheses;
 pub mod metric;
 mod norm_arcs;
 mod refinement;
@@ -21,6 +22,7 @@ mod table;
 pub use arcs::{arc_label, arc_sequence, classify, Arc, ArcKind, ArcSettings, ControlSeries};
 pub use checks::{Check, CheckKind};
 pub use costates::{CostateEstimate, NormalizationError};
+pub use hypotheses::{hypotheses, Hypothesis, HypothesisSettings, Reading};
 pub use metric::IndefiniteMetric;
 pub use refinement::{compare_refinement, RefinementCheck, RefinementVerdict};
 pub use signals::{SignalValues, Signals};
@@ -66,6 +68,8 @@ pub struct StructureSettings {
     /// gave; an own time above `(1 + c) T`, or every own time below `(1 - c) T`, contradicts
     /// the split and makes every subsystem critical ([`mark_critical`]).
     pub critical_consistency: f64,
+    /// The alternative readings the polish tries where the direct solution is ambiguous.
+    pub hypotheses: HypothesisSettings,
 }
 
 impl Default for StructureSettings {
@@ -79,6 +83,7 @@ impl Default for StructureSettings {
             junction_reach: 2,
             critical_tie: 1e-6,
             critical_consistency: 1e-3,
+            hypotheses: HypothesisSettings::default(),
         }
     }
 }
