@@ -50,3 +50,32 @@ fn bench_names_the_option_out_of_range() {
         "error: --polish-intervals must be from 1 to 10000000, found 0",
     );
 }
+
+#[test]
+fn an_unreachable_target_is_said_so_without_advice_already_followed() {
+    // v from 1 to 0 with u in [0, 1]: the cart cannot brake. No T tried closes the defects.
+    let dir = cli::scratch("unreachable");
+    let file = dir.join("brake.toml");
+    std::fs::write(
+        &file,
+        "name = \"brake\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n[controls]\nu = { min = 0, max = 1 }\n[initial]\nx = 0\nv = 1\n[final]\nx = 1\nv = 0\n",
+    )
+    .unwrap();
+    let out = rigid_tmin(&["transcribe", file.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the final state was reached in no time tried"),
+        "{err}"
+    );
+    assert!(
+        err.contains("what may help: the final state is most likely not reachable"),
+        "{err}"
+    );
+    // The search grew T already, the portfolio tried the other starts.
+    assert!(
+        !err.contains("--final-time") && !err.contains("--starts"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,5 +1,7 @@
 //! Every catalogue problem converges from its file's default guess on every mesh
-//! N = 10, 25, 50, 100, 200, …, 6400, to a KKT residual of 1e-11 (the direct stage's
+//! N = 10, 25, 50, 100, 200, …, 6400 from an eighth of the file's own N on (the far
+//! oscillator's eight bang arcs need more than 10 intervals: its discrete problem on N = 10 has
+//! no solution at any T up to 120, by an LP feasibility scan in T), to a KKT residual of 1e-11 (the direct stage's
 //! tolerance); and T(N) decreases towards the catalogue's reference as N grows (the
 //! trapezoid's O(h²) from above, once the mesh resolves the structure). A problem with
 //! norm-bounded controls is solved by SCP alone (its cones are not in the interior-point
@@ -19,7 +21,12 @@ fn sweep(path: &str) -> Vec<String> {
     let mut times = Vec::new();
     let conic = !problem.norm_groups.is_empty();
     let tolerance = if conic { 1e-7 } else { 1e-11 };
-    for n in MESHES.into_iter().filter(|&n| !conic || n <= 800) {
+    let coarsest = problem.intervals.unwrap_or(100) / 8;
+    let meshes: Vec<usize> = MESHES
+        .into_iter()
+        .filter(|&n| n >= coarsest && (!conic || n <= 800))
+        .collect();
+    for &n in &meshes {
         let options = DirectOptions::straight_line(n, ScpSettings::default());
         let s = solve_direct(&problem, &model, &options, &mut Silent);
         if s.status != DirectStatus::Converged
@@ -36,14 +43,18 @@ fn sweep(path: &str) -> Vec<String> {
         times.push(s.trajectory.final_time);
     }
     // From N = 100 on, every mesh's discrete optimum lies above the next finer one's.
-    for (k, w) in times.windows(2).enumerate().skip(3) {
+    let from = meshes
+        .iter()
+        .position(|&n| n >= 100)
+        .unwrap_or(meshes.len());
+    for (k, w) in times.windows(2).enumerate().skip(from) {
         if w[1] > w[0] + 1e-9 {
             failures.push(format!(
                 "{}: T({}) = {} above T({}) = {}",
                 problem.name,
-                MESHES[k + 1],
+                meshes[k + 1],
                 w[1],
-                MESHES[k],
+                meshes[k],
                 w[0]
             ));
         }

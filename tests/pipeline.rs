@@ -1,11 +1,15 @@
-//! The library's entry point on the whole catalogue: `Pipeline::solve` on every problem in
-//! `problems/`, two pipelines at a time on threads, each certified at its `[reference]`
-//! minimum time; the same numbers as a run on one thread; every stage's outcome typed in the
-//! result; and members of the seed's parameter family that the polish used to lose.
+//! The library's entry point on the whole catalogue: the default run on every problem in
+//! `problems/` (`portfolio::solve_run`: `Pipeline::solve` from the file's start, and the small
+//! portfolio of starts that a start certified within the budget brings in, which
+//! `problems/dubins_turns.toml` needs for its global optimum), two runs at a time on threads,
+//! each certified at its `[reference]` minimum time; the same numbers as a run on one thread;
+//! every stage's outcome typed in the result; and members of the seed's parameter family that
+//! the polish used to lose.
 
 use rigid_tmin::pipeline::{
     JunctionRefinement, Pipeline, PipelineSettings, RefinementOutcome, Start,
 };
+use rigid_tmin::portfolio::{solve_run, PortfolioSettings};
 use rigid_tmin::problem::Problem;
 use rigid_tmin::scp::DirectStatus;
 
@@ -31,7 +35,9 @@ fn certified_time(problem: &Problem) -> f64 {
     };
     let pipeline = Pipeline::new(problem, settings).unwrap();
     let start = Start::intervals(problem.intervals.unwrap_or(100));
-    let solution = pipeline.solve(&start, &mut ());
+    let portfolio = PortfolioSettings::default();
+    let (solution, _) =
+        solve_run(&pipeline, &start, &portfolio, None, &mut (), &mut |_| {}).unwrap();
     assert_eq!(
         solution.direct.status,
         DirectStatus::Converged,

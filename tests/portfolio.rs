@@ -257,3 +257,39 @@ fn a_three_arc_start_finds_the_swing_back_when_the_extremals_nearly_tie() {
         .unwrap()
         .starts_with("u: bang(-0.78) bang(0.78) bang(-0.78)"));
 }
+
+#[test]
+fn a_start_certified_within_the_budget_brings_in_a_small_portfolio_and_starts_1_does_not() {
+    let v = transcribe_json("problems/double_integrator.toml", &[]);
+    assert!(certified(&v));
+    let p = &v["portfolio"];
+    assert_eq!(p["reason"]["kind"], "within_budget", "{p}");
+    assert_eq!(p["automatic"], true);
+    assert_eq!(p["starts"].as_array().unwrap().len(), 4);
+    // One extremal: every start that converged reached it.
+    assert!(p["result_reached_by"].as_u64().unwrap() >= 1);
+    let one = transcribe_json("problems/double_integrator.toml", &["--starts", "1"]);
+    assert!(one.get("portfolio").is_none() && one.get("extremals").is_none());
+    assert!(certified(&one));
+}
+
+#[test]
+fn a_periodic_final_value_brings_starts_on_the_neighbouring_branches() {
+    // problems/dubins_turns.toml: from the nearest branch the straight line reaches LRL,
+    // T = 9.2889734078; the start one turn up reaches the optimum RLR, T = 6.4313391985.
+    let v = transcribe_json("problems/dubins_turns.toml", &[]);
+    assert!(certified(&v));
+    let labels: Vec<&str> = v["portfolio"]["starts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["start"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        labels[1..3],
+        ["final angle +1 period(s)", "final angle -1 period(s)"]
+    );
+    let best = v["extremals"][0]["final_time"].as_f64().unwrap();
+    assert!((best - 6.43133919851).abs() < 1e-9, "{best}");
+    assert_eq!(v["extremals"][0]["starts"][0], "final angle +1 period(s)");
+}

@@ -162,3 +162,63 @@ fn a_step_too_long_for_newton_is_halved_not_taken_for_a_structure_change() {
     // The mirror-image pair of extremals at q2(τ) = 0 share T (docs/numerics.md §2c).
     assert!((result.points[0].final_time.unwrap() - 3.957693237060).abs() < 1e-10);
 }
+
+/// A sweep of `text` over `vary` in chunks of one point (every point begins a chunk), without
+/// the search for a feasible start in T (so that the straight line from a poor guess fails).
+fn sweep_of(text: &str, vary: &str) -> Sweep {
+    let mut settings = SweepSettings::new(100, PipelineSettings::default());
+    settings.pipeline.direct.restoration.enabled = false;
+    settings.chunk = 1;
+    Sweep::new(
+        "test.toml",
+        text,
+        vec![Axis::parse(vary).unwrap()],
+        settings,
+    )
+    .unwrap()
+}
+
+/// The spring of `problems/oscillator_si.toml` with its guess of T as a parameter `Tg`: from
+/// T guess 0.13 (a quarter of T*) SCP alone settles with open defects, from 2.0 it converges.
+fn spring_with_guess() -> String {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/oscillator_si.toml");
+    let text = std::fs::read_to_string(file).unwrap();
+    let text = text
+        .replace("[parameters]\n", "[parameters]\nTg = 1.0\n")
+        .replace("final_time = 0.3\n", "final_time = \"Tg\"\n");
+    text.split_once("[reference]").unwrap().0.to_string()
+}
+
+#[test]
+fn a_failed_last_point_of_a_chunk_is_continued_back_from_the_next_chunk() {
+    let sweep = sweep_of(&spring_with_guess(), "parameters.Tg=0.13,2.0");
+    let result = sweep.run_all(1, &|_| {});
+    let (first, second) = (&result.points[0], &result.points[1]);
+    assert_eq!(second.start, PointStart::Direct);
+    assert_eq!(second.verdict, Verdict::Certified);
+    // Its own chunk's direct solve failed; the next chunk's extremal, continued backward (the
+    // same problem: only the guess differs), certifies it at the exact T of the file.
+    assert_eq!(first.start, PointStart::Continuation, "{first:?}");
+    assert_eq!(first.verdict, Verdict::Certified);
+    assert!((first.final_time.unwrap() - 0.519863233043925).abs() < 1e-9);
+}
+
+#[test]
+fn a_point_that_nothing_else_certifies_is_solved_from_a_portfolio() {
+    // The weak pendulum of tests/portfolio.rs (|u| ≤ 0.65 m g l, T guess 8, no search for a
+    // feasible start in T): the straight line fails, and there is no neighbour to continue
+    // from; the portfolio's swing back first is certified.
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/pendulum_strong.toml");
+    let text = std::fs::read_to_string(file)
+        .unwrap()
+        .replace("umax = \"0.75*m*g*l\"", "umax = \"a*m*g*l\"")
+        .replace("[parameters]\n", "[parameters]\na = 0.65\n")
+        .replace("final_time = 16.0", "final_time = 8.0");
+    let sweep = sweep_of(&text, "parameters.a=0.65");
+    let result = sweep.run_all(1, &|_| {});
+    let point = &result.points[0];
+    assert_eq!(point.start, PointStart::Portfolio, "{point:?}");
+    assert_eq!(point.verdict, Verdict::Certified);
+    assert!((point.final_time.unwrap() - 6.378416227).abs() < 1e-8);
+    assert_eq!(result.summary.portfolio, 1);
+}

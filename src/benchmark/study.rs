@@ -271,8 +271,9 @@ fn headline(report: &BenchReport, pipeline_time: f64) -> Headline {
     }
 }
 
-/// The dashboard row of the problem file at `path`: the pipeline at N intervals against the
-/// file's `[reference]`.
+/// The dashboard row of the problem file at `path`: the default run at N intervals (the
+/// pipeline from the file's start, with the portfolio of starts of the default policy,
+/// [`crate::portfolio::solve_run`]) against the file's `[reference]`.
 pub fn dashboard_row(
     path: &str,
     problem: &Problem,
@@ -280,7 +281,26 @@ pub fn dashboard_row(
     settings: &PipelineSettings,
 ) -> Result<DashboardRow, InvalidSetting> {
     let pipeline = Pipeline::new(problem, bench_settings(settings))?;
-    let run = Run::new(&pipeline, n);
+    let started = Instant::now();
+    let (solution, portfolio) = crate::portfolio::solve_run(
+        &pipeline,
+        &Start::intervals(n),
+        &crate::portfolio::PortfolioSettings::default(),
+        None,
+        &mut (),
+        &mut |_| {},
+    )?;
+    let run_time = started.elapsed().as_secs_f64();
+    let first_solve = match portfolio.as_ref().map(|p| p.1) {
+        Some(crate::portfolio::PortfolioReason::WithinBudget { first_solve_s, .. }) => {
+            first_solve_s
+        }
+        _ => run_time,
+    };
+    let run = Run {
+        solution,
+        wall_time: first_solve,
+    };
     let direct = &run.solution.direct;
     let mut row = DashboardRow {
         file: path.to_string(),
@@ -298,6 +318,8 @@ pub fn dashboard_row(
         reference_failures: Vec::new(),
         direct_time_s: direct.wall_time,
         pipeline_time_s: run.wall_time,
+        starts: portfolio.as_ref().map_or(1, |p| p.0.outcomes.len()),
+        run_time_s: run_time,
         failure: None,
     };
     match run.polished() {

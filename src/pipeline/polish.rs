@@ -4,10 +4,11 @@
 //!
 //! Where the direct solution is ambiguous the structure stage's readings are hypotheses
 //! ([`crate::structure::hypotheses`]): they are polished in order of plausibility until one is
-//! certified. When none is, the readings of the direct solution on 2N are tried too (the
-//! refinement check's solution when it ran): a feature near the mesh's resolution, or a guess
-//! too coarse for the shooting's basin, is resolved there. Every reading tried is reported
-//! with its verdict.
+//! certified. When none is and a shooting did not converge or the structure has a feature near
+//! the mesh's resolution, the readings of the direct solution on 2N are tried too (the
+//! refinement check's solution when it ran): a guess too coarse for the shooting's basin, or
+//! a feature the mesh barely resolves, is resolved there. Every reading tried is reported with
+//! its verdict.
 
 use super::{Pipeline, PipelineObserver, Stage, StageError, StructureStage, Tagged};
 use crate::scp::{solve_direct, DirectOptions, DirectStatus, Trajectory};
@@ -160,7 +161,8 @@ pub(super) fn run(
     };
     polish_readings(pipeline, structure, &first, &mut tried, observer);
     let settings = &pipeline.settings.structure.hypotheses;
-    if !tried.certified() && settings.refine_on_failure {
+    if !tried.certified() && settings.refine_on_failure && worth_refining(&tried, &first, settings)
+    {
         if let Some((trajectory, analysis)) = finer(pipeline, structure, options, observer) {
             let source = Source {
                 trajectory: &trajectory,
@@ -238,6 +240,30 @@ fn polish_readings(
             break;
         }
     }
+}
+
+/// Whether the readings on 2N may succeed where those of `source` failed: a reading whose
+/// shooting did not converge (a guess too coarse for its basin), or a feature near the mesh's
+/// resolution (an alternative reading, an arc shorter than `short_arc_intervals` intervals).
+/// A reading that converged and failed its certificate is a structure the finer mesh reads
+/// the same way.
+fn worth_refining(
+    tried: &Tried,
+    source: &Source,
+    settings: &crate::structure::HypothesisSettings,
+) -> bool {
+    let unconverged = tried.readings.iter().any(|r| {
+        matches!(
+            r.verdict,
+            ReadingVerdict::NotConverged { .. } | ReadingVerdict::Failed { .. }
+        )
+    });
+    let times = &source.analysis.costates.node_times;
+    let widest = times.windows(2).map(|w| w[1] - w[0]).fold(0.0f64, f64::max);
+    let short = (source.analysis.controls.iter().flat_map(|c| &c.arcs))
+        .filter(|a| a.kind != crate::structure::ArcKind::Free)
+        .any(|a| a.end - a.start < settings.short_arc_intervals * widest);
+    unconverged || tried.readings.len() > 1 || short
 }
 
 /// Keeps `result` when it ranks better than the best so far (the earlier one on ties: the

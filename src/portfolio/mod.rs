@@ -164,6 +164,9 @@ pub struct PortfolioSummary {
     pub result_start: usize,
     /// Per start: the direct stage's T when it converged.
     pub direct_final_times: Vec<Option<f64>>,
+    /// Per start: the wall time of its pipeline in seconds (0 for the start as given when its
+    /// solution was reused).
+    pub wall_times: Vec<f64>,
     /// As [`PortfolioSettings::merge_tolerance`].
     pub merge_tolerance: f64,
     /// Wall time of the whole portfolio in seconds.
@@ -227,7 +230,7 @@ pub fn solve_portfolio_after(
             chosen.push((profile, start));
         }
     }
-    let solutions = solve_all(pipeline, &chosen, settings.threads, given_solution);
+    let (solutions, wall_times) = solve_all(pipeline, &chosen, settings.threads, given_solution);
     let (outcomes, extremals) = classify(problem, &solutions, settings.merge_tolerance);
     let result_start = extremals
         .first()
@@ -246,26 +249,28 @@ pub fn solve_portfolio_after(
         duplicates,
         result_start,
         direct_final_times,
+        wall_times,
         merge_tolerance: settings.merge_tolerance,
         wall_time: started.elapsed().as_secs_f64(),
     };
     Ok(Portfolio { summary, solutions })
 }
 
-/// Every start solved, `threads` at once (0: one per core), results in start order.
+/// Every start solved, `threads` at once (0: one per core), results and wall times in start
+/// order.
 fn solve_all(
     pipeline: &Pipeline,
     starts: &[(StartProfile, Start)],
     threads: usize,
     first: Option<Solution>,
-) -> Vec<Solution> {
+) -> (Vec<Solution>, Vec<f64>) {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = if threads == 0 { cores } else { threads }.clamp(1, starts.len().max(1));
     // The first start is the start as given (profiles() puts it first; never a duplicate).
     let next = AtomicUsize::new(usize::from(first.is_some()));
-    let mut slots: Vec<Option<Solution>> = (0..starts.len()).map(|_| None).collect();
+    let mut slots: Vec<Option<(Solution, f64)>> = (0..starts.len()).map(|_| None).collect();
     if let (Some(slot), Some(s)) = (slots.first_mut(), first) {
-        *slot = Some(s);
+        *slot = Some((s, 0.0));
     }
     let results = Mutex::new(slots);
     std::thread::scope(|scope| {
@@ -275,9 +280,11 @@ fn solve_all(
                 let Some((_, start)) = starts.get(i) else {
                     break;
                 };
+                let started = std::time::Instant::now();
                 let solution = pipeline.solve(start, &mut ());
+                let time = started.elapsed().as_secs_f64();
                 if let Ok(mut r) = results.lock() {
-                    r[i] = Some(solution);
+                    r[i] = Some((solution, time));
                 }
             });
         }
@@ -287,7 +294,7 @@ fn solve_all(
         .unwrap_or_default()
         .into_iter()
         .map(|s| s.expect("every start is solved once"))
-        .collect()
+        .unzip()
 }
 
 /// The outcome of every start and the distinct extremals (certified first, by T).

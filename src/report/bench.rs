@@ -332,10 +332,20 @@ pub struct DashboardRow {
     pub reference_failures: Vec<String>,
     /// Direct wall time.
     pub direct_time_s: f64,
-    /// Pipeline wall time.
+    /// Pipeline wall time (of the start as given).
     pub pipeline_time_s: f64,
+    /// Starts the default run solved (1 when no portfolio ran).
+    #[serde(default = "one")]
+    pub starts: usize,
+    /// Wall time of the whole default run, its portfolio included.
+    #[serde(default)]
+    pub run_time_s: f64,
     /// What went wrong, if anything.
     pub failure: Option<String>,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl DashboardRow {
@@ -357,6 +367,8 @@ impl DashboardRow {
             reference_failures: Vec::new(),
             direct_time_s: 0.0,
             pipeline_time_s: 0.0,
+            starts: 0,
+            run_time_s: 0.0,
             failure: Some(error),
         }
     }
@@ -371,13 +383,13 @@ impl DashboardRow {
 
 /// Markdown of the dashboard: one row per file (an unusable one with its error).
 pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
-    let mut s = String::from("| file | problem | states | controls | N | T direct | T polished | difference | structure | certificate | reference | direct (s) | pipeline (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let mut s = String::from("| file | problem | states | controls | N | T direct | T polished | difference | structure | certificate | reference | direct (s) | pipeline (s) | starts | run (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
         if r.problem.is_empty() {
             let why = r.failure.as_deref().unwrap_or("not usable");
             let _ = writeln!(
                 s,
-                "| {} | **not usable**: {} | | | | | | | | | | | |",
+                "| {} | **not usable**: {} | | | | | | | | | | | | | |",
                 super::markdown_cell(&r.file_name()),
                 super::markdown_cell(why)
             );
@@ -386,7 +398,7 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
         let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.10}"));
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {:.3} | {:.3} | {} | {:.3} |",
             super::markdown_cell(&r.file_name()),
             super::markdown_cell(&r.problem),
             r.states,
@@ -404,7 +416,9 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
             r.reference.0,
             r.reference.1,
             r.direct_time_s,
-            r.pipeline_time_s
+            r.pipeline_time_s,
+            r.starts,
+            r.run_time_s
         );
     }
     for r in rows.iter().filter(|r| !r.problem.is_empty()) {

@@ -38,6 +38,10 @@ pub struct StartReport {
     pub failure: Option<String>,
     /// T of its direct solution (null when the direct stage did not converge).
     pub direct_final_time: Option<f64>,
+    /// Wall time of its pipeline in seconds (0 for a start as given solved before the
+    /// portfolio and reused).
+    #[serde(default)]
+    pub wall_time_s: f64,
 }
 
 /// The `portfolio` object of the JSON.
@@ -102,12 +106,14 @@ pub fn reports(
                 extremal: Some(e + 1),
                 failure: None,
                 direct_final_time: summary.direct_final_times[i],
+                wall_time_s: summary.wall_times[i],
             },
             StartOutcome::Failed(f) => StartReport {
                 start: label(i),
                 extremal: None,
                 failure: Some(f.describe()),
                 direct_final_time: summary.direct_final_times[i],
+                wall_time_s: summary.wall_times[i],
             },
         })
         .collect();

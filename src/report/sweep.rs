@@ -120,7 +120,7 @@ pub fn markdown(result: &SweepResult) -> String {
     let s = &result.summary;
     let distinct = distinct_structures(result);
     let mut out = format!(
-        "# Sweep of {} over {}\n\n{} points at N = {}: {} certified ({} by continuation, {} started by the direct stage, {} re-detected); {} structure change(s).\n\n",
+        "# Sweep of {} over {}\n\n{} points at N = {}: {} certified ({} by continuation, {} started by the direct stage, {} re-detected, {} from a portfolio of starts); {} structure change(s).\n\n",
         spec.problem,
         spec.keys.join(" × "),
         s.points,
@@ -129,6 +129,7 @@ pub fn markdown(result: &SweepResult) -> String {
         s.starts.0,
         s.starts.1,
         s.starts.2,
+        s.portfolio,
         s.changes
     );
     out.push_str("## Structures\n\n");

@@ -66,6 +66,9 @@ struct Weights {
     stalled_infeasible: usize,
     /// Consecutive accepted iterates with T at its lower bound.
     at_minimum_time: usize,
+    /// Consecutive accepted feasible iterates whose objective did not change (cones only),
+    /// and the objective of the last accepted one.
+    settled: (usize, f64),
 }
 
 /// The merit test of a trial step: the ratio of actual to predicted decrease of `Φ` and the
@@ -188,7 +191,14 @@ fn stop_test(
             && super::residual::kkt_residual(tr, y, &step.multipliers, &step.bound_multipliers)
                 <= settings.cone_kkt_tolerance
     };
-    let done = feasible && (step_norm <= step_tolerance || stationary());
+    let settled = !tr.norm_groups.is_empty() && feasible && {
+        let objective = tr.objective(y);
+        let unchanged = (objective - w.settled.1).abs()
+            <= settings.cone_objective_tolerance * (1.0 + objective.abs());
+        w.settled = (if unchanged { w.settled.0 + 1 } else { 0 }, objective);
+        w.settled.0 >= settings.cone_settled_iterations
+    };
+    let done = feasible && (step_norm <= step_tolerance || settled || stationary());
     if done {
         return Some(MeshStop::Converged);
     }
@@ -364,6 +374,7 @@ pub(super) fn solve_on_mesh(
             virtual_control: settings.virtual_weight,
             stalled_infeasible: 0,
             at_minimum_time: 0,
+            settled: (0, f64::NAN),
         },
         conic_iterations: 0,
         iterations: 0,

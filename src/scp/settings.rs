@@ -49,6 +49,13 @@ pub struct ScpSettings {
     /// discrete cost is nearly flat in the controls, so the step never settles below
     /// `cone_step_tolerance` although the point is stationary.
     pub cone_kkt_tolerance: f64,
+    /// With norm-bounded controls SCP has also converged when, with the defects and virtual
+    /// control within their tolerances, the objective of this many accepted iterates in a row
+    /// changed by at most `cone_objective_tolerance` (relative): along a cone's boundary the
+    /// subproblem keeps moving controls the objective does not see (a fast turn at N ≥ 400).
+    pub cone_settled_iterations: usize,
+    /// See `cone_settled_iterations`.
+    pub cone_objective_tolerance: f64,
     /// The floor of the trust-region weight instead of `trust_weight_min` with norm-bounded
     /// controls: on a coast or singular arc of a group the subproblem is nearly flat in the
     /// controls, and without a proximal term its solution there jitters (steps ~1e-3 at
@@ -150,6 +157,8 @@ impl Default for ScpSettings {
             virtual_control_tolerance: 1e-10,
             cone_step_tolerance: 1e-6,
             cone_kkt_tolerance: 1e-8,
+            cone_settled_iterations: 10,
+            cone_objective_tolerance: 1e-12,
             cone_trust_weight_min: 1e-6,
             handover_defect: 1e-3,
             kkt_tolerance: 1e-11,
@@ -455,6 +464,7 @@ impl ScpSettings {
             ("virtual_control_tolerance", self.virtual_control_tolerance),
             ("cone_step_tolerance", self.cone_step_tolerance),
             ("cone_kkt_tolerance", self.cone_kkt_tolerance),
+            ("cone_objective_tolerance", self.cone_objective_tolerance),
             ("cone_trust_weight_min", self.cone_trust_weight_min),
             ("handover_defect", self.handover_defect),
             ("kkt_tolerance", self.kkt_tolerance),
@@ -500,6 +510,7 @@ impl ScpSettings {
             });
         }
         at_least_one("stall_iterations", self.stall_iterations)?;
+        at_least_one("cone_settled_iterations", self.cone_settled_iterations)?;
         at_least_one("collapse_iterations", self.collapse_iterations)?;
         let gamma = self.control_variation_weight;
         if !(gamma.is_finite() && gamma >= 0.0) {

@@ -4,13 +4,15 @@
 //! The classification reads each control from interval averages, and a few intervals can
 //! mean two things:
 //!
-//! * **a short run inside the ball of a norm group** between two saturated arcs: a singular
+//! * **a run inside the ball of a norm group** between two saturated arcs: a singular
 //!   arc or coast (`ν_g ≡ 0`), or a fast turn of a saturated control, `u = F ν_g/‖ν_g‖`, where
 //!   `‖ν_g‖` dips but does not vanish and the direction turns quickly (the interval average of
 //!   a turning unit vector is shorter than 1). The fast turn is the more plausible reading
 //!   when the group cannot be singular at all (its singular analysis found no law, as for a
 //!   double integrator, where `ν ≡ 0` forces `H = λ0 ≠ 0`) or when the direct costates keep
-//!   `‖ν_g‖` above `switching_tolerance` of its maximum on the run;
+//!   `‖ν_g‖` above `switching_tolerance` of its maximum on the run (then a run of any length
+//!   is a candidate; without that evidence only one shorter than `fast_turn_fraction` of the
+//!   horizon);
 //! * **a very short arc** of a control, shorter than `short_arc_intervals` of the mesh's
 //!   largest intervals: an arc, or a feature of the mesh (a switch smeared over two
 //!   intervals). Read without it, its neighbours meet in its middle (or merge when they are
@@ -33,15 +35,17 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct HypothesisSettings {
     /// A run inside the ball of a norm group between two saturated arcs, no longer than this
-    /// fraction of the horizon, may be a fast turn.
+    /// fraction of the horizon, may be a fast turn (a longer one only where the evidence
+    /// favours the turn: the group cannot be singular, or `‖ν_g‖` stays clear of 0 on it).
     pub fast_turn_fraction: f64,
     /// An arc shorter than this many of the mesh's largest intervals may be a feature of the
     /// mesh.
     pub short_arc_intervals: f64,
     /// Readings polished at most, the classification's included.
     pub max_readings: usize,
-    /// When no reading is certified, the direct stage is solved on 2N and its readings are
-    /// polished too.
+    /// When no reading is certified and a shooting did not converge or the structure has a
+    /// feature near the mesh's resolution, the direct stage is solved on 2N and its readings
+    /// are polished too.
     pub refine_on_failure: bool,
 }
 
@@ -250,13 +254,17 @@ fn fast_turns(
             let (before, run, after) = (&arcs[i - 1], &arcs[i], &arcs[i + 1]);
             let inside = matches!(run.kind, ArcKind::Singular | ArcKind::Coast);
             let between = before.kind == ArcKind::Saturated && after.kind == ArcKind::Saturated;
-            if !(inside
-                && between
-                && run.end - run.start <= settings.hypotheses.fast_turn_fraction * horizon)
-            {
+            if !(inside && between) {
                 continue;
             }
+            // Evidence for a turn: the group cannot be singular, or the direct costates keep
+            // ‖ν_g‖ clear of 0 on the run; a short run is a candidate whatever the evidence.
             let dip = group_dip(analysis, &group.controls, run.intervals);
+            let favoured = !can_be_singular || dip > settings.switching_tolerance;
+            let short = run.end - run.start <= settings.hypotheses.fast_turn_fraction * horizon;
+            if !(favoured || short) {
+                continue;
+            }
             let merged = Arc {
                 kind: ArcKind::Saturated,
                 bound: None,
@@ -272,7 +280,7 @@ fn fast_turns(
                     .collect(),
                 fast_turn: Some((group.name.clone(), run.start, run.end)),
                 short_arc: None,
-                favoured: !can_be_singular || dip > settings.switching_tolerance,
+                favoured,
             });
         }
     }

@@ -108,6 +108,9 @@ pub struct SweepSettings {
     pub phase_shrink_limit: f64,
     /// The pipeline at every point.
     pub pipeline: PipelineSettings,
+    /// A point that neither the pipeline nor continuation from a certified neighbour
+    /// certifies is solved from a portfolio of this many starts (1: never).
+    pub rescue_starts: usize,
 }
 
 impl SweepSettings {
@@ -121,6 +124,7 @@ impl SweepSettings {
             phase_shrink_limit: 0.1,
             continuation_iterations: 25,
             pipeline,
+            rescue_starts: crate::portfolio::PortfolioSettings::default().starts,
         }
     }
 
@@ -158,6 +162,13 @@ impl SweepSettings {
         }
         if self.bisection_steps == 0 {
             return bad("bisection_steps", "0".into(), "at least 1");
+        }
+        if !(1..=crate::portfolio::MAX_STARTS).contains(&self.rescue_starts) {
+            return bad(
+                "rescue_starts",
+                self.rescue_starts.to_string(),
+                "an integer from 1 to 256",
+            );
         }
         self.pipeline.validate()
     }
@@ -202,6 +213,9 @@ pub struct SweepSummary {
     pub certified: usize,
     /// Points started by continuation, by the direct stage, re-detected.
     pub starts: (usize, usize, usize),
+    /// Points solved from a portfolio of starts after everything else failed.
+    #[serde(default)]
+    pub portfolio: usize,
     /// Structure changes (located or not).
     pub changes: usize,
     /// Wall time of the run in seconds (the sum over shards for a merged run).
@@ -244,6 +258,7 @@ impl SweepResult {
                 count(PointStart::Direct),
                 count(PointStart::Redetected),
             ),
+            portfolio: count(PointStart::Portfolio),
             changes: changes.len(),
             wall_time,
         };
@@ -399,8 +414,9 @@ impl Sweep {
     }
 
     /// One chunk: its points by continuation from the first, the failed ones tried again from
-    /// a certified neighbour, then the changes between neighbours (and to the next chunk's
-    /// first point, solved as its own chunk solves it).
+    /// a certified neighbour (in this chunk or the chunks on either side), then from a
+    /// portfolio of starts; then the changes between neighbours (and to the next chunk's first
+    /// point, solved as its own chunk solves it first).
     pub fn run_chunk(
         &self,
         chunk: &Chunk,
@@ -411,11 +427,12 @@ impl Sweep {
             let from = solved.last().and_then(|s| s.branch.as_ref());
             solved.push(self.solve_point(i, from));
         }
-        self.rescue(chunk, &mut solved);
+        let next = chunk.next.map(|i| self.solve_point(i, None));
+        self.rescue(chunk, &mut solved, next.as_ref());
+        self.rescue_by_portfolio(chunk, &mut solved);
         for s in &solved {
             progress(&s.record);
         }
-        let next = chunk.next.map(|i| self.solve_point(i, None));
         let line: Vec<&Solved> = solved.iter().chain(next.iter()).collect();
         let changes = line
             .windows(2)
@@ -429,10 +446,27 @@ impl Sweep {
 
     /// Failed points of a chunk, solved again by continuation from a certified neighbour:
     /// forward from the previous chunk's last point (solved here by the whole pipeline) for
-    /// the failures that begin the chunk, and backward from every certified point to the
-    /// failures before it. A failed retry keeps the point's first record.
-    fn rescue(&self, chunk: &Chunk, solved: &mut [Solved]) {
+    /// the failures that begin the chunk, backward from the next chunk's first point (`next`)
+    /// for those that end it, and backward from every certified point to the failures before
+    /// it. A failed retry keeps the point's first record.
+    fn rescue(&self, chunk: &Chunk, solved: &mut [Solved], next: Option<&Solved>) {
         let failed = |s: &Solved| s.branch.is_none();
+        if let (Some(b), Some(last)) = (
+            next.and_then(|n| n.branch.as_ref()),
+            solved.len().checked_sub(1),
+        ) {
+            let mut from = Some(b.clone());
+            for k in (0..=last).rev() {
+                let Some(b) = from.as_ref().filter(|_| failed(&solved[k])) else {
+                    break;
+                };
+                let retry = self.continued(chunk.points[k], b);
+                from = retry.as_ref().and_then(|r| r.branch.clone());
+                if let Some(retry) = retry {
+                    solved[k] = retry;
+                }
+            }
+        }
         if let (Some(p), true) = (chunk.previous, solved.first().is_some_and(failed)) {
             let mut from = self.solve_point(p, None).branch;
             for (k, &i) in chunk.points.iter().enumerate() {
@@ -451,6 +485,57 @@ impl Sweep {
                 if let Some(retry) = self.continued(chunk.points[k - 1], b) {
                     solved[k - 1] = retry;
                 }
+            }
+        }
+    }
+
+    /// The points of a chunk still failed after [`Sweep::rescue`], in order: each solved from a
+    /// portfolio of `rescue_starts` starts, and a certified one continued to its failed
+    /// neighbours on both sides before the next portfolio runs.
+    fn rescue_by_portfolio(&self, chunk: &Chunk, solved: &mut [Solved]) {
+        if self.settings.rescue_starts < 2 {
+            return;
+        }
+        let portfolio = crate::portfolio::PortfolioSettings {
+            starts: self.settings.rescue_starts,
+            ..Default::default()
+        };
+        for k in 0..solved.len() {
+            if solved[k].branch.is_some() {
+                continue;
+            }
+            let index = chunk.points[k];
+            let values = self.grid.values(index);
+            let Ok(problem) = self.problem_at(&values) else {
+                continue;
+            };
+            let (s, n) = (&self.settings.pipeline, self.settings.intervals);
+            let retry = point::solve_portfolio_point(&problem, s, &portfolio, n, (index, &values));
+            if retry.branch.is_none() {
+                continue;
+            }
+            solved[k] = retry;
+            self.spread(chunk, solved, k);
+        }
+    }
+
+    /// Continues the certified point `k` of the chunk to its failed neighbours, forward and
+    /// backward, as far as each continuation is accepted.
+    fn spread(&self, chunk: &Chunk, solved: &mut [Solved], k: usize) {
+        for step in [1isize, -1] {
+            let mut at = k;
+            while let Some(next) = at.checked_add_signed(step).filter(|&j| j < solved.len()) {
+                let Some(from) = solved[at].branch.clone() else {
+                    break;
+                };
+                if solved[next].branch.is_some() {
+                    break;
+                }
+                match self.continued(chunk.points[next], &from) {
+                    Some(retry) => solved[next] = retry,
+                    None => break,
+                }
+                at = next;
             }
         }
     }

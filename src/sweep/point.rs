@@ -128,6 +128,38 @@ pub fn solve_direct_point(
     Solved { record, branch }
 }
 
+/// The point solved from a portfolio of `settings.starts` starts (one thread: the sweep's
+/// chunks run in parallel already), its best certified extremal the record.
+pub fn solve_portfolio_point(
+    problem: &Problem,
+    pipeline_settings: &PipelineSettings,
+    portfolio: &crate::portfolio::PortfolioSettings,
+    intervals: usize,
+    (index, values): (usize, &[f64]),
+) -> Solved {
+    let started = Instant::now();
+    let mut record = empty_record(index, values, PointStart::Portfolio);
+    let settings = crate::portfolio::PortfolioSettings {
+        threads: 1,
+        ..portfolio.clone()
+    };
+    let solved = Pipeline::new(problem, pipeline_settings.clone()).and_then(|p| {
+        crate::portfolio::solve_portfolio(&p, &Start::intervals(intervals), &settings)
+    });
+    let branch = match solved {
+        Ok(portfolio) => {
+            let (solution, _) = portfolio.into_result();
+            fill_from_solution(&mut record, problem, &solution)
+        }
+        Err(e) => {
+            record.reason = Some(e.to_string());
+            None
+        }
+    };
+    record.wall_time = started.elapsed().as_secs_f64();
+    Solved { record, branch }
+}
+
 fn fill_from_solution(
     record: &mut PointRecord,
     problem: &Problem,

@@ -16,6 +16,9 @@ pub enum PointStart {
     /// The continuation did not give a certified extremal of the same structure; the whole
     /// pipeline re-detected the structure.
     Redetected,
+    /// Neither the pipeline nor continuation from a certified neighbour gave a certified
+    /// extremal: the point was solved from a portfolio of starts (the best certified one).
+    Portfolio,
 }
 
 /// The outcome of one point.
