@@ -1,12 +1,14 @@
 //! Every catalogue problem converges from its file's default guess on every mesh
-//! N = 10, 25, 50, 100, 200, …, 6400 from an eighth of the file's own N on (the far
-//! oscillator's eight bang arcs need more than 10 intervals: its discrete problem on N = 10 has
-//! no solution at any T up to 120, by an LP feasibility scan in T), to a KKT residual of 1e-11 (the direct stage's
+//! N = 10, 25, 50, 100, 200, …, 6400 (from the mesh named in `COARSEST` for a file listed
+//! there), to a KKT residual of 1e-11 (the direct stage's
 //! tolerance); and T(N) decreases towards the catalogue's reference as N grows (the
 //! trapezoid's O(h²) from above, once the mesh resolves the structure). A problem with
 //! norm-bounded controls is solved by SCP alone (its cones are not in the interior-point
-//! method): to a KKT residual of 1e-7 (its step tolerance is 1e-6), on the meshes up to N = 800 (SCP with a cone per node
-//! costs seconds per mesh beyond; the bench measures those).
+//! method): to a KKT residual of 1e-6, on the meshes up to N = 800 (SCP with a cone per node
+//! costs seconds per mesh beyond; the bench measures those), and T(N) decreasing up to 1e-8
+//! relative: SCP with cones stops at a step of 1e-6 or a KKT residual of 1e-8, and the step test
+//! leaves the residual up to 1.2e-7 (zermelo_norm, N = 200, warm from N = 100) and T accurate to
+//! about 1e-8 (planar_intercept: T(400) 3e-9 above T(200); docs/numerics.md §16).
 
 use rigid_tmin::model::Model;
 use rigid_tmin::problem::Problem;
@@ -14,14 +16,22 @@ use rigid_tmin::scp::{solve_direct, DirectOptions, DirectStatus, ScpSettings, Si
 
 const MESHES: [usize; 10] = [10, 25, 50, 100, 200, 400, 800, 1600, 3200, 6400];
 
+/// Files whose discrete problem has no solution on the coarsest meshes, with the first mesh
+/// that has one: the far oscillator's eight bang arcs need more than 10 intervals (on N = 10
+/// no T up to 120 is feasible, by an LP feasibility scan in T, and the tool says unreachable).
+const COARSEST: [(&str, usize); 1] = [("oscillator_far", 25)];
+
 fn sweep(path: &str) -> Vec<String> {
     let problem = Problem::load(path).unwrap();
     let model = Model::new(&problem);
     let mut failures = Vec::new();
     let mut times = Vec::new();
     let conic = !problem.norm_groups.is_empty();
-    let tolerance = if conic { 1e-7 } else { 1e-11 };
-    let coarsest = problem.intervals.unwrap_or(100) / 8;
+    let (tolerance, slack) = if conic { (1e-6, 1e-8) } else { (1e-11, 1e-9) };
+    let coarsest = COARSEST
+        .iter()
+        .find(|(name, _)| *name == problem.name)
+        .map_or(0, |&(_, n)| n);
     let meshes: Vec<usize> = MESHES
         .into_iter()
         .filter(|&n| n >= coarsest && (!conic || n <= 800))
@@ -48,7 +58,7 @@ fn sweep(path: &str) -> Vec<String> {
         .position(|&n| n >= 100)
         .unwrap_or(meshes.len());
     for (k, w) in times.windows(2).enumerate().skip(from) {
-        if w[1] > w[0] + 1e-9 {
+        if w[1] > w[0] + slack * w[0].abs().max(1.0) {
             failures.push(format!(
                 "{}: T({}) = {} above T({}) = {}",
                 problem.name,

@@ -10,8 +10,8 @@
 //! a feature the mesh barely resolves, is resolved there. Every reading tried is reported with
 //! its verdict.
 
-use super::{Pipeline, PipelineObserver, Stage, StageError, StructureStage, Tagged};
-use crate::scp::{solve_direct, DirectOptions, DirectStatus, Trajectory};
+use super::{Pipeline, PipelineObserver, Stage, StageError, StructureStage};
+use crate::scp::{DirectOptions, DirectStatus, Trajectory};
 use crate::shooting::source::IndirectSource;
 use crate::shooting::{polish, DirectGuess, IndirectSolution, ShootingError};
 use crate::structure::{
@@ -285,18 +285,9 @@ fn finer(
     if let super::RefinementOutcome::Checked { fine, .. } = &structure.refinement {
         return Some((fine.0.trajectory.clone(), fine.1.clone()));
     }
-    let fine_options = DirectOptions {
-        intervals: 2 * structure.uniform_intervals,
-        guess: Some(structure.trajectory.clone()),
-        ..options.clone()
-    };
-    observer.stage(Stage::RefinementCheck);
-    let mut tagged = Tagged {
-        stage: Stage::RefinementCheck,
-        observer,
-    };
+    let on = (&structure.trajectory, structure.uniform_intervals);
+    let fine = super::structure::solve_twice_finer(pipeline, options, on, observer);
     let (problem, model) = (pipeline.problem, &pipeline.model);
-    let fine = solve_direct(problem, model, &fine_options, &mut tagged);
     if fine.status != DirectStatus::Converged {
         return None;
     }

@@ -103,17 +103,8 @@ pub(super) fn run(
         None => (uniform.clone(), solution),
     };
     let refinement = if pipeline.settings.refinement_check {
-        observer.stage(Stage::RefinementCheck);
-        let fine_options = DirectOptions {
-            intervals: 2 * solution.intervals,
-            guess: Some(solution.trajectory.clone()),
-            ..options.clone()
-        };
-        let mut tagged = Tagged {
-            stage: Stage::RefinementCheck,
-            observer,
-        };
-        let fine = solve_direct(problem, model, &fine_options, &mut tagged);
+        let on = (&solution.trajectory, solution.intervals);
+        let fine = solve_twice_finer(pipeline, options, on, observer);
         if fine.status == DirectStatus::Converged {
             let fine_analysis = analyse(&fine)?;
             let check = compare_refinement(
@@ -151,6 +142,39 @@ pub(super) fn run(
         refinement,
         reference,
     })
+}
+
+/// The direct solve on 2N from a solution on N intervals, for the refinement check: the mesh
+/// sequence from that solution as a guess; with norm groups, where every mesh of the sequence
+/// is an SCP with a cone per node, first SCP on 2N alone from a small trust weight
+/// (`cone_warm_trust_weight`). Not so without them: the interior-point method warm from a
+/// trajectory without its multipliers can settle at a worse KKT point (the brachistochrone on
+/// 2N = 200: T = 1.81058 against the sequence's 1.80161), and there the sequence is cheap.
+pub(super) fn solve_twice_finer(
+    pipeline: &Pipeline,
+    options: &DirectOptions,
+    (solution, intervals): (&Trajectory, usize),
+    observer: &mut dyn PipelineObserver,
+) -> DirectSolution {
+    observer.stage(Stage::RefinementCheck);
+    let (problem, model) = (pipeline.problem, &pipeline.model);
+    let fine_options = DirectOptions {
+        intervals: 2 * intervals,
+        guess: Some(solution.clone()),
+        ..options.clone()
+    };
+    let mut tagged = Tagged {
+        stage: Stage::RefinementCheck,
+        observer,
+    };
+    if !problem.norm_groups.is_empty() {
+        let mesh = Mesh::uniform(fine_options.intervals);
+        let fine = solve_direct_on_mesh(problem, model, &fine_options, mesh, &mut tagged);
+        if fine.status == DirectStatus::Converged {
+            return fine;
+        }
+    }
+    solve_direct(problem, model, &fine_options, &mut tagged)
 }
 
 /// The direct solve again on the uniform mesh split around every junction of `uniform`.

@@ -160,7 +160,8 @@ pub struct PortfolioSummary {
     /// Profiles skipped because they give the same first trajectory as an earlier one.
     pub duplicates: Vec<StartProfile>,
     /// The start whose solution is the result: the first start of the best certified
-    /// extremal, else the start as given (0).
+    /// extremal (of its starts the one with the least shooting residual when the first met its
+    /// conditions only to a floor above the shooting tolerance), else the start as given (0).
     pub result_start: usize,
     /// Per start: the direct stage's T when it converged.
     pub direct_final_times: Vec<Option<f64>>,
@@ -232,10 +233,10 @@ pub fn solve_portfolio_after(
     }
     let (solutions, wall_times) = solve_all(pipeline, &chosen, settings.threads, given_solution);
     let (outcomes, extremals) = classify(problem, &solutions, settings.merge_tolerance);
-    let result_start = extremals
-        .first()
-        .filter(|e| e.certified)
-        .map_or(0, |e| e.starts[0]);
+    let result_start = extremals.first().filter(|e| e.certified).map_or(0, |e| {
+        let tolerance = pipeline.settings().shooting.newton.tolerance;
+        most_accurate(&solutions, &e.starts, tolerance)
+    });
     let direct_final_times = solutions
         .iter()
         .map(|s| {
@@ -354,6 +355,23 @@ fn classify(
         })
         .collect();
     (outcomes, sorted)
+}
+
+/// Of the starts that reached one extremal, the first, unless its shooting met its conditions
+/// only to a least-squares floor above `tolerance` (the square-root junctions of a norm group's
+/// singular arc, numerics §17): the starts' switching times then differ by up to the square
+/// root of their floors, and the start with the least residual is the best.
+fn most_accurate(solutions: &[Solution], starts: &[usize], tolerance: f64) -> usize {
+    let residual =
+        |&i: &usize| outcome_of(&solutions[i]).map_or(f64::INFINITY, |p| p.indirect.residual);
+    let first = starts[0];
+    if residual(&first) <= tolerance {
+        return first;
+    }
+    *starts
+        .iter()
+        .min_by(|a, b| residual(a).total_cmp(&residual(b)))
+        .unwrap_or(&first)
 }
 
 /// The converged polish of a solution, or why there is none.

@@ -148,7 +148,8 @@ fn settle(
     let tr = nlp.tr;
     let intervals = tr.mesh.intervals();
     if !tr.norm_groups.is_empty() {
-        return settle_by_scp(tr, settings, y0, multipliers0, stats, observer);
+        let start = (y0, multipliers0);
+        return settle_by_scp(tr, settings, start, settings.trust_weight, stats, observer);
     }
     let mut handover = settings.handover_defect;
     let mut trust_weight = settings.trust_weight;
@@ -203,21 +204,13 @@ fn settle(
 fn settle_by_scp(
     tr: &Transcription,
     settings: &ScpSettings,
-    y0: Vec<f64>,
-    multipliers0: Vec<f64>,
+    (y0, multipliers0): (Vec<f64>, Vec<f64>),
+    trust_weight: f64,
     stats: &mut MeshStatistics,
     observer: &mut dyn ScpObserver,
 ) -> Settled {
     let intervals = tr.mesh.intervals();
-    let scp = solve_on_mesh(
-        tr,
-        settings,
-        y0,
-        multipliers0,
-        settings.trust_weight,
-        None,
-        observer,
-    );
+    let scp = solve_on_mesh(tr, settings, y0, multipliers0, trust_weight, None, observer);
     stats.scp_iterations += scp.iterations;
     stats.conic_iterations += scp.conic_iterations;
     let status = status_of_scp(&scp.stop, intervals).unwrap_or(DirectStatus::Converged);
@@ -360,8 +353,9 @@ pub(super) fn first_trajectory(
     }
 }
 
-/// One mesh from the carried start: the warm interior-point method when `warm`, and the
-/// SCP-then-interior-point `settle` when that is not asked for or does not converge.
+/// One mesh from the carried start: when `warm`, the interior-point method (SCP from the
+/// small `cone_warm_trust_weight` with norm groups), and the cold `settle` when that is not
+/// asked for or does not converge.
 pub(super) fn settle_mesh(
     nlp: &mut Nlp,
     start: (Vec<f64>, Vec<f64>, Vec<f64>),
@@ -371,6 +365,14 @@ pub(super) fn settle_mesh(
     observer: &mut dyn ScpObserver,
 ) -> Settled {
     let (y0, lambda0, bounds0) = start;
+    if warm && !nlp.tr.norm_groups.is_empty() {
+        let start = (y0.clone(), lambda0.clone());
+        let weight = settings.cone_warm_trust_weight;
+        let settled = settle_by_scp(nlp.tr, settings, start, weight, stats, observer);
+        if settled.status == DirectStatus::Converged {
+            return settled;
+        }
+    }
     if warm && nlp.tr.norm_groups.is_empty() {
         let start = InteriorStart {
             y: y0.clone(),

@@ -25,6 +25,7 @@ mod driver;
 mod filter;
 mod guess;
 mod interior;
+mod interior_settings;
 pub mod kkt;
 mod level;
 mod linesearch;

@@ -186,19 +186,24 @@ fn stop_test(
     let feasible = max_defect <= settings.defect_tolerance
         && step.virtual_control <= settings.virtual_control_tolerance
         && solved;
+    // With cones the iterate's own defects and KKT residual decide: the subproblem's virtual
+    // control and status reflect how well Clarabel solved a nearly flat QP, not where the
+    // iterate is, and multipliers that make the residual small certify stationarity however
+    // they were found.
+    let closed = !tr.norm_groups.is_empty() && max_defect <= settings.defect_tolerance;
     let stationary = || {
-        !tr.norm_groups.is_empty()
+        closed
             && super::residual::kkt_residual(tr, y, &step.multipliers, &step.bound_multipliers)
                 <= settings.cone_kkt_tolerance
     };
-    let settled = !tr.norm_groups.is_empty() && feasible && {
+    let settled = closed && {
         let objective = tr.objective(y);
         let unchanged = (objective - w.settled.1).abs()
             <= settings.cone_objective_tolerance * (1.0 + objective.abs());
         w.settled = (if unchanged { w.settled.0 + 1 } else { 0 }, objective);
         w.settled.0 >= settings.cone_settled_iterations
     };
-    let done = feasible && (step_norm <= step_tolerance || settled || stationary());
+    let done = (feasible && step_norm <= step_tolerance) || stationary() || settled;
     if done {
         return Some(MeshStop::Converged);
     }

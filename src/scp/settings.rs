@@ -3,6 +3,8 @@
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
+pub use super::interior_settings::InteriorSettings;
+
 /// A setting out of its range: which one, its value and what it must be.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InvalidSetting {
@@ -43,16 +45,17 @@ pub struct ScpSettings {
     /// last stage on a mesh: the conic solver places a point on a cone's boundary only to
     /// about the square root of its tolerance, so smaller steps are the subproblem's noise.
     pub cone_step_tolerance: f64,
-    /// With norm-bounded controls SCP has also converged when, with the defects and virtual
-    /// control within their tolerances, the discrete KKT residual at the accepted iterate (with
-    /// the subproblem's multipliers) is at most this: on a singular or coast arc of a group the
-    /// discrete cost is nearly flat in the controls, so the step never settles below
-    /// `cone_step_tolerance` although the point is stationary.
+    /// With norm-bounded controls SCP has also converged when, with the defects within their
+    /// tolerance, the discrete KKT residual at the accepted iterate (with the subproblem's
+    /// multipliers) is at most this: on a singular or coast arc of a group the discrete cost
+    /// is nearly flat in the controls, so the step never settles below `cone_step_tolerance`
+    /// although the point is stationary; and along a cone's boundary at a fast turn (N ≥ 800)
+    /// Clarabel's status and virtual control flicker from one nearly flat subproblem to the
+    /// next although the iterate is stationary.
     pub cone_kkt_tolerance: f64,
-    /// With norm-bounded controls SCP has also converged when, with the defects and virtual
-    /// control within their tolerances, the objective of this many accepted iterates in a row
-    /// changed by at most `cone_objective_tolerance` (relative): along a cone's boundary the
-    /// subproblem keeps moving controls the objective does not see (a fast turn at N ≥ 400).
+    /// With norm-bounded controls SCP has also stopped when, with the defects within their
+    /// tolerance, the objective of this many accepted iterates in a row changed by at most
+    /// `cone_objective_tolerance` (relative): no progress is left to make.
     pub cone_settled_iterations: usize,
     /// See `cone_settled_iterations`.
     pub cone_objective_tolerance: f64,
@@ -61,6 +64,12 @@ pub struct ScpSettings {
     /// controls, and without a proximal term its solution there jitters (steps ~1e-3 at
     /// N = 100) and holds the KKT residual above `cone_kkt_tolerance` on fine meshes.
     pub cone_trust_weight_min: f64,
+    /// The first trust-region weight of SCP on a mesh after the first with norm-bounded
+    /// controls, instead of `trust_weight`: the interpolated solution of the previous mesh is
+    /// already near the optimum, and starting there from the cold weight spends most of a
+    /// mesh's iterations shrinking the weight. A warm solve that does not converge is
+    /// repeated from `trust_weight`.
+    pub cone_warm_trust_weight: f64,
     /// SCP hands over to the interior-point Newton method once an accepted step leaves the
     /// largest scaled defect at most this.
     pub handover_defect: f64,
@@ -160,6 +169,7 @@ impl Default for ScpSettings {
             cone_settled_iterations: 10,
             cone_objective_tolerance: 1e-12,
             cone_trust_weight_min: 1e-6,
+            cone_warm_trust_weight: 1e-5,
             handover_defect: 1e-3,
             kkt_tolerance: 1e-11,
             trust_weight: 1e-2,
@@ -196,104 +206,6 @@ impl Default for ScpSettings {
     }
 }
 
-/// Settings of the primal-dual interior-point Newton method on one mesh (see `interior`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct InteriorSettings {
-    /// Newton iterations per mesh.
-    pub max_iterations: usize,
-    /// The method gives up (as at its iteration limit) when its optimality error has not
-    /// halved in this many iterations: a stalled start is handed back to SCP early.
-    pub stall_iterations: usize,
-    /// Barrier parameter μ at a start handed over by SCP.
-    pub initial_barrier: f64,
-    /// Barrier parameter μ at a start interpolated from a coarser mesh's optimum.
-    pub warm_barrier: f64,
-    /// Smallest barrier parameter.
-    pub minimum_barrier: f64,
-    /// The barrier problem of μ counts as solved when its optimality error is at most this
-    /// times μ...
-    pub barrier_tolerance_factor: f64,
-    /// ...and μ is then replaced by `min(barrier_decrease · μ, μ^barrier_exponent)`.
-    pub barrier_decrease: f64,
-    /// See `barrier_decrease`.
-    pub barrier_exponent: f64,
-    /// A start is moved inside its bounds by `min(bound_push, 10 μ)` × (1 + |bound|) (scaled
-    /// units): far enough for the barrier of its μ, no farther.
-    pub bound_push: f64,
-    /// Smallest fraction-to-the-boundary factor τ (a step keeps at least 1 - τ of each slack).
-    pub fraction_to_boundary: f64,
-    /// Sufficient decrease of the merit function (Armijo factor).
-    pub armijo: f64,
-    /// A line search shorter than this fails.
-    pub minimum_step: f64,
-    /// Bound multipliers stay within this factor of their centred value.
-    pub multiplier_safeguard: f64,
-    /// First primal regularisation δ_w tried when the inertia is wrong (per unit weight).
-    pub regularisation_first: f64,
-    /// Growth of δ_w between tries.
-    pub regularisation_growth: f64,
-    /// Largest δ_w; beyond it the Newton system counts as failed.
-    pub regularisation_max: f64,
-    /// Dual regularisation δ_c (keeps dependent constraints factorisable).
-    pub dual_regularisation: f64,
-    /// Try the active-set crossover when the optimality error of the original problem
-    /// (per unit weight) is at most this.
-    pub crossover_tolerance: f64,
-    /// Newton steps of one crossover.
-    pub crossover_steps: usize,
-    /// Crossovers tried per mesh, each at a tenth of the previous error (a degenerate
-    /// optimum — a bound that is active with a zero multiplier — defeats every active set,
-    /// and the barrier then converges by itself).
-    pub crossover_attempts: usize,
-    /// Storage and factorisation of the KKT matrix: `envelope` (stage order, the default) or
-    /// `minimum_degree` (sparse, QDLDL; measured slower on every problem tried).
-    pub factorisation: crate::sparse::symmetric::Factorisation,
-    /// Refine the interior-point directions (and check their accuracy) against the matrix;
-    /// off, the matrix's storage is factorised in place and the directions are unrefined:
-    /// measured, the same iterates with fewer passes over memory (README).
-    pub refine_directions: bool,
-    /// Iterative refinement of an interior-point direction stops at this relative
-    /// residual (a direction need not be exact)...
-    pub direction_refinement_tolerance: f64,
-    /// ...that of a crossover step, which must reach the optimum to rounding, at this...
-    pub refinement_tolerance: f64,
-    /// ...or after this many steps.
-    pub max_refinements: usize,
-}
-
-impl Default for InteriorSettings {
-    fn default() -> InteriorSettings {
-        InteriorSettings {
-            max_iterations: 200,
-            stall_iterations: 30,
-            initial_barrier: 1e-2,
-            warm_barrier: 1e-6,
-            minimum_barrier: 1e-11,
-            barrier_tolerance_factor: 10.0,
-            barrier_decrease: 0.2,
-            barrier_exponent: 1.5,
-            bound_push: 1e-3,
-            fraction_to_boundary: 0.99,
-            armijo: 1e-4,
-            minimum_step: 1e-12,
-            multiplier_safeguard: 1e10,
-            regularisation_first: 1e-4,
-            regularisation_growth: 8.0,
-            regularisation_max: 1e12,
-            dual_regularisation: 1e-10,
-            crossover_tolerance: 1e-6,
-            crossover_steps: 4,
-            crossover_attempts: 2,
-            factorisation: crate::sparse::symmetric::Factorisation::Envelope,
-            refine_directions: false,
-            direction_refinement_tolerance: 1e-6,
-            refinement_tolerance: 1e-13,
-            max_refinements: 4,
-        }
-    }
-}
-
 /// `v` finite and positive, else the error naming the setting.
 pub fn positive(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
     if v.is_finite() && v > 0.0 {
@@ -307,7 +219,8 @@ pub fn positive(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
     }
 }
 
-fn open_unit(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
+/// `v` in (0, 1), else the error naming the setting.
+pub(super) fn open_unit(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
     if v > 0.0 && v < 1.0 {
         Ok(())
     } else {
@@ -329,60 +242,6 @@ pub fn at_least_one(name: &'static str, v: usize) -> Result<(), InvalidSetting> 
             value: v.to_string(),
             requirement: "at least 1",
         })
-    }
-}
-
-impl InteriorSettings {
-    /// Checks the settings; the error names the field.
-    pub fn validate(&self) -> Result<(), InvalidSetting> {
-        for (name, v) in [
-            ("interior.initial_barrier", self.initial_barrier),
-            ("interior.warm_barrier", self.warm_barrier),
-            ("interior.minimum_barrier", self.minimum_barrier),
-            (
-                "interior.barrier_tolerance_factor",
-                self.barrier_tolerance_factor,
-            ),
-            ("interior.bound_push", self.bound_push),
-            ("interior.minimum_step", self.minimum_step),
-            ("interior.regularisation_first", self.regularisation_first),
-            ("interior.regularisation_max", self.regularisation_max),
-            ("interior.dual_regularisation", self.dual_regularisation),
-            ("interior.crossover_tolerance", self.crossover_tolerance),
-            ("interior.refinement_tolerance", self.refinement_tolerance),
-            (
-                "interior.direction_refinement_tolerance",
-                self.direction_refinement_tolerance,
-            ),
-        ] {
-            positive(name, v)?;
-        }
-        open_unit("interior.barrier_decrease", self.barrier_decrease)?;
-        open_unit("interior.fraction_to_boundary", self.fraction_to_boundary)?;
-        open_unit("interior.armijo", self.armijo)?;
-        if !(self.barrier_exponent > 1.0 && self.barrier_exponent < 2.0) {
-            return Err(InvalidSetting {
-                name: "interior.barrier_exponent",
-                value: self.barrier_exponent.to_string(),
-                requirement: "between 1 and 2 (exclusive)",
-            });
-        }
-        for (name, v) in [
-            ("interior.multiplier_safeguard", self.multiplier_safeguard),
-            ("interior.regularisation_growth", self.regularisation_growth),
-        ] {
-            if !(v.is_finite() && v > 1.0) {
-                return Err(InvalidSetting {
-                    name,
-                    value: v.to_string(),
-                    requirement: "a number above 1",
-                });
-            }
-        }
-        at_least_one("interior.max_iterations", self.max_iterations)?;
-        at_least_one("interior.crossover_steps", self.crossover_steps)?;
-        at_least_one("interior.stall_iterations", self.stall_iterations)?;
-        Ok(())
     }
 }
 
@@ -466,6 +325,7 @@ impl ScpSettings {
             ("cone_kkt_tolerance", self.cone_kkt_tolerance),
             ("cone_objective_tolerance", self.cone_objective_tolerance),
             ("cone_trust_weight_min", self.cone_trust_weight_min),
+            ("cone_warm_trust_weight", self.cone_warm_trust_weight),
             ("handover_defect", self.handover_defect),
             ("kkt_tolerance", self.kkt_tolerance),
             ("trust_weight", self.trust_weight),
@@ -540,6 +400,7 @@ impl ScpSettings {
         for (name, v) in [
             ("trust_weight_min", self.trust_weight_min),
             ("cone_trust_weight_min", self.cone_trust_weight_min),
+            ("cone_warm_trust_weight", self.cone_warm_trust_weight),
         ] {
             if v > self.trust_weight_max {
                 return Err(InvalidSetting {
