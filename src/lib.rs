@@ -37,6 +37,7 @@ pub mod conic;
 pub mod expr;
 pub mod fit;
 pub mod model;
+pub mod numbers;
 pub mod pipeline;
 pub mod pmp;
 pub mod portfolio;

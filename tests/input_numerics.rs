@@ -108,6 +108,7 @@ fn an_inverse_mass_that_turns_indefinite_along_the_motion_is_a_warning() {
         &seed,
         PipelineSettings {
             run_structure: false,
+            run_polish: false,
             ..PipelineSettings::default()
         },
     )

@@ -108,6 +108,7 @@ fn stages_that_are_switched_off_do_not_run() {
     assert!(solution.polish.is_none() && solution.extremal().is_none());
     let settings = PipelineSettings {
         run_structure: false,
+        run_polish: false,
         ..PipelineSettings::default()
     };
     let solution = Pipeline::new(&problem, settings)

@@ -320,8 +320,15 @@ fn reference_tolerance_and_subsystems() {
     rejects(
         NEGATIVE_TOLERANCE,
         Some((12, 13)),
-        "reference.tolerance must not be negative",
+        "reference.tolerance must be a finite number at least 0",
     );
+    for bad in ["nan", "inf"] {
+        rejects(
+            &NEGATIVE_TOLERANCE.replace("tolerance = -1", &format!("tolerance = {bad}")),
+            Some((12, 13)),
+            "reference.tolerance must be a finite number at least 0",
+        );
+    }
     rejects(
         SUBSYSTEM_NON_STATE,
         Some((12, 27)),

@@ -148,8 +148,24 @@ fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSe
         settings.structure.normalization = Some(n);
     }
     settings.run_structure &= !args.no_structure;
-    settings.run_polish &= !args.no_polish;
+    // Without the structure stage there is no structure to polish.
+    settings.run_polish &= !args.no_polish && !args.no_structure;
     settings.refinement_check &= !args.no_refine;
+    // The largest mesh of the run (the refinement check solves on 2N), on as many threads as
+    // a portfolio runs at once.
+    let largest = match settings.run_structure && settings.refinement_check {
+        true => 2 * intervals,
+        false => intervals,
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let concurrent = cores.min(args.starts.unwrap_or(8));
+    if let Err(e) = crate::scp::memory::check_intervals_fit(problem, largest, concurrent) {
+        let check = match largest > intervals {
+            true => " (the refinement check solves on 2N; --no-refine does not)",
+            false => "",
+        };
+        return Err(invalid(format!("--intervals {intervals}{check}: {e}")));
+    }
     let start = Start {
         intervals,
         guess,

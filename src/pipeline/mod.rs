@@ -48,6 +48,7 @@
 //! ```
 
 pub mod arcs;
+pub mod limits;
 mod polish;
 mod settings;
 mod structure;

@@ -4,7 +4,9 @@
 //! line's switches; every source is checked with its file, line and column.
 
 use crate::problem::Problem;
-use crate::scp::{at_least_one, positive, read_toml, InvalidSetting, ScpSettings, SettingsError};
+use crate::scp::{
+    locate_setting, read_toml, setting_at, InvalidSetting, ScpSettings, SettingsError,
+};
 use crate::shooting::ShootingSettings;
 use crate::structure::StructureSettings;
 use serde::{Deserialize, Serialize};
@@ -45,95 +47,20 @@ impl Default for PipelineSettings {
 impl PipelineSettings {
     /// Checks every setting against its range.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        self.direct.validate()?;
-        let s = &self.structure;
-        positive("structure.switching_tolerance", s.switching_tolerance)?;
-        positive("structure.hamiltonian_tolerance", s.hamiltonian_tolerance)?;
-        positive("structure.critical_tie", s.critical_tie)?;
-        positive("structure.critical_consistency", s.critical_consistency)?;
-        if s.critical_consistency >= 1.0 || s.critical_tie > s.critical_consistency {
+        self.direct.validate().map_err(|e| e.within("direct"))?;
+        super::limits::validate_structure(&self.structure)?;
+        super::limits::validate_shooting(&self.shooting)?;
+        if self.run_polish && !self.run_structure {
+            // The polish starts from the structure the structure stage reads.
             return Err(InvalidSetting {
-                name: "structure.critical_consistency",
-                value: format!(
-                    "{} (critical_tie {})",
-                    s.critical_consistency, s.critical_tie
-                ),
-                requirement: "below 1 and at least structure.critical_tie",
+                name: "run_polish".into(),
+                value: "true (run_structure = false)".into(),
+                requirement: "false when run_structure is false (the polish shoots the \
+                              structure that stage reads)"
+                    .into(),
             });
         }
-        positive("structure.arcs.bound_tolerance", s.arcs.bound_tolerance)?;
-        positive(
-            "structure.arcs.transition_fraction",
-            s.arcs.transition_fraction,
-        )?;
-        at_least_one("structure.junction_refinement", s.junction_refinement)?;
-        s.hypotheses.validate()?;
-        at_least_one(
-            "structure.arcs.junction_fit_points",
-            s.arcs.junction_fit_points,
-        )?;
-        let p = &self.shooting;
-        positive("shooting.integrator.rtol", p.integrator.rtol)?;
-        positive("shooting.integrator.atol", p.integrator.atol)?;
-        positive("shooting.newton.tolerance", p.newton.tolerance)?;
-        positive(
-            "shooting.newton.junction_tolerance",
-            p.newton.junction_tolerance,
-        )?;
-        for (name, v) in [
-            ("shooting.newton.extra_decrease", p.newton.extra_decrease),
-            (
-                "shooting.newton.junction_extra_decrease",
-                p.newton.junction_extra_decrease,
-            ),
-        ] {
-            positive(name, v)?;
-            if v >= 1.0 {
-                return Err(InvalidSetting {
-                    name,
-                    value: v.to_string(),
-                    requirement: "positive and below 1",
-                });
-            }
-        }
-        at_least_one("shooting.newton.max_iterations", p.newton.max_iterations)?;
-        at_least_one(
-            "shooting.newton.junction_max_iterations",
-            p.newton.junction_max_iterations,
-        )?;
-        positive("shooting.newton.initial_damping", p.newton.initial_damping)?;
-        positive("shooting.newton.minimum_damping", p.newton.minimum_damping)?;
-        positive("shooting.newton.maximum_damping", p.newton.maximum_damping)?;
-        positive(
-            "shooting.newton.acceptance_ratio",
-            p.newton.acceptance_ratio,
-        )?;
-        positive("shooting.newton.stall_decrease", p.newton.stall_decrease)?;
-        at_least_one(
-            "shooting.newton.stall_iterations",
-            p.newton.stall_iterations,
-        )?;
-        if p.inserted_arc_lengths.is_empty()
-            || !p
-                .inserted_arc_lengths
-                .iter()
-                .all(|&l| l.is_finite() && l > 0.0 && l < 1.0)
-        {
-            return Err(InvalidSetting {
-                name: "shooting.inserted_arc_lengths",
-                value: format!("{:?}", p.inserted_arc_lengths),
-                requirement: "a non-empty list of lengths between 0 and 1 (relative to T)",
-            });
-        }
-        positive("shooting.collapse", p.collapse)?;
-        at_least_one("shooting.grid_points", p.grid_points)?;
-        at_least_one("shooting.repair_grid_points", p.repair_grid_points)?;
-        let t = &p.tolerances;
-        positive("shooting.tolerances.hamiltonian", t.hamiltonian)?;
-        positive("shooting.tolerances.sign", t.sign)?;
-        positive("shooting.tolerances.singular", t.singular)?;
-        positive("shooting.tolerances.junction", t.junction)?;
-        positive("shooting.tolerances.boundary", t.boundary)
+        Ok(())
     }
 
     /// Reads settings from TOML text and validates them; `path` names the file in messages.
@@ -157,16 +84,10 @@ impl PipelineSettings {
                 let alone: PipelineSettings =
                     toml::Value::Table(solver.table.clone())
                         .try_into()
-                        .map_err(|e: toml::de::Error| SettingsError::Syntax {
-                            path: problem.path.clone(),
-                            line: solver.line,
-                            column: solver.column,
-                            message: format!("[solver]: {}", e.message().trim()),
-                        })?;
-                alone.validate().map_err(|invalid| SettingsError::Invalid {
-                    path: format!("{} [solver]", problem.path),
-                    invalid,
-                })?;
+                        .map_err(|e: toml::de::Error| solver_syntax(problem, solver, e))?;
+                alone
+                    .validate()
+                    .map_err(|invalid| in_solver_table(problem, invalid))?;
                 solver.table.clone()
             }
         };
@@ -190,11 +111,63 @@ impl PipelineSettings {
                     column: 1,
                     message: e.message().trim().to_string(),
                 })?;
-        let path = file.map_or(problem.path.clone(), |(p, _)| p.to_string());
-        settings
-            .validate()
-            .map_err(|invalid| SettingsError::Invalid { path, invalid })?;
+        settings.validate().map_err(|invalid| match file {
+            // The file overrides the table: where it writes the value, the value is its.
+            Some((path, text)) => match locate_setting(text, &invalid.name) {
+                Some(at) => SettingsError::Invalid {
+                    path: path.to_string(),
+                    location: Some(at),
+                    invalid,
+                },
+                None => in_solver_table(problem, invalid),
+            },
+            None => in_solver_table(problem, invalid),
+        })?;
         Ok(settings)
+    }
+}
+
+/// A `[solver]` table that does not read as settings: the message names the setting and
+/// points at its value in the problem file where the table's text shows where it is (the
+/// table is written out again and read with spans), else at the table.
+fn solver_syntax(
+    problem: &Problem,
+    solver: &crate::problem::SolverTable,
+    e: toml::de::Error,
+) -> SettingsError {
+    let message = crate::scp::plain(e.message().trim());
+    let text = toml::to_string(&solver.table).unwrap_or_default();
+    let again = toml::from_str::<PipelineSettings>(&text).err();
+    let name = again
+        .and_then(|e| e.span())
+        .and_then(|span| setting_at(&text, span.start));
+    let location = name.as_ref().and_then(|name| {
+        let file = std::fs::read_to_string(&problem.path).ok()?;
+        locate_setting(&file, &format!("solver.{name}"))
+    });
+    let (line, column) = location.unwrap_or((solver.line, solver.column));
+    SettingsError::Syntax {
+        path: problem.path.clone(),
+        line,
+        column,
+        message: match name {
+            Some(name) => format!("[solver].{name}: {message}"),
+            None => format!("[solver]: {message}"),
+        },
+    }
+}
+
+/// A setting out of range in the problem file's `[solver]` table, located in that file (read
+/// again: the problem keeps the table, not its text).
+fn in_solver_table(problem: &Problem, invalid: InvalidSetting) -> SettingsError {
+    let dotted = format!("solver.{}", invalid.name);
+    let location = std::fs::read_to_string(&problem.path)
+        .ok()
+        .and_then(|text| locate_setting(&text, &dotted));
+    SettingsError::Invalid {
+        path: problem.path.clone(),
+        location,
+        invalid: invalid.within("[solver]"),
     }
 }
 
@@ -227,11 +200,14 @@ mod tests {
         assert!(s.validate().is_err());
         let mut s = PipelineSettings::default();
         s.direct.saddle_perturbation = 1.0;
-        assert_eq!(s.validate().unwrap_err().name, "saddle_perturbation");
+        assert_eq!(s.validate().unwrap_err().name, "direct.saddle_perturbation");
         s.direct.saddle_perturbation = 0.0;
         assert!(s.validate().is_ok());
         s.direct.saddle_regularisation = 0.0;
-        assert_eq!(s.validate().unwrap_err().name, "saddle_regularisation");
+        assert_eq!(
+            s.validate().unwrap_err().name,
+            "direct.saddle_regularisation"
+        );
     }
 
     #[test]

@@ -16,6 +16,7 @@ mod starts;
 pub use policy::{solve_run, PortfolioReason};
 pub use starts::{first_trajectory, profiles, start_of, StartProfile};
 
+use crate::numbers::Shown;
 use crate::pipeline::arcs::{indirect_structure, same_arcs, Structure};
 use crate::pipeline::{Pipeline, Solution, StageError, Start};
 use crate::scp::{DirectStatus, InvalidSetting};
@@ -66,31 +67,31 @@ impl PortfolioSettings {
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         if !(1..=MAX_STARTS).contains(&self.starts) {
             return Err(InvalidSetting {
-                name: "starts",
-                value: self.starts.to_string(),
-                requirement: "an integer from 1 to 256",
+                name: "starts".into(),
+                value: self.starts.shown(),
+                requirement: "an integer from 1 to 256".into(),
             });
         }
         if !(1..=MAX_STARTS).contains(&self.default_starts) {
             return Err(InvalidSetting {
-                name: "default_starts",
-                value: self.default_starts.to_string(),
-                requirement: "an integer from 1 to 256",
+                name: "default_starts".into(),
+                value: self.default_starts.shown(),
+                requirement: "an integer from 1 to 256".into(),
             });
         }
         if !(self.budget_s.is_finite() && self.budget_s >= 0.0 && self.budget_s <= 86_400.0) {
             return Err(InvalidSetting {
-                name: "budget_s",
-                value: self.budget_s.to_string(),
-                requirement: "a number of seconds from 0 to 86400",
+                name: "budget_s".into(),
+                value: self.budget_s.shown(),
+                requirement: "a number of seconds from 0 to 86400".into(),
             });
         }
         let tol = self.merge_tolerance;
         if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
             return Err(InvalidSetting {
-                name: "merge_tolerance",
-                value: tol.to_string(),
-                requirement: "a number in (0, 1)",
+                name: "merge_tolerance".into(),
+                value: tol.shown(),
+                requirement: "a number in (0, 1)".into(),
             });
         }
         Ok(())

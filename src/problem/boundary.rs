@@ -431,10 +431,11 @@ pub(super) fn reference(
         None => None,
     };
     let tolerance = match &r.tolerance {
-        Some(t) if t.get_ref().0 < 0.0 => {
-            return Err(v
-                .src
-                .error(t.span(), "reference.tolerance must not be negative"))
+        Some(t) if !(t.get_ref().0 >= 0.0 && t.get_ref().0.is_finite()) => {
+            return Err(v.src.error(
+                t.span(),
+                "reference.tolerance must be a finite number at least 0",
+            ))
         }
         Some(t) => Some(t.get_ref().0),
         None => None,

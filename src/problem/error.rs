@@ -28,11 +28,7 @@ impl std::error::Error for ProblemError {}
 /// A number for a message: at most 17 significant digits, in exponent form outside
 /// `[1e-5, 1e15)` (`1e300`, not its 301 digits), `inf` and `NaN` as they are.
 pub(super) fn shown(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-5..1e15).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
+    crate::numbers::Shown::shown(&v)
 }
 
 /// The text of a problem file, to turn byte offsets into lines and columns.

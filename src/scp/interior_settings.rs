@@ -2,6 +2,7 @@
 //! validation.
 
 use super::settings::{at_least_one, open_unit, positive, InvalidSetting};
+use crate::numbers::Shown;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the primal-dual interior-point Newton method on one mesh (see `interior`).
@@ -132,9 +133,9 @@ impl InteriorSettings {
         open_unit("interior.armijo", self.armijo)?;
         if !(self.barrier_exponent > 1.0 && self.barrier_exponent < 2.0) {
             return Err(InvalidSetting {
-                name: "interior.barrier_exponent",
-                value: self.barrier_exponent.to_string(),
-                requirement: "between 1 and 2 (exclusive)",
+                name: "interior.barrier_exponent".into(),
+                value: self.barrier_exponent.shown(),
+                requirement: "between 1 and 2 (exclusive)".into(),
             });
         }
         for (name, v) in [
@@ -143,9 +144,9 @@ impl InteriorSettings {
         ] {
             if !(v.is_finite() && v > 1.0) {
                 return Err(InvalidSetting {
-                    name,
-                    value: v.to_string(),
-                    requirement: "a number above 1",
+                    name: name.into(),
+                    value: v.shown(),
+                    requirement: "a number above 1".into(),
                 });
             }
         }

@@ -29,6 +29,7 @@ mod interior_settings;
 pub mod kkt;
 mod level;
 mod linesearch;
+pub mod memory;
 mod nlp;
 mod psd;
 mod ptr;
@@ -47,7 +48,8 @@ pub use guess::{
 };
 pub use restoration::{Restoration, RestorationSettings};
 pub use settings::{
-    at_least_one, positive, read_toml, InteriorSettings, InvalidSetting, ScpSettings, SettingsError,
+    at_least_one, count_within, locate_setting, plain, positive, read_toml, setting_at,
+    tolerance_at_most, InteriorSettings, InvalidSetting, ScpSettings, SettingsError,
 };
 
 use crate::conic::ConicStatus;

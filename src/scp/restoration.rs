@@ -25,6 +25,7 @@
 use super::ptr::{solve_on_mesh, MeshStop};
 use super::settings::{at_least_one, positive, InvalidSetting};
 use super::{MeshStatistics, ScpObserver, ScpSettings};
+use crate::numbers::Shown;
 use crate::transcription::Transcription;
 use serde::{Deserialize, Serialize};
 
@@ -75,34 +76,34 @@ impl RestorationSettings {
         ] {
             if !(v.is_finite() && v > 1.0 && v <= 1e3) {
                 return Err(InvalidSetting {
-                    name,
-                    value: v.to_string(),
-                    requirement: "a number above 1 and at most 1000",
+                    name: name.into(),
+                    value: v.shown(),
+                    requirement: "a number above 1 and at most 1000".into(),
                 });
             }
         }
         positive("restoration.defect", self.defect)?;
         if self.defect >= 1.0 {
             return Err(InvalidSetting {
-                name: "restoration.defect",
-                value: self.defect.to_string(),
-                requirement: "below 1",
+                name: "restoration.defect".into(),
+                value: self.defect.shown(),
+                requirement: "below 1".into(),
             });
         }
         at_least_one("restoration.attempts", self.attempts)?;
         at_least_one("restoration.max_iterations", self.max_iterations)?;
         if self.attempts > MAX_ATTEMPTS {
             return Err(InvalidSetting {
-                name: "restoration.attempts",
-                value: self.attempts.to_string(),
-                requirement: "at most 64",
+                name: "restoration.attempts".into(),
+                value: self.attempts.shown(),
+                requirement: "at most 64".into(),
             });
         }
         if self.growth.powi(self.attempts as i32 - 1) > 1e12 {
             return Err(InvalidSetting {
-                name: "restoration.attempts",
-                value: self.attempts.to_string(),
-                requirement: "such that growth^(attempts - 1) is at most 1e12",
+                name: "restoration.attempts".into(),
+                value: self.attempts.shown(),
+                requirement: "such that growth^(attempts - 1) is at most 1e12".into(),
             });
         }
         Ok(())

@@ -1,5 +1,6 @@
 //! Settings of the direct solve, with defaults and validation.
 
+use crate::numbers::Shown;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -8,12 +9,12 @@ pub use super::interior_settings::InteriorSettings;
 /// A setting out of its range: which one, its value and what it must be.
 #[derive(Clone, Debug, PartialEq)]
 pub struct InvalidSetting {
-    /// The setting's name.
-    pub name: &'static str,
+    /// The setting's name, with the tables it is in (`shooting.newton.tolerance`).
+    pub name: std::borrow::Cow<'static, str>,
     /// Its value, as written.
     pub value: String,
     /// What it must be.
-    pub requirement: &'static str,
+    pub requirement: std::borrow::Cow<'static, str>,
 }
 
 impl fmt::Display for InvalidSetting {
@@ -27,6 +28,100 @@ impl fmt::Display for InvalidSetting {
 }
 
 impl std::error::Error for InvalidSetting {}
+
+impl InvalidSetting {
+    /// The same setting named inside the table `table` (`direct` + `max_iterations` →
+    /// `direct.max_iterations`).
+    pub fn within(mut self, table: &str) -> InvalidSetting {
+        self.name = format!("{table}.{}", self.name).into();
+        self
+    }
+}
+
+/// Where the setting `dotted` (`shooting.newton.tolerance`) is written in the TOML `text`:
+/// its value's line and column (from 1), or its innermost table's when the key itself is not
+/// written there; `None` when the text does not mention it.
+pub fn locate_setting(text: &str, dotted: &str) -> Option<(usize, usize)> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let mut table = root.get_ref();
+    let mut found = None;
+    for key in dotted.split('.') {
+        let (_, value) = table.iter().find(|(k, _)| k.get_ref() == key)?;
+        found = Some(value.span().start);
+        match value.get_ref() {
+            toml::de::DeValue::Table(inner) => table = inner,
+            _ => break,
+        }
+    }
+    Some(line_column(text, found?))
+}
+
+/// The dotted name of the innermost setting whose value holds the byte `offset` of the TOML
+/// `text` (`shooting.grid_points`), `None` outside every value.
+pub fn setting_at(text: &str, offset: usize) -> Option<String> {
+    // A `[table]`'s span is its header only, so every table is searched for the value.
+    fn find(table: &toml::de::DeTable, offset: usize, path: &mut Vec<String>) -> bool {
+        for (key, value) in table.iter() {
+            path.push(key.get_ref().to_string());
+            let found = match value.get_ref() {
+                toml::de::DeValue::Table(inner) => find(inner, offset, path),
+                _ => value.span().contains(&offset),
+            };
+            if found {
+                return true;
+            }
+            path.pop();
+        }
+        false
+    }
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let mut path = Vec::new();
+    find(root.get_ref(), offset, &mut path);
+    (!path.is_empty()).then(|| path.join("."))
+}
+
+/// serde's and Rust's words in a settings message in the user's: a map is a table, a
+/// sequence an array, a `usize` a whole number, a struct a table.
+pub fn plain(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, user) in [
+        ("map", "table"),
+        ("sequence", "array"),
+        ("usize", "a whole number (0 or more)"),
+        ("u64", "a whole number (0 or more)"),
+        ("i128", "an integer"),
+        ("i64", "an integer"),
+        ("f64", "a number"),
+    ] {
+        m = m.replace(&format!("expected {rust}"), &format!("expected {user}"));
+        m = m.replace(&format!("expected a {rust}"), &format!("expected {user}"));
+        m = m.replace(
+            &format!("invalid type: {rust},"),
+            &format!("invalid type: {user},"),
+        );
+    }
+    // `expected struct InteriorSettings` and the like.
+    while let Some(at) = m.find("expected struct ") {
+        let rest = &m[at + "expected struct ".len()..];
+        let end = rest
+            .find(|c: char| !c.is_alphanumeric() && c != '_')
+            .unwrap_or(rest.len());
+        m = format!("{}expected a table{}", &m[..at], &rest[end..]);
+    }
+    m
+}
+
+/// The line and column (characters), from 1, of the byte `offset` of `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
 
 /// Settings of the SCP loop (Clarabel), the hand-over to the interior-point Newton method and
 /// that method. Plain public fields with defaults.
@@ -212,9 +307,9 @@ pub fn positive(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
         Ok(())
     } else {
         Err(InvalidSetting {
-            name,
-            value: v.to_string(),
-            requirement: "a positive number",
+            name: name.into(),
+            value: v.shown(),
+            requirement: "a positive number".into(),
         })
     }
 }
@@ -225,11 +320,45 @@ pub(super) fn open_unit(name: &'static str, v: f64) -> Result<(), InvalidSetting
         Ok(())
     } else {
         Err(InvalidSetting {
-            name,
-            value: v.to_string(),
-            requirement: "between 0 and 1 (exclusive)",
+            name: name.into(),
+            value: v.shown(),
+            requirement: "between 0 and 1 (exclusive)".into(),
         })
     }
+}
+
+/// `v` finite, positive and at most `max`, else the error naming the setting and the range.
+pub fn tolerance_at_most(name: &'static str, v: f64, max: f64) -> Result<(), InvalidSetting> {
+    positive(name, v)?;
+    if v <= max {
+        return Ok(());
+    }
+    Err(InvalidSetting {
+        name: name.into(),
+        value: v.shown(),
+        requirement: format!(
+            "a positive number at most {max:e} (a larger tolerance makes the check meaningless)"
+        )
+        .into(),
+    })
+}
+
+/// `v` in `[min, max]`, else the error naming the setting and the range; `what` says what the
+/// upper limit protects (memory, run time).
+pub fn count_within(
+    name: &'static str,
+    v: usize,
+    (min, max): (usize, usize),
+    what: &str,
+) -> Result<(), InvalidSetting> {
+    if (min..=max).contains(&v) {
+        return Ok(());
+    }
+    Err(InvalidSetting {
+        name: name.into(),
+        value: v.shown(),
+        requirement: format!("an integer from {min} to {max} ({what})").into(),
+    })
 }
 
 /// `v ≥ 1`, else the error naming the setting.
@@ -238,9 +367,9 @@ pub fn at_least_one(name: &'static str, v: usize) -> Result<(), InvalidSetting> 
         Ok(())
     } else {
         Err(InvalidSetting {
-            name,
-            value: v.to_string(),
-            requirement: "at least 1",
+            name: name.into(),
+            value: v.shown(),
+            requirement: "at least 1".into(),
         })
     }
 }
@@ -261,10 +390,12 @@ pub enum SettingsError {
         message: String,
     },
     /// A value is out of its range.
-    #[error("{path}: {invalid}")]
+    #[error("{path}{}: {invalid}", location.map_or(String::new(), |(l, c)| format!(":{l}:{c}")))]
     Invalid {
         /// The file.
         path: String,
+        /// Line and column of the value in the file, where it is written there.
+        location: Option<(usize, usize)>,
         /// The setting and its range.
         invalid: InvalidSetting,
     },
@@ -279,19 +410,22 @@ pub fn read_toml<T: serde::de::DeserializeOwned>(
     validate: impl Fn(&T) -> Result<(), InvalidSetting>,
 ) -> Result<T, SettingsError> {
     let settings: T = toml::from_str(text).map_err(|e| {
-        let at = e.span().map_or(0, |s| s.start).min(text.len());
-        let before = &text[..at];
-        let line = before.matches('\n').count() + 1;
-        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let offset = e.span().map_or(0, |s| s.start);
+        let (line, column) = line_column(text, offset);
+        let message = e.message().trim();
         SettingsError::Syntax {
             path: path.to_string(),
             line,
             column,
-            message: e.message().trim().to_string(),
+            message: match setting_at(text, offset) {
+                Some(name) if !message.contains(&name) => format!("{name}: {}", plain(message)),
+                _ => plain(message),
+            },
         }
     })?;
     validate(&settings).map_err(|invalid| SettingsError::Invalid {
         path: path.to_string(),
+        location: locate_setting(text, &invalid.name),
         invalid,
     })?;
     Ok(settings)
@@ -353,9 +487,9 @@ impl ScpSettings {
                 Ok(())
             } else {
                 Err(InvalidSetting {
-                    name,
-                    value: v.to_string(),
-                    requirement: "a number above 1",
+                    name: name.into(),
+                    value: v.shown(),
+                    requirement: "a number above 1".into(),
                 })
             }
         };
@@ -364,9 +498,9 @@ impl ScpSettings {
         open_unit("trust_good_factor", self.trust_good_factor)?;
         if self.trust_poor_ratio > self.trust_good_ratio {
             return Err(InvalidSetting {
-                name: "trust_poor_ratio",
-                value: self.trust_poor_ratio.to_string(),
-                requirement: "at most trust_good_ratio",
+                name: "trust_poor_ratio".into(),
+                value: self.trust_poor_ratio.shown(),
+                requirement: "at most trust_good_ratio".into(),
             });
         }
         at_least_one("stall_iterations", self.stall_iterations)?;
@@ -375,26 +509,26 @@ impl ScpSettings {
         let gamma = self.control_variation_weight;
         if !(gamma.is_finite() && gamma >= 0.0) {
             return Err(InvalidSetting {
-                name: "control_variation_weight",
-                value: gamma.to_string(),
-                requirement: "a non-negative number",
+                name: "control_variation_weight".into(),
+                value: gamma.shown(),
+                requirement: "a non-negative number".into(),
             });
         }
         positive("saddle_regularisation", self.saddle_regularisation)?;
         let eps = self.saddle_perturbation;
         if !(eps.is_finite() && (0.0..1.0).contains(&eps)) {
             return Err(InvalidSetting {
-                name: "saddle_perturbation",
-                value: eps.to_string(),
-                requirement: "a number in [0, 1)",
+                name: "saddle_perturbation".into(),
+                value: eps.shown(),
+                requirement: "a number in [0, 1)".into(),
             });
         }
         let eps = self.degenerate_perturbation;
         if !(eps.is_finite() && (0.0..1.0).contains(&eps)) {
             return Err(InvalidSetting {
-                name: "degenerate_perturbation",
-                value: eps.to_string(),
-                requirement: "a number in [0, 1)",
+                name: "degenerate_perturbation".into(),
+                value: eps.shown(),
+                requirement: "a number in [0, 1)".into(),
             });
         }
         for (name, v) in [
@@ -404,30 +538,85 @@ impl ScpSettings {
         ] {
             if v > self.trust_weight_max {
                 return Err(InvalidSetting {
-                    name,
-                    value: v.to_string(),
-                    requirement: "at most trust_weight_max",
+                    name: name.into(),
+                    value: v.shown(),
+                    requirement: "at most trust_weight_max".into(),
                 });
             }
         }
         at_least_one("max_iterations", self.max_iterations)?;
         if self.mesh_growth < 2 {
             return Err(InvalidSetting {
-                name: "mesh_growth",
-                value: self.mesh_growth.to_string(),
-                requirement: "at least 2",
+                name: "mesh_growth".into(),
+                value: self.mesh_growth.shown(),
+                requirement: "at least 2".into(),
             });
         }
         if !self.conic_backend.available() {
             return Err(InvalidSetting {
-                name: "conic_backend",
+                name: "conic_backend".into(),
                 value: "faer".into(),
                 requirement:
-                    "a backend of this build (`faer` needs the crate feature clarabel-faer)",
+                    "a backend of this build (`faer` needs the crate feature clarabel-faer)".into(),
             });
         }
+        self.validate_limits()?;
         self.interior.validate()?;
         self.restoration.validate()
+    }
+
+    /// The upper ends of the ranges: a tolerance above which a converged direct solution no
+    /// longer solves the discrete problem (defects of 1e-4 scaled are not a trajectory), and
+    /// counts that bound the run time and the meshes' size.
+    fn validate_limits(&self) -> Result<(), InvalidSetting> {
+        for (name, v, max) in [
+            ("step_tolerance", self.step_tolerance, 1e-2),
+            ("defect_tolerance", self.defect_tolerance, 1e-4),
+            (
+                "virtual_control_tolerance",
+                self.virtual_control_tolerance,
+                1e-4,
+            ),
+            ("cone_step_tolerance", self.cone_step_tolerance, 1e-2),
+            ("cone_kkt_tolerance", self.cone_kkt_tolerance, 1e-4),
+            (
+                "cone_objective_tolerance",
+                self.cone_objective_tolerance,
+                1e-4,
+            ),
+            ("kkt_tolerance", self.kkt_tolerance, 1e-4),
+            ("conic_tolerance", self.conic_tolerance, 1e-2),
+            ("conic_tolerance_far", self.conic_tolerance_far, 1e-1),
+        ] {
+            tolerance_at_most(name, v, max)?;
+        }
+        let time = "iterations, which bound the run time";
+        for (name, v) in [
+            ("max_iterations", self.max_iterations),
+            ("interior.max_iterations", self.interior.max_iterations),
+            ("stall_iterations", self.stall_iterations),
+            ("collapse_iterations", self.collapse_iterations),
+            ("cone_settled_iterations", self.cone_settled_iterations),
+            (
+                "restoration.max_iterations",
+                self.restoration.max_iterations,
+            ),
+        ] {
+            count_within(name, v, (1, 100_000), time)?;
+        }
+        let mesh = "the mesh sequence starts there";
+        count_within(
+            "coarsest_intervals",
+            self.coarsest_intervals,
+            (1, 100_000),
+            mesh,
+        )?;
+        count_within(
+            "mesh_growth",
+            self.mesh_growth,
+            (2, 64),
+            "the ratio of meshes",
+        )
     }
 }
 
@@ -461,7 +650,7 @@ mod tests {
         let e = ScpSettings::from_toml("s.toml", "[interior]\narmijo = 2.0\n").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "s.toml: interior.armijo must be between 0 and 1 (exclusive), found 2"
+            "s.toml:2:10: interior.armijo must be between 0 and 1 (exclusive), found 2"
         );
     }
 }

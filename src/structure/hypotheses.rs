@@ -25,6 +25,7 @@
 
 use super::arcs::{Arc, ArcKind};
 use super::{ControlStructure, StructureAnalysis, StructureSettings};
+use crate::numbers::Shown;
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
 use crate::scp::{at_least_one, positive, InvalidSetting};
@@ -69,26 +70,26 @@ impl HypothesisSettings {
         )?;
         if self.fast_turn_fraction > 1.0 {
             return Err(InvalidSetting {
-                name: "structure.hypotheses.fast_turn_fraction",
-                value: self.fast_turn_fraction.to_string(),
-                requirement: "at most 1 (a fraction of the horizon)",
+                name: "structure.hypotheses.fast_turn_fraction".into(),
+                value: self.fast_turn_fraction.shown(),
+                requirement: "at most 1 (a fraction of the horizon)".into(),
             });
         }
         let short = self.short_arc_intervals;
         positive("structure.hypotheses.short_arc_intervals", short)?;
         if short > 1e3 {
             return Err(InvalidSetting {
-                name: "structure.hypotheses.short_arc_intervals",
-                value: short.to_string(),
-                requirement: "at most 1000 intervals",
+                name: "structure.hypotheses.short_arc_intervals".into(),
+                value: short.shown(),
+                requirement: "at most 1000 intervals".into(),
             });
         }
         at_least_one("structure.hypotheses.max_readings", self.max_readings)?;
         if self.max_readings > 64 {
             return Err(InvalidSetting {
-                name: "structure.hypotheses.max_readings",
-                value: self.max_readings.to_string(),
-                requirement: "at most 64",
+                name: "structure.hypotheses.max_readings".into(),
+                value: self.max_readings.shown(),
+                requirement: "at most 64".into(),
             });
         }
         Ok(())

@@ -130,11 +130,11 @@ impl SweepSettings {
 
     /// Checks every setting.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        let bad = |name, value: String, requirement| {
+        let bad = |name: &'static str, value: String, requirement: &'static str| {
             Err(InvalidSetting {
-                name,
+                name: name.into(),
                 value,
-                requirement,
+                requirement: requirement.into(),
             })
         };
         if self.intervals < 2 {
