@@ -49,6 +49,17 @@ pub enum OutputError {
         /// The owned name.
         name: String,
     },
+    /// The directory holds the files of another run, which the new files would be mixed
+    /// with (`plot` into the `transcribe --out` directory of another solution).
+    #[error("--out {dir}: it holds {file} of another run, which the figures of {solution} would be mixed with: give the solution's own directory, or one without another run's files")]
+    AnotherRun {
+        /// The target.
+        dir: String,
+        /// The other run's file found there.
+        file: String,
+        /// The solution to be drawn.
+        solution: String,
+    },
     /// A file of the finished run could not be written or moved into place; the directory
     /// was restored to the previous run's files.
     #[error("cannot write {name} into {dir}: {source}; nothing of this run was written, the directory holds the previous run's files")]

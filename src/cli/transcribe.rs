@@ -76,20 +76,12 @@ pub struct TranscribeArgs {
     starts: Option<usize>,
 }
 
-/// Every file `transcribe --out` writes (docs/results-format.md).
-const FILES: [&str; 11] = [
-    "solution.json",
-    "trajectory.csv",
-    "structure.json",
-    "structure.md",
-    "indirect.csv",
-    "certificate.md",
-    "states.svg",
-    "costates.svg",
-    "controls.svg",
-    "switching.svg",
-    "hamiltonian.svg",
-];
+/// Every file `transcribe --out` writes (docs/results-format.md): the run's files and its
+/// figures.
+fn files() -> Vec<&'static str> {
+    let figures = crate::report::figures::FIGURE_FILES;
+    super::plot::RUN_FILES.into_iter().chain(figures).collect()
+}
 
 /// The start and the settings the arguments ask for; a message and exit 2 when they are not
 /// usable.
@@ -354,7 +346,7 @@ pub(super) fn run(args: &TranscribeArgs) -> ExitCode {
             return ExitCode::from(EXIT_INVALID_INPUT);
         }
     };
-    let out = match args.out.as_deref().map(|d| OutputDir::open(d, &FILES)) {
+    let out = match args.out.as_deref().map(|d| OutputDir::open(d, &files())) {
         None => None,
         Some(Ok(out)) => Some(out),
         Some(Err(e)) => {

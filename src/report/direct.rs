@@ -182,24 +182,25 @@ pub struct SolutionReport {
 }
 
 /// Why a `solution.json` cannot start another solve.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum GuessError {
-    /// Fewer than two nodes, or a final time that is not positive.
-    #[error("the guess has fewer than two nodes or a non-positive final time")]
-    TooShort,
-    /// A state or control of the problem has a column of another length.
+    /// The trajectory's parts do not agree: too few nodes, a final time that is not positive,
+    /// times that do not run from 0 to it, a series of another length than `t`.
+    #[error(transparent)]
+    Inconsistent(#[from] super::read::Inconsistency),
+    /// A state or control of the problem has a column of another length
+    /// (`trajectory.states.NAME` or `trajectory.controls.NAME`).
     #[error("`{0}` in the guess has the wrong number of values")]
     WrongLength(String),
-    /// A state or control of the problem is not in the guess.
-    #[error("the guess has no values for `{0}`")]
+    /// A state or control of the problem is not in the guess (its field).
+    #[error("`{0}` is missing: the guess has no values for this variable of the problem")]
     Missing(String),
     /// A value of the guess is not finite (written as `null`).
     #[error("`{field}` in the guess is not finite at node {node} (null in the file)")]
     NonFinite {
-        /// `trajectory.t`, `direct.final_time`, or `trajectory.states.NAME` /
-        /// `trajectory.controls.NAME`.
+        /// `trajectory.states.NAME` or `trajectory.controls.NAME`.
         field: String,
-        /// The node (0 for the final time).
+        /// The first such node.
         node: usize,
     },
 }
@@ -281,8 +282,12 @@ impl SolutionReport {
         }
     }
 
-    /// The trajectory as a starting guess for another solve.
+    /// The trajectory as a starting guess for another solve: checked first
+    /// ([`check_solution`](super::read::check_solution) for a guess: at least two nodes, T
+    /// positive, `t` increasing from 0 to T, every series as long as `t`), then every state and
+    /// control of `problem` taken from it, present and finite.
     pub fn to_trajectory(&self, problem: &Problem) -> Result<Trajectory, GuessError> {
+        super::read::check_solution(self, super::read::SolutionUse::Guess)?;
         let t = &self.trajectory.t;
         let tf = self.direct.final_time;
         let finite = |field: &str, values: &[f64]| match values.iter().position(|x| !x.is_finite())
@@ -293,22 +298,18 @@ impl SolutionReport {
             }),
             None => Ok(()),
         };
-        finite("direct.final_time", &[tf])?;
-        finite("trajectory.t", t)?;
-        if t.len() < 2 || tf <= 0.0 {
-            return Err(GuessError::TooShort);
-        }
         let get = |table: &IndexMap<String, Vec<f64>>,
                    group: &str,
                    name: &str|
          -> Result<Vec<f64>, GuessError> {
+            let field = format!("trajectory.{group}.{name}");
             match table.get(name) {
                 Some(v) if v.len() == t.len() => {
-                    finite(&format!("trajectory.{group}.{name}"), v)?;
+                    finite(&field, v)?;
                     Ok(v.clone())
                 }
-                Some(_) => Err(GuessError::WrongLength(name.to_string())),
-                None => Err(GuessError::Missing(name.to_string())),
+                Some(_) => Err(GuessError::WrongLength(field)),
+                None => Err(GuessError::Missing(field)),
             }
         };
         let mut states = vec![vec![0.0; problem.states.len()]; t.len()];

@@ -177,7 +177,11 @@ pub fn palette(i: usize) -> String {
     COLORS[i % COLORS.len()].to_string()
 }
 
-/// XML-escapes `&`, `<`, `>`, `"` and `'` for text and attribute values.
+/// Text for an SVG text node or attribute value, so that the document stays well-formed
+/// XML whatever a name holds (a problem name is free text, and a hand-edited solution.json
+/// may hold anything): `&`, `<`, `>`, `"` and `'` are escaped, and every control character
+/// but tab and newline (XML 1.0 forbids most of them, even escaped), and the non-characters
+/// U+FFFE and U+FFFF, become U+FFFD (the replacement character), so that it shows.
 pub fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
@@ -187,6 +191,8 @@ pub fn escape(text: &str) -> String {
             '>' => out.push_str("&gt;"),
             '"' => out.push_str("&quot;"),
             '\'' => out.push_str("&apos;"),
+            '\t' | '\n' => out.push(c),
+            c if c.is_control() || c == '\u{FFFE}' || c == '\u{FFFF}' => out.push('\u{FFFD}'),
             c => out.push(c),
         }
     }

@@ -368,6 +368,47 @@ fn text_is_escaped() {
 }
 
 #[test]
+fn control_characters_are_replaced_and_every_figure_parses_as_xml() {
+    assert_eq!(
+        escape("a\u{1}b\tc\nd\re\u{7f}\u{FFFF}"),
+        "a\u{FFFD}b\tc\nd\u{FFFD}e\u{FFFD}\u{FFFD}"
+    );
+    let name = "a<b & \"c\"\u{1}";
+    let fig = Figure {
+        title: name.into(),
+        panels: vec![Panel {
+            title: Some(format!("{name} panel")),
+            series: vec![Series::new(name, vec![(0.0, 1.0)], Style::Line, "")],
+            bands: vec![Band::new(0.0, 0.5, name, "red")],
+            horizontal_lines: vec![(0.5, name.into())],
+            vertical_lines: vec![(0.2, name.into())],
+            ..Panel::new(name, name)
+        }],
+        ..Figure::default()
+    };
+    let svg = fig.to_svg();
+    assert_valid(&svg);
+    let doc = roxmltree::Document::parse(&svg).unwrap_or_else(|e| panic!("not XML: {e}"));
+    let texts: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .collect();
+    // The title, both axis labels, the panel title, both line labels, two legend rows.
+    let shown = "a<b & \"c\"\u{FFFD}";
+    assert_eq!(
+        texts.iter().filter(|t| t.contains(shown)).count(),
+        8,
+        "{texts:?}"
+    );
+    let path = doc
+        .descendants()
+        .find(|n| n.attribute("class") == Some("series"))
+        .expect("the series");
+    assert_eq!(path.attribute("data-name"), Some(shown));
+}
+
+#[test]
 fn bands_and_reference_lines_are_not_series() {
     let svg = sample_solution().to_svg();
     // Three band rectangles with their fills, translucent.
