@@ -105,15 +105,24 @@ fn inputs(args: &TranscribeArgs, problem: &Problem) -> Result<(Start, PipelineSe
     let guess = match &args.guess {
         None => None,
         Some(path) => {
+            // The place of a reading error goes after the file's name, as in every message.
             let parsed = std::fs::read_to_string(path)
-                .map_err(|e| e.to_string())
+                .map_err(|e| (None, e.to_string()))
                 .and_then(|text| {
                     crate::report::read::from_json::<SolutionReport>(&text)
-                        .map_err(|e| e.to_string())
+                        .map_err(|mut e| (e.place.take(), e.to_string()))
                 })
-                .and_then(|report| report.to_trajectory(problem).map_err(|e| e.to_string()));
-            Some(parsed.map_err(|e| {
-                invalid(format!("{}: cannot use it as a guess: {e}", path.display()))
+                .and_then(|report| {
+                    report
+                        .to_trajectory(problem)
+                        .map_err(|e| (None, e.to_string()))
+                });
+            Some(parsed.map_err(|(place, e)| {
+                let at = place.map_or(String::new(), |(l, c)| format!(":{l}:{c}"));
+                invalid(format!(
+                    "{}{at}: cannot use it as a guess: {e}",
+                    path.display()
+                ))
             })?)
         }
     };
