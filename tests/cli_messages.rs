@@ -17,6 +17,17 @@ fn rejected(args: &[&str], message: &str) {
     assert!(!stderr.contains("-- -1"), "{stderr}");
 }
 
+/// Clap's own refusals end with its pointer to `--help`; the value's rule comes before it.
+fn refused_by_parser(args: &[&str], message: &str) {
+    let out = rigid_tmin(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert!(
+        stderr.contains(message),
+        "{args:?}: expected {message:?}, got {stderr}"
+    );
+}
+
 const PROBLEM: &str = "problems/double_integrator.toml";
 
 #[test]
@@ -32,6 +43,22 @@ fn negative_values_reach_the_rules_of_their_options() {
     rejected(
         &["transcribe", PROBLEM, "--variation-weight", "nan"],
         "error: --variation-weight must be a non-negative number, found NaN",
+    );
+}
+
+#[test]
+fn whole_number_options_say_what_they_take() {
+    refused_by_parser(
+        &["sweep", PROBLEM, "--vary", "initial.x=1,2", "--jobs", "-1"],
+        "'-1' for '--jobs <JOBS>': must be a whole number (0 or more), found -1",
+    );
+    refused_by_parser(
+        &["transcribe", PROBLEM, "--starts", "-2"],
+        "'-2' for '--starts <STARTS>': must be a whole number (0 or more), found -2",
+    );
+    refused_by_parser(
+        &["transcribe", PROBLEM, "--intervals", "1e3"],
+        "'1e3' for '--intervals <INTERVALS>': must be a whole number (0 or more), found 1e3",
     );
 }
 

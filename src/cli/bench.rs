@@ -19,14 +19,16 @@ pub struct BenchArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "25,50,100,200,400,800,1600"
+        default_value = "25,50,100,200,400,800,1600",
+        allow_hyphen_values = true,
+        value_parser = super::whole_number
     )]
     pub intervals: Vec<usize>,
     /// Repeats of every timed run; medians are reported.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub repeat: usize,
     /// N of the direct solve the pipeline (direct + structure + polish) starts from.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub polish_intervals: usize,
     /// Every `*.toml` file of the directory `PATH`, one row each.
     #[arg(long)]

@@ -18,6 +18,14 @@ pub const EXIT_INVALID_INPUT: u8 = 2;
 /// Exit code for a computation that ran but failed (no convergence, solver failure).
 pub const EXIT_FAILED: u8 = 1;
 
+/// A whole-number option's value, with a message in the user's words (not Rust's "invalid
+/// digit found in string") when it is not one.
+pub fn whole_number(text: &str) -> Result<usize, String> {
+    text.trim()
+        .parse()
+        .map_err(|_| format!("must be a whole number (0 or more), found {text}"))
+}
+
 /// The largest mesh the command line accepts (the problem format's limit too).
 pub const MAX_INTERVALS: usize = 10_000_000;
 

@@ -46,7 +46,7 @@ struct RunArgs {
     #[arg(long, required = true, value_name = "KEY=VALUES")]
     vary: Vec<String>,
     /// Intervals N of every direct solve (default: the file's, else 100).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     intervals: Option<usize>,
     /// Print sweep.json instead of the Markdown table.
     #[arg(long)]
@@ -56,7 +56,7 @@ struct RunArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Threads (default: the number of cores).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     jobs: Option<usize>,
     /// Solve only shard I of N (1-based) and write DIR/shard-I-of-N.jsonl; default from
     /// SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT inside a Slurm job array.

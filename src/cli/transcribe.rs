@@ -22,7 +22,7 @@ pub struct TranscribeArgs {
     /// The problem file (TOML).
     file: String,
     /// Intervals N of the final mesh (overrides `[transcription] intervals`; default 100).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     intervals: Option<usize>,
     /// Write solution.json, trajectory.csv, structure.json, structure.md, indirect.csv,
     /// certificate.md and the figures states.svg, costates.svg, controls.svg, switching.svg,
@@ -72,7 +72,7 @@ pub struct TranscribeArgs {
     /// profiles, each bound, the midpoint, seeded random controls) and report every distinct
     /// extremal; the result is the best certified one. Without it, a portfolio of 8 starts is
     /// tried when the start as given gives no certified extremal; --starts 1 never does.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     starts: Option<usize>,
 }
 
