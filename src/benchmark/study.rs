@@ -430,9 +430,9 @@ fn check_reference(problem: &Problem, indirect: &IndirectSolution) -> (usize, us
             met += 1;
         } else {
             failures.push(format!(
-                "{what}: reference {reference}, polished {ours:.12} (difference {:+.2e}, tolerance {tolerance:.1e})",
+                "{what}: reference {reference}, polished {ours_fixed} (difference {:+.2e}, tolerance {tolerance:.1e})",
                 ours - reference
-            ));
+            , ours_fixed = crate::numbers::Fixed(ours, 12)));
         }
     };
     if let Some(t) = r.final_time {
@@ -462,7 +462,7 @@ fn describe_structure(controls: &[crate::structure::ControlStructure]) -> String
             let times: Vec<String> = c
                 .switching_times
                 .iter()
-                .map(|t| format!("{t:.5}"))
+                .map(|t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(*t, 5)))
                 .collect();
             format!("{} {} [{}]", c.name, arcs.join(" → "), times.join(", "))
         })

@@ -40,10 +40,9 @@ impl Default for Progress {
 fn line(r: &IterationRecord) -> String {
     match r.phase {
         Phase::Scp => format!(
-            "N={:<5} SCP {:>3}  T={:.10}  defect={:.2e}  step={:.2e}  w_tr={:.1e}  w_vc={:.0e}  ratio={:>6.3}  {}  Clarabel {} it {:.1} ms",
+            "N={:<5} SCP {:>3}  T={}  defect={:.2e}  step={:.2e}  w_tr={:.1e}  w_vc={:.0e}  ratio={:>6.3}  {}  Clarabel {} it {:.1} ms",
             r.intervals,
-            r.iteration,
-            r.final_time,
+            r.iteration, crate::numbers::Fixed(r.final_time, 10),
             r.max_defect,
             r.step_norm,
             r.trust_weight,
@@ -54,22 +53,19 @@ fn line(r: &IterationRecord) -> String {
             1e3 * r.conic_time
         ),
         Phase::Interior => format!(
-            "N={:<5} Newton {:>3}  T={:.12}  defect={:.2e}  error={:.2e}  mu={:.1e}  step={:.2e}  alpha={:.3}  delta={:.0e}  {:.1} ms",
+            "N={:<5} Newton {:>3}  T={}  defect={:.2e}  error={:.2e}  mu={:.1e}  step={:.2e}  alpha={}  delta={:.0e}  {:.1} ms",
             r.intervals,
-            r.iteration,
-            r.final_time,
+            r.iteration, crate::numbers::Fixed(r.final_time, 12),
             r.max_defect,
             r.optimality_error,
             r.barrier,
-            r.step_norm,
-            r.ratio,
+            r.step_norm, crate::numbers::Fixed(r.ratio, 3),
             r.regularisation,
             1e3 * r.wall_time
         ),
         Phase::ActiveSet => format!(
-            "N={:<5} crossover  T={:.12}  {} Newton steps  KKT residual={:.2e}  {}  {:.1} ms",
-            r.intervals,
-            r.final_time,
+            "N={:<5} crossover  T={}  {} Newton steps  KKT residual={:.2e}  {}  {:.1} ms",
+            r.intervals, crate::numbers::Fixed(r.final_time, 12),
             r.iteration,
             r.optimality_error,
             if r.accepted { "optimal" } else { "active set not yet right" },
@@ -110,9 +106,9 @@ impl PipelineObserver for Progress {
         self.finish();
         let _ = writeln!(
             std::io::stderr(),
-            "shooting LM {:>2}  T={:.13}  residual={:.2e}  step={:.2e}  μ={:.1e}  {}  {:.1} ms",
+            "shooting LM {:>2}  T={}  residual={:.2e}  step={:.2e}  μ={:.1e}  {}  {:.1} ms",
             r.iteration,
-            r.final_time,
+            crate::numbers::Fixed(r.final_time, 13),
             r.residual,
             r.step,
             r.damping,

@@ -160,9 +160,10 @@ fn run_sweep(args: &RunArgs) -> ExitCode {
 }
 
 fn progress_line(sweep: &Sweep, p: &PointRecord, k: usize, total: usize) -> String {
-    let t = p
-        .final_time
-        .map_or_else(|| "T —".into(), |t| format!("T = {t:.10}"));
+    let t = p.final_time.map_or_else(
+        || "T —".into(),
+        |t| format!("T = {t_fixed}", t_fixed = crate::numbers::Fixed(t, 10)),
+    );
     format!(
         "[{k}/{total}] {}: {} {t} ({:?}, {:.3} s){}",
         sweep.assignment(&p.values),

@@ -5,7 +5,9 @@ use super::output::OutputDir;
 use super::progress::Progress;
 use super::{emit, load, ControlStart, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::pipeline::{Pipeline, PipelineSettings, Solution, StageError, Start};
-use crate::portfolio::{solve_run, PortfolioReason, PortfolioSettings, PortfolioSummary};
+use crate::portfolio::{
+    check_asked_starts, solve_run, PortfolioReason, PortfolioSettings, PortfolioSummary,
+};
 use crate::problem::{parse_normalization, Problem};
 use crate::report::direct::SolutionReport;
 use crate::report::indirect::PolishOutputs;
@@ -421,7 +423,9 @@ fn solve(
     let mut portfolio = PortfolioSettings::default();
     if let Some(k) = args.starts {
         portfolio.starts = k;
-        if let Err(e) = portfolio.validate() {
+        let stages = pipeline.settings();
+        let fits = portfolio.validate();
+        if let Err(e) = fits.and_then(|_| check_asked_starts(args.starts, stages)) {
             eprintln!(
                 "error: --starts must be {}, found {}",
                 e.requirement, e.value

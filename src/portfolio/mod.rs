@@ -13,7 +13,7 @@
 mod policy;
 mod starts;
 
-pub use policy::{solve_run, PortfolioReason};
+pub use policy::{check_asked_starts, solve_run, PortfolioReason};
 pub use starts::{first_trajectory, profiles, start_of, StartProfile};
 
 use crate::numbers::Shown;

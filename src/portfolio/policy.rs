@@ -36,6 +36,27 @@ pub enum PortfolioReason {
     },
 }
 
+/// Whether `asked` starts can be solved with the stages `settings` switch on: a portfolio
+/// compares polished, certified extremals, so more than one start needs the structure and
+/// polish stages.
+pub fn check_asked_starts(
+    asked: Option<usize>,
+    settings: &crate::pipeline::PipelineSettings,
+) -> Result<(), InvalidSetting> {
+    match asked {
+        Some(k) if k > 1 && !(settings.run_structure && settings.run_polish) => {
+            Err(InvalidSetting {
+                name: "starts".into(),
+                value: k.to_string(),
+                requirement:
+                    "1 when the structure or polish stage is off (a portfolio compares polished, certified extremals)"
+                        .into(),
+            })
+        }
+        _ => Ok(()),
+    }
+}
+
 /// The run's solution, and the portfolio when one ran: `asked` starts (`None`: the default
 /// policy of the module documentation). The start as given is solved with `observer`;
 /// `announce` receives one line before a portfolio that was not asked for.
@@ -48,6 +69,7 @@ pub fn solve_run(
     announce: &mut dyn FnMut(&str),
 ) -> Result<(Solution, Option<(PortfolioSummary, PortfolioReason)>), InvalidSetting> {
     settings.validate()?;
+    check_asked_starts(asked, pipeline.settings())?;
     let run = |starts: usize, given: Option<Solution>, reason: PortfolioReason| {
         let sized = PortfolioSettings {
             starts,

@@ -98,6 +98,8 @@ fn norm_group(
             format!("{what}: a norm group needs at least two components (a single control is boxed with `min` and `max`)"),
         ));
     }
+    // The label is a name of the file too: not `t`, a state, a parameter or a component.
+    v.declare(name, Role::NormGroup)?;
     let mut symbols = Vec::new();
     for component in list.get_ref() {
         if let Some(role) = v.role_of(component.get_ref()) {

@@ -27,6 +27,9 @@ pub(super) enum Role {
     Momentum,
     State,
     Control,
+    /// The label of a norm group (`[controls] thrust = { norm = [...] }`): a name of the
+    /// file, so that it cannot also be `t`, a state or one of its own components.
+    NormGroup,
 }
 
 impl Role {
@@ -37,6 +40,7 @@ impl Role {
             Role::Momentum => "a momentum",
             Role::State => "a state",
             Role::Control => "a control",
+            Role::NormGroup => "a norm group",
         }
     }
 
@@ -47,6 +51,7 @@ impl Role {
             Role::Momentum => "momenta",
             Role::State => "states",
             Role::Control => "controls",
+            Role::NormGroup => "norm groups",
         }
     }
 }

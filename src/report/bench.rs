@@ -123,16 +123,16 @@ impl BenchReport {
         for m in &self.meshes {
             let _ = writeln!(
                 s,
-                "| {} | {:.10}{} | {} | {} | {} | {} | {} | {:.4} | {} |",
+                "| {} | {}{} | {} | {} | {} | {} | {} | {} | {} |",
                 mesh_label(m),
-                m.final_time,
+                crate::numbers::Fixed(m.final_time, 10),
                 if m.converged { "" } else { " (not converged)" },
                 opt(m.error, 2),
                 opt(m.switching_error, 2),
                 m.scp_iterations,
                 m.newton_iterations,
                 m.conic_iterations,
-                m.wall_time_s,
+                crate::numbers::Fixed(m.wall_time_s, 4),
                 m.memory_peak_mib
                     .map_or("—".to_string(), |v| format!("{v:.1}"))
             );
@@ -156,11 +156,10 @@ impl BenchReport {
         if let Some(p) = &self.polish {
             let _ = writeln!(
                 s,
-                "\nIndirect polish from N = {}: {}{}, T* = {:.12}, residual {:.1e}, {} Levenberg–Marquardt iterations, polish {:.4} s, pipeline (direct + structure + polish) {:.4} s.\nStructure: {}.",
+                "\nIndirect polish from N = {}: {}{}, T* = {}, residual {:.1e}, {} Levenberg–Marquardt iterations, polish {:.4} s, pipeline (direct + structure + polish) {:.4} s.\nStructure: {}.",
                 p.intervals,
                 if p.converged { "converged" } else { "NOT converged" },
-                if p.certified { " and certified" } else { ", certificate not passed" },
-                p.final_time,
+                if p.certified { " and certified" } else { ", certificate not passed" }, crate::numbers::Fixed(p.final_time, 12),
                 p.residual,
                 p.newton_iterations,
                 p.polish_time_s,
@@ -174,8 +173,8 @@ impl BenchReport {
         if let Some(c) = &self.cross_check {
             let _ = writeln!(
                 s,
-                "\nThe polish from N = {} gives T = {:.12}: |ΔT| = {:.1e}, switching times within {:.1e}.",
-                c.intervals, c.final_time, c.difference, c.switching_difference
+                "\nThe polish from N = {} gives T = {}: |ΔT| = {:.1e}, switching times within {:.1e}.",
+                c.intervals, crate::numbers::Fixed(c.final_time, 12), c.difference, c.switching_difference
             );
         }
         if let Some(why) = &self.polish_failure {
@@ -286,9 +285,10 @@ impl BenchReport {
             title: format!(
                 "{}: direct against indirect{}",
                 self.problem,
-                self.polish
-                    .as_ref()
-                    .map_or(String::new(), |p| format!(", T* = {:.10}", p.final_time))
+                self.polish.as_ref().map_or(String::new(), |p| format!(
+                    ", T* = {}",
+                    crate::numbers::fixed(p.final_time, 10)
+                ))
             ),
             width: 800.0,
             height: 800.0,
@@ -395,10 +395,14 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
             );
             continue;
         }
-        let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.10}"));
+        let f = |v: Option<f64>| {
+            v.map_or("—".to_string(), |x| {
+                format!("{x_fixed}", x_fixed = crate::numbers::Fixed(x, 10))
+            })
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {:.3} | {:.3} | {} | {:.3} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} of {} | {} | {} | {} | {} |",
             super::markdown_cell(&r.file_name()),
             super::markdown_cell(&r.problem),
             r.states,
@@ -415,10 +419,10 @@ pub fn dashboard_markdown(rows: &[DashboardRow]) -> String {
             if r.certified { "pass" } else { "**FAIL**" },
             r.reference.0,
             r.reference.1,
-            r.direct_time_s,
-            r.pipeline_time_s,
+            crate::numbers::Fixed(r.direct_time_s, 3),
+            crate::numbers::Fixed(r.pipeline_time_s, 3),
             r.starts,
-            r.run_time_s
+            crate::numbers::Fixed(r.run_time_s, 3)
         );
     }
     for r in rows.iter().filter(|r| !r.problem.is_empty()) {

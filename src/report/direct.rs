@@ -371,7 +371,11 @@ impl SolutionReport {
         let d = &self.direct;
         let mut s = String::new();
         let _ = writeln!(s, "{}: {}", self.problem, d.status);
-        let _ = writeln!(s, "  final time T      {:.12}", d.final_time);
+        let _ = writeln!(
+            s,
+            "  final time T      {}",
+            crate::numbers::Fixed(d.final_time, 12)
+        );
         let _ = writeln!(
             s,
             "  intervals N       {} (meshes {:?})",
@@ -436,14 +440,16 @@ impl SolutionReport {
 /// The summary's line on the restoration of a feasible start in T.
 fn describe_restoration(r: &crate::scp::Restoration) -> String {
     let head = format!(
-        "SCP from the start (T = {:.6}) could not close the defects; {} feasibility solve(s) at fixed T",
-        r.start_time, r.solves
+        "SCP from the start (T = {}) could not close the defects; {} feasibility solve(s) at fixed T", crate::numbers::Fixed(r.start_time, 6), r.solves
     );
     match (r.feasible_time, r.infeasible_time) {
         (Some(hi), Some(lo)) => {
-            format!("{head}: infeasible at T = {lo:.6}, feasible at T = {hi:.6}, solved from there")
+            format!("{head}: infeasible at T = {lo_fixed}, feasible at T = {hi_fixed}, solved from there", lo_fixed = crate::numbers::Fixed(lo, 6), hi_fixed = crate::numbers::Fixed(hi, 6))
         }
-        (Some(hi), None) => format!("{head}: feasible at T = {hi:.6}, solved from there"),
+        (Some(hi), None) => format!(
+            "{head}: feasible at T = {hi_fixed}, solved from there",
+            hi_fixed = crate::numbers::Fixed(hi, 6)
+        ),
         (None, _) => format!("{head}: none closed the defects"),
     }
 }

@@ -163,8 +163,9 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
         .map_or(report.direct.final_time, |i| i.final_time);
     let title = |what: &str| {
         format!(
-            "{}: {what}, T = {t_final:.10}{}",
+            "{}: {what}, T = {}{}",
             report.problem,
+            crate::numbers::Fixed(t_final, 10),
             if !report.direct.converged {
                 " (direct solve NOT converged: last iterate)"
             } else if indirect.is_some() {
@@ -339,7 +340,11 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                 p.horizontal_lines = vec![(0.0, String::new())];
                 p.vertical_lines = switching_times
                     .get(name)
-                    .map(|ts| ts.iter().map(|&t| (t, format!("{t:.4}"))).collect())
+                    .map(|ts| {
+                        ts.iter()
+                            .map(|&t| (t, crate::numbers::fixed(t, 4).to_string()))
+                            .collect()
+                    })
                     .unwrap_or_default();
                 p
             })

@@ -260,7 +260,11 @@ pub fn certificate_table(certificate: &[CertificateCheck]) -> String {
             super::markdown_cell(&c.check),
             super::finite_or(c.value, "not defined", |v| format!("{v:.3e}")),
             c.tolerance,
-            if c.passed { "pass" } else { "**FAIL**" }
+            match (c.passed, c.undetermined) {
+                (true, true) => "undetermined",
+                (true, false) => "pass",
+                (false, _) => "**FAIL**",
+            }
         );
     }
     s
@@ -292,7 +296,11 @@ pub fn to_markdown(
         )
     };
     let _ = writeln!(s, "**{verdict}**\n");
-    let _ = writeln!(s, "- final time T = {:.12}", report.final_time);
+    let _ = writeln!(
+        s,
+        "- final time T = {}",
+        crate::numbers::Fixed(report.final_time, 12)
+    );
     let _ = writeln!(
         s,
         "- shooting problem: {} unknowns, {} conditions, largest scaled residual {:.3e}, {} Levenberg–Marquardt iterations, {:.3} s",
@@ -320,12 +328,16 @@ pub fn to_markdown(
             .iter()
             .map(|a| {
                 let label = crate::structure::arc_label(a.kind.name(), a.bound);
-                format!("{label} [{:.10}, {:.10}]", a.start, a.end)
+                format!(
+                    "{label} [{}, {}]",
+                    crate::numbers::Fixed(a.start, 10),
+                    crate::numbers::Fixed(a.end, 10)
+                )
             })
             .collect();
         let times: Vec<String> = report.switching_times[name]
             .iter()
-            .map(|t| format!("{t:.12}"))
+            .map(|t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(*t, 12)))
             .collect();
         let _ = writeln!(
             s,
@@ -463,7 +475,11 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
             let _ = writeln!(s, "  unmet: {} (residual {:+.3e})", c.condition, c.residual);
         }
     }
-    let _ = writeln!(s, "  final time T      {:.12}", report.final_time);
+    let _ = writeln!(
+        s,
+        "  final time T      {}",
+        crate::numbers::Fixed(report.final_time, 12)
+    );
     for (name, arcs) in &report.arcs {
         let kinds = arcs.iter().map(|a| (a.kind, a.bound));
         s.push_str(&super::control_line(
@@ -497,13 +513,21 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
     }
     if !certificate.is_empty() {
         let failed: Vec<&CertificateCheck> = certificate.iter().filter(|c| !c.passed).collect();
+        let undetermined = certificate.iter().filter(|c| c.undetermined).count();
         let _ = writeln!(
             s,
-            "  certificate {} of {} checks pass{}",
+            "  certificate {} of {} checks pass{}{}",
             certificate.len() - failed.len(),
             certificate.len(),
+            match undetermined {
+                0 => String::new(),
+                n => format!(" ({n} undetermined: the quantity it tests vanishes)"),
+            },
             if failed.is_empty() { "" } else { "; FAILED:" }
         );
+        for c in certificate.iter().filter(|c| c.undetermined) {
+            let _ = writeln!(s, "    {}: {}", c.check, c.note);
+        }
         for c in failed {
             let _ = writeln!(
                 s,

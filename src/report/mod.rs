@@ -27,7 +27,10 @@ where
         .map(|(kind, bound)| crate::structure::arc_label(kind.name(), bound));
     let mut line = format!("  {name:<6} {}", crate::structure::arc_sequence(labels));
     if !times.is_empty() {
-        let times: Vec<String> = times.iter().map(|t| format!("{t:.digits$}")).collect();
+        let times: Vec<String> = times
+            .iter()
+            .map(|&t| crate::numbers::Fixed(t, digits).to_string())
+            .collect();
         line.push_str(&format!("   switches at {}", times.join(", ")));
     }
     line.push('\n');

@@ -150,14 +150,14 @@ fn comparison(summary: &PortfolioSummary) -> Option<String> {
         Some(&next) => {
             let gap = next - best;
             format!(
-                "the best certified T = {best:.9}{tied}, is shorter than the next certified one, T = {next:.9}, by {gap:.3e} ({:.2} %)",
+                "the best certified T = {best_fixed}{tied}, is shorter than the next certified one, T = {next_fixed}, by {gap:.3e} ({:.2} %)",
                 100.0 * gap / next
-            )
+            , best_fixed = crate::numbers::Fixed(best, 9), next_fixed = crate::numbers::Fixed(next, 9))
         }
         None => format!(
-            "the best certified T = {best:.9}{tied}; no other certified T among {} starts: the best found, not proven global",
+            "the best certified T = {best_fixed}{tied}; no other certified T among {} starts: the best found, not proven global",
             summary.outcomes.len()
-        ),
+        , best_fixed = crate::numbers::Fixed(best, 9)),
     })
 }
 
@@ -187,9 +187,9 @@ pub fn summary_lines(extremals: &[ExtremalReport], report: &PortfolioReport) -> 
     for e in extremals {
         let _ = writeln!(
             s,
-            "  #{} T = {:.9}  {}  {}  (reached by {}: {}){}",
+            "  #{} T = {}  {}  {}  (reached by {}: {}){}",
             e.rank,
-            e.final_time,
+            crate::numbers::Fixed(e.final_time, 9),
             if e.certified {
                 "certified"
             } else {
@@ -202,9 +202,12 @@ pub fn summary_lines(extremals: &[ExtremalReport], report: &PortfolioReport) -> 
         );
     }
     for r in report.starts.iter().filter(|r| r.failure.is_some()) {
-        let direct = r
-            .direct_final_time
-            .map_or(String::new(), |t| format!(" (direct T = {t:.9})"));
+        let direct = r.direct_final_time.map_or(String::new(), |t| {
+            format!(
+                " (direct T = {t_fixed})",
+                t_fixed = crate::numbers::Fixed(t, 9)
+            )
+        });
         let _ = writeln!(
             s,
             "  failed start {}{direct}: {}",
@@ -234,10 +237,10 @@ pub fn markdown(extremals: &[ExtremalReport], report: &PortfolioReport) -> Strin
     for e in extremals {
         let _ = writeln!(
             s,
-            "| {}{} | {:.12} | {} | {} | {} | {} |",
+            "| {}{} | {} | {} | {} | {} | {} |",
             e.rank,
             if e.result { " (result)" } else { "" },
-            e.final_time,
+            crate::numbers::Fixed(e.final_time, 12),
             if e.certified { "passed" } else { "failed" },
             e.arcs,
             e.starts.join(", "),

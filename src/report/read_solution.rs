@@ -97,7 +97,7 @@ pub enum Inconsistency {
         node: usize,
     },
     /// Times that go back (or, on a mesh, repeat).
-    #[error("`{field}` is not increasing (t[{node}] = {value} after t[{}] = {previous})", node - 1)]
+    #[error("`{field}` is not increasing (t[{node}] = {} after t[{}] = {})", crate::numbers::shown(.value), node - 1, crate::numbers::shown(.previous))]
     NotIncreasing {
         /// The times.
         field: String,
@@ -109,7 +109,7 @@ pub enum Inconsistency {
         previous: f64,
     },
     /// Times that do not start at 0.
-    #[error("`{field}` starts at {value}, not at 0")]
+    #[error("`{field}` starts at {}, not at 0", crate::numbers::shown(.value))]
     Start {
         /// The times.
         field: String,
@@ -117,7 +117,7 @@ pub enum Inconsistency {
         value: f64,
     },
     /// Times that do not end at their final time.
-    #[error("`{field}` ends at {value}, not at the final time `{final_field}` = {final_time}")]
+    #[error("`{field}` ends at {}, not at the final time `{final_field}` = {}", crate::numbers::shown(.value), crate::numbers::shown(.final_time))]
     End {
         /// The times.
         field: String,

@@ -58,7 +58,8 @@ pub fn to_markdown(
                 "| {} | {} | {} | {} | {} | {} |",
                 markdown_cell(&v.quantity),
                 v.reference,
-                super::finite_or(v.ours, "not found", |x| format!("{x:.10}")),
+                super::finite_or(v.ours, "not found", |x| crate::numbers::fixed(x, 10)
+                    .to_string()),
                 super::finite_or(v.difference, "—", |d| format!("{d:+.3e}")),
                 v.tolerance,
                 if v.tolerance == 0.0 {
@@ -104,17 +105,20 @@ pub fn to_markdown(
                     .switching_times
                     .iter()
                     .map(|(name, t)| {
-                        let list: Vec<String> = t.iter().map(|v| format!("{v:.10}")).collect();
+                        let list: Vec<String> = t
+                            .iter()
+                            .map(|v| format!("{v_fixed}", v_fixed = crate::numbers::Fixed(*v, 10)))
+                            .collect();
                         format!("{name}: {}", list.join(", "))
                     })
                     .collect();
                 if d.converged {
                     let _ = writeln!(
                         s,
-                        "| {} | yes | {:+.3e} | {:.10} | {} |",
+                        "| {} | yes | {:+.3e} | {} | {} |",
                         markdown_cell(&d.condition),
                         d.missed_by,
-                        d.final_time,
+                        crate::numbers::Fixed(d.final_time, 10),
                         times.join("; ")
                     );
                 } else {
@@ -128,9 +132,8 @@ pub fn to_markdown(
             if let Some(best) = closest(check) {
                 let _ = writeln!(
                     s,
-                    "\nThe published structure's own solution (its conditions met except `{}`, which it misses by {:+.3e}): T = {:.10}.",
-                    best.condition, best.missed_by, best.final_time
-                );
+                    "\nThe published structure's own solution (its conditions met except `{}`, which it misses by {:+.3e}): T = {}.",
+                    best.condition, best.missed_by, crate::numbers::Fixed(best.final_time, 10));
                 numbers_against(problem, &mut s, best);
             }
         }
@@ -164,8 +167,13 @@ pub fn to_markdown(
             for e in &flagged {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {:.5} | {:+.2e} | {:.1e} |",
-                    e.t, e.column, e.printed, e.ours, e.deviation, e.allowed
+                    "| {} | {} | {} | {} | {:+.2e} | {:.1e} |",
+                    e.t,
+                    e.column,
+                    e.printed,
+                    crate::numbers::Fixed(e.ours, 5),
+                    e.deviation,
+                    e.allowed
                 );
             }
         }
@@ -191,7 +199,8 @@ fn numbers_against(problem: &Problem, s: &mut String, best: &DroppedCondition) {
         });
         let _ = writeln!(
             s,
-            "| {what} | {printed} | {own:.10} | {d:+.3e} | {beyond} |"
+            "| {what} | {printed} | {own_fixed} | {d:+.3e} | {beyond} |",
+            own_fixed = crate::numbers::Fixed(own, 10)
         );
     };
     if let Some(t) = r.final_time {
@@ -277,8 +286,10 @@ pub fn summary(
             if let Some(best) = closest(check) {
                 let _ = write!(
                     s,
-                    "; with every other condition met, {} misses by {:+.3e} (T = {:.10})",
-                    best.condition, best.missed_by, best.final_time
+                    "; with every other condition met, {} misses by {:+.3e} (T = {})",
+                    best.condition,
+                    best.missed_by,
+                    crate::numbers::Fixed(best.final_time, 10)
                 );
             }
             s.push('\n');

@@ -248,7 +248,7 @@ fn arc_text(a: &ArcReport) -> String {
 
 fn number(v: Option<f64>) -> String {
     match v {
-        Some(x) if x.is_finite() => format!("{x:.6}"),
+        Some(x) if x.is_finite() => format!("{x_fixed}", x_fixed = crate::numbers::Fixed(x, 6)),
         Some(x) => format!("{x}"),
         None => "—".into(),
     }
@@ -278,9 +278,9 @@ pub fn to_markdown(
     let m = &report.mesh;
     let _ = writeln!(
         s,
-        "# Structure of {} (T = {:.9})\n\nRead from the direct solution on {} intervals{}.\n",
+        "# Structure of {} (T = {})\n\nRead from the direct solution on {} intervals{}.\n",
         problem.name,
-        m.final_time,
+        crate::numbers::Fixed(m.final_time, 9),
         report.intervals,
         match (m.refined, &m.failure) {
             (Some(_), _) => format!(
@@ -298,11 +298,18 @@ pub fn to_markdown(
     for (name, arcs) in &report.controls {
         let text: Vec<String> = arcs
             .iter()
-            .map(|a| format!("{} [{:.4}, {:.4}]", arc_text(a), a.start, a.end))
+            .map(|a| {
+                format!(
+                    "{} [{}, {}]",
+                    arc_text(a),
+                    crate::numbers::Fixed(a.start, 4),
+                    crate::numbers::Fixed(a.end, 4)
+                )
+            })
             .collect();
         let times: Vec<String> = report.switching_times[name]
             .iter()
-            .map(|t| format!("{t:.6}"))
+            .map(|t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(*t, 6)))
             .collect();
         let _ = writeln!(
             s,
@@ -334,8 +341,8 @@ pub fn to_markdown(
     }
     let _ = writeln!(
         s,
-        "\n## Checks (failed first)\n\nCostates normalised by {}; λ0 = {:.6}; max |H| = {:.3e}; ∫H dt = {:.3e}.\n",
-        report.normalization, report.lambda0, report.max_abs_hamiltonian, report.hamiltonian_integral
+        "\n## Checks (failed first)\n\nCostates normalised by {}; λ0 = {}; max |H| = {:.3e}; ∫H dt = {:.3e}.\n",
+        report.normalization, crate::numbers::Fixed(report.lambda0, 6), report.max_abs_hamiltonian, report.hamiltonian_integral
     );
     let _ = writeln!(s, "| result | check | value | tolerance | meaning |");
     let _ = writeln!(s, "|---|---|---|---|---|");
@@ -345,12 +352,12 @@ pub fn to_markdown(
     if let Some(r) = refinement {
         let _ = writeln!(
             s,
-            "\n## Refinement: N = {} against 2N = {}\n\nVerdict: **{}**. T = {:.9} → {:.9}.\n",
+            "\n## Refinement: N = {} against 2N = {}\n\nVerdict: **{}**. T = {} → {}.\n",
             r.intervals.0,
             r.intervals.1,
             r.verdict.describe(),
-            r.final_times.0,
-            r.final_times.1
+            crate::numbers::Fixed(r.final_times.0, 9),
+            crate::numbers::Fixed(r.final_times.1, 9)
         );
         let _ = writeln!(
             s,
@@ -395,7 +402,8 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
             "| {} | {} | {} | {} | {} (±{}) |",
             v.quantity,
             v.reference,
-            super::finite_or(v.ours, "not found", |x| format!("{x:.6}")),
+            super::finite_or(v.ours, "not found", |x| crate::numbers::fixed(x, 6)
+                .to_string()),
             super::finite_or(v.difference, "—", |d| format!("{d:+.2e}")),
             if v.within { "yes" } else { "**no**" },
             v.tolerance
@@ -420,8 +428,11 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
         for c in &t.columns {
             let _ = writeln!(
                 s,
-                "| {} | {:.4} | {:.4} | {} |",
-                c.column, c.max_deviation, c.max_deviation_unflagged, c.flagged
+                "| {} | {} | {} | {} |",
+                c.column,
+                crate::numbers::Fixed(c.max_deviation, 4),
+                crate::numbers::Fixed(c.max_deviation_unflagged, 4),
+                c.flagged
             );
         }
         if t.flagged.is_empty() {
@@ -436,8 +447,13 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
             for e in &t.flagged {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {:.4} | {:+.4} | {:.4} |",
-                    e.t, e.column, e.printed, e.ours, e.deviation, e.allowed
+                    "| {} | {} | {} | {} | {:+.4} | {} |",
+                    e.t,
+                    e.column,
+                    e.printed,
+                    crate::numbers::Fixed(e.ours, 4),
+                    e.deviation,
+                    crate::numbers::Fixed(e.allowed, 4)
                 );
             }
         }

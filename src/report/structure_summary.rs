@@ -112,8 +112,9 @@ fn mesh_line(s: &mut String, report: &StructureReport) {
         (Some(n), _) => {
             let _ = writeln!(
                 s,
-                "structure (N = {} refined at the junctions to {n} intervals, T = {:.9}):",
-                mesh.uniform, mesh.final_time
+                "structure (N = {} refined at the junctions to {n} intervals, T = {}):",
+                mesh.uniform,
+                crate::numbers::Fixed(mesh.final_time, 9)
             );
         }
         (None, Some(why)) => {
@@ -146,9 +147,10 @@ fn arc_lines(s: &mut String, report: &StructureReport) {
 fn subsystem_lines(s: &mut String, report: &StructureReport) {
     if report.subsystems.len() > 1 {
         for g in &report.subsystems {
-            let time = g
-                .final_time
-                .map_or_else(|| "not solved".to_string(), |t| format!("{t:.9}"));
+            let time = g.final_time.map_or_else(
+                || "not solved".to_string(),
+                |t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(t, 9)),
+            );
             let _ = writeln!(
                 s,
                 "  subsystem {{{}}}: own minimum time {time}{}",
@@ -203,12 +205,12 @@ fn refinement_lines(
             .fold(0.0f64, |m, x| m.max(x.abs()));
         let _ = writeln!(
             s,
-            "  refinement N = {} → {}: {} (largest switching-time shift {largest:.2e}, T {:.9} → {:.9})",
+            "  refinement N = {} → {}: {} (largest switching-time shift {largest:.2e}, T {} → {})",
             r.intervals.0,
             r.intervals.1,
             r.verdict.describe(),
-            r.final_times.0,
-            r.final_times.1
+            crate::numbers::Fixed(r.final_times.0, 9),
+            crate::numbers::Fixed(r.final_times.1, 9)
         );
     }
     if let Some(why) = refinement_failure {

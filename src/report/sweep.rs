@@ -1,6 +1,7 @@
 //! The tables of a sweep: `sweep.csv` (one row per point) and `sweep.md` (the table, the
 //! structures, the located changes).
 
+use crate::numbers::Shown;
 use crate::report::markdown_cell;
 use crate::structure::arc_sequence;
 use crate::sweep::{structure_text, PointRecord, Structure, SweepResult, Verdict};
@@ -16,7 +17,7 @@ fn csv_field(text: &str) -> String {
 }
 
 fn number(v: Option<f64>) -> String {
-    v.map(|x| x.to_string()).unwrap_or_default()
+    v.map(|x| x.shown()).unwrap_or_default()
 }
 
 /// The arcs of control `k` of a point, or empty when the point has no structure.
@@ -26,7 +27,7 @@ fn arcs_of(p: &PointRecord, k: usize) -> (String, String) {
             c.arcs.join(" "),
             c.switching_times
                 .iter()
-                .map(|t| t.to_string())
+                .map(|t| t.shown())
                 .collect::<Vec<_>>()
                 .join(" "),
         ),
@@ -63,7 +64,7 @@ pub fn csv(result: &SweepResult) -> String {
         .join(",");
     out.push('\n');
     for p in &result.points {
-        let mut row: Vec<String> = p.values.iter().map(|v| v.to_string()).collect();
+        let mut row: Vec<String> = p.values.iter().map(|v| v.shown()).collect();
         row.push(number(p.final_time));
         row.push(p.verdict.word().into());
         row.push(format!("{:?}", p.start).to_lowercase());
@@ -77,7 +78,7 @@ pub fn csv(result: &SweepResult) -> String {
         row.push(p.checks.1.to_string());
         row.push(p.shooting_iterations.to_string());
         row.push(number(p.direct_final_time));
-        row.push(format!("{:.4}", p.wall_time));
+        row.push(format!("{}", crate::numbers::Fixed(p.wall_time, 4)));
         row.push(p.reason.clone().unwrap_or_default());
         out.push_str(
             &row.iter()
@@ -163,14 +164,13 @@ fn changes(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
         } else {
             format!(" (at {})", format_values(&c.line_values))
         };
-        let _ =
-            writeln!(
+        let _ = writeln!(
             out,
-            "- {} = {:.7}{line}, bracket [{:.7}, {:.7}] after {} bisection steps{}{}: {}; {} → {}",
+            "- {} = {}{line}, bracket [{}, {}] after {} bisection steps{}{}: {}; {} → {}",
             c.key,
-            c.located,
-            c.bracket.0,
-            c.bracket.1,
+            crate::numbers::Fixed(c.located, 7),
+            crate::numbers::Fixed(c.bracket.0, 7),
+            crate::numbers::Fixed(c.bracket.1, 7),
             c.steps,
             match c.method {
                 crate::sweep::Location::Bisection => "",
@@ -178,17 +178,20 @@ fn changes(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
                     ", where the differing arcs' durations reach zero"
                 }
             },
-            c.note.as_ref().map(|n| format!(" (not resolved: {n})")).unwrap_or_default(),
+            c.note
+                .as_ref()
+                .map(|n| format!(" (not resolved: {n})"))
+                .unwrap_or_default(),
             c.describe_arcs(),
             structure_label(distinct, &c.below),
-            structure_label(distinct, &c.above),
+            structure_label(distinct, &c.above)
         );
         if let (Some((lo, hi)), Some(dt)) = (c.overlap, c.overlap_time_difference) {
             let _ = writeln!(
                 out,
-                "  - not sharp: both structures are certified at {} between {lo:.7} and {hi:.7} (T differs by at most {dt:.1e}): they coincide there to the certificate's tolerances",
+                "  - not sharp: both structures are certified at {} between {lo_fixed} and {hi_fixed} (T differs by at most {dt:.1e}): they coincide there to the certificate's tolerances",
                 c.key
-            );
+            , lo_fixed = crate::numbers::Fixed(lo, 7), hi_fixed = crate::numbers::Fixed(hi, 7));
         }
     }
 }
@@ -204,8 +207,12 @@ fn points(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
     let _ = writeln!(out, "| {} |", header.join(" | "));
     let _ = writeln!(out, "|{}", "---|".repeat(header.len()));
     for p in &result.points {
-        let mut row: Vec<String> = p.values.iter().map(|v| format!("{v}")).collect();
-        row.push(p.final_time.map(|t| format!("{t:.10}")).unwrap_or_default());
+        let mut row: Vec<String> = p.values.iter().map(|v| v.shown()).collect();
+        row.push(
+            p.final_time
+                .map(|t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(t, 10)))
+                .unwrap_or_default(),
+        );
         row.push(structure_label(distinct, &p.structure));
         for k in 0..spec.controls.len() {
             row.push(match p.structure.get(k) {
@@ -213,7 +220,7 @@ fn points(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
                     let times: Vec<String> = c
                         .switching_times
                         .iter()
-                        .map(|t| format!("{t:.6}"))
+                        .map(|t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(*t, 6)))
                         .collect();
                     let mut cell = arc_sequence(c.arcs.iter().cloned());
                     if !times.is_empty() {
@@ -236,10 +243,7 @@ fn points(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
 }
 
 fn format_values(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| x.to_string())
-        .collect::<Vec<_>>()
-        .join(", ")
+    v.iter().map(|x| x.shown()).collect::<Vec<_>>().join(", ")
 }
 
 #[cfg(test)]

@@ -34,9 +34,7 @@ pub fn advice(
         ),
         DirectStatus::Unreachable { .. } => match restoration {
             Some(r) => out.push(format!(
-                "a start meeting the dynamics was found at T = {:.6}, but the minimum-time solve from it stalled: a finer mesh (--intervals) or a start from a solution of a nearby problem (--guess) may help",
-                r.feasible_time.unwrap_or(r.start_time)
-            )),
+                "a start meeting the dynamics was found at T = {}, but the minimum-time solve from it stalled: a finer mesh (--intervals) or a start from a solution of a nearby problem (--guess) may help", crate::numbers::Fixed(r.feasible_time.unwrap_or(r.start_time), 6))),
             None => out.push(
                 "a larger guess of the final time (--final-time, [guess] final_time) starts where the target can be reached".into(),
             ),
@@ -50,6 +48,10 @@ pub fn advice(
                 "the iterations were still making progress or stalled at the limit: a higher [direct] {name} (now {value}) in --settings, or a finer mesh (--intervals)"
             ));
         }
+        DirectStatus::TimeLimit { limit, .. } => out.push(format!(
+            "the iterates were still moving when the time ran out: a larger [direct] time_limit (now {} s) in --settings",
+            crate::numbers::Shown::shown(limit)
+        )),
         DirectStatus::TimeCollapsed => out.push(
             "a smaller guess of the final time (--final-time) lowers the transcription's lower bound on T".into(),
         ),

@@ -60,7 +60,7 @@ pub(super) struct Settled {
     pub(super) second_order: Option<SecondOrder>,
 }
 
-fn status_of_scp(stop: &MeshStop, intervals: usize) -> Option<DirectStatus> {
+fn status_of_scp(stop: &MeshStop, (intervals, limit): (usize, f64)) -> Option<DirectStatus> {
     match stop {
         MeshStop::Converged | MeshStop::ReadyForNewton => None,
         MeshStop::IterationLimit => Some(DirectStatus::IterationLimit {
@@ -82,10 +82,11 @@ fn status_of_scp(stop: &MeshStop, intervals: usize) -> Option<DirectStatus> {
             intervals,
         }),
         MeshStop::TimeCollapsed => Some(DirectStatus::TimeCollapsed),
+        MeshStop::TimeLimit => Some(DirectStatus::TimeLimit { limit, intervals }),
     }
 }
 
-fn status_of_interior(stop: &InteriorStop, intervals: usize) -> DirectStatus {
+fn status_of_interior(stop: &InteriorStop, (intervals, limit): (usize, f64)) -> DirectStatus {
     match stop {
         InteriorStop::Converged => DirectStatus::Converged,
         InteriorStop::IterationLimit => DirectStatus::IterationLimit {
@@ -98,6 +99,7 @@ fn status_of_interior(stop: &InteriorStop, intervals: usize) -> DirectStatus {
             time: e.time,
         },
         InteriorStop::Factorisation(_) => DirectStatus::NewtonSystemFailed { intervals },
+        InteriorStop::TimeLimit => DirectStatus::TimeLimit { limit, intervals },
     }
 }
 
@@ -125,9 +127,9 @@ fn run_interior(
     out
 }
 
-fn settled_from(out: InteriorOutcome, intervals: usize) -> Settled {
+fn settled_from(out: InteriorOutcome, at: (usize, f64)) -> Settled {
     Settled {
-        status: status_of_interior(&out.stop, intervals),
+        status: status_of_interior(&out.stop, at),
         y: out.y,
         multipliers: out.lambda,
         bounds: out.bounds,
@@ -167,7 +169,7 @@ fn settle(
         );
         stats.scp_iterations += scp.iterations;
         stats.conic_iterations += scp.conic_iterations;
-        if let Some(status) = status_of_scp(&scp.stop, intervals) {
+        if let Some(status) = status_of_scp(&scp.stop, (intervals, settings.time_limit)) {
             return settled_by_scp(scp, status);
         }
         let start = InteriorStart {
@@ -178,10 +180,10 @@ fn settle(
         };
         let out = run_interior(nlp, settings, start, stats, observer);
         if out.stop == InteriorStop::Converged {
-            return settled_from(out, intervals);
+            return settled_from(out, (intervals, settings.time_limit));
         }
         last = Some((
-            settled_from(out, intervals),
+            settled_from(out, (intervals, settings.time_limit)),
             scp.y.clone(),
             scp.multipliers.clone(),
         ));
@@ -213,7 +215,8 @@ fn settle_by_scp(
     let scp = solve_on_mesh(tr, settings, y0, multipliers0, trust_weight, None, observer);
     stats.scp_iterations += scp.iterations;
     stats.conic_iterations += scp.conic_iterations;
-    let status = status_of_scp(&scp.stop, intervals).unwrap_or(DirectStatus::Converged);
+    let status = status_of_scp(&scp.stop, (intervals, settings.time_limit))
+        .unwrap_or(DirectStatus::Converged);
     settled_by_scp(scp, status)
 }
 
@@ -382,10 +385,26 @@ pub(super) fn settle_mesh(
         };
         let out = run_interior(nlp, settings, start, stats, observer);
         if out.stop == InteriorStop::Converged {
-            return settled_from(out, nlp.tr.mesh.intervals());
+            return settled_from(out, (nlp.tr.mesh.intervals(), settings.time_limit));
         }
     }
     settle(nlp, settings, y0, lambda0, stats, observer)
+}
+
+/// The observer of one direct solve with its time limit: out of time once the limit is spent
+/// (or when the observer around it says so).
+struct Deadline<'a> {
+    inner: &'a mut dyn ScpObserver,
+    at: Instant,
+}
+
+impl ScpObserver for Deadline<'_> {
+    fn iteration(&mut self, record: &super::IterationRecord) {
+        self.inner.iteration(record);
+    }
+    fn out_of_time(&self) -> bool {
+        Instant::now() >= self.at || self.inner.out_of_time()
+    }
 }
 
 fn solve_over(
@@ -398,6 +417,13 @@ fn solve_over(
 ) -> DirectSolution {
     let started = Instant::now();
     let settings = &options.settings;
+    let limit = std::time::Duration::from_secs_f64(settings.time_limit);
+    let observer = &mut Deadline {
+        inner: observer,
+        at: started
+            .checked_add(limit)
+            .unwrap_or(started + std::time::Duration::from_secs(1 << 32)),
+    };
     let first = first_trajectory(problem, model, options);
     let scaling = Scaling::from_problem(problem, model, first.final_time);
     let minimum_time = settings.minimum_time_fraction * scaling.time_scale;
@@ -414,6 +440,7 @@ fn solve_over(
     let mut result = None;
     let mut restoration = None;
     let mut perturbed = None;
+    let mut cut_short = false;
     for (level, mesh) in meshes.into_iter().enumerate() {
         let mesh_started = Instant::now();
         let mut tr = Transcription::new(problem, model, mesh, scaling.clone(), minimum_time);
@@ -434,13 +461,22 @@ fn solve_over(
         perturbed = perturbed.or(out.perturbed);
         carried = carry(&tr, &out.settled);
         result = Some((tr, out.settled));
-        if out.unreachable {
+        cut_short = observer.out_of_time() && level + 1 < levels.len();
+        if out.unreachable || cut_short {
             // No T tried closed the defects on this mesh: finer meshes cannot change that.
+            // Or the time is spent before the last mesh.
             levels.truncate(level + 1);
             break;
         }
     }
-    let (tr, settled) = result.expect("mesh_sequence yields at least one mesh");
+    let (tr, mut settled) = result.expect("mesh_sequence yields at least one mesh");
+    if cut_short || (observer.out_of_time() && settled.status != DirectStatus::Converged) {
+        // Whatever the last stage said of its cut-short run, the time limit stopped it.
+        settled.status = DirectStatus::TimeLimit {
+            limit: settings.time_limit,
+            intervals: tr.mesh.intervals(),
+        };
+    }
     let mut solution = finish(
         problem,
         tr,

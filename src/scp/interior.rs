@@ -56,6 +56,8 @@ pub(super) enum InteriorStop {
     NonFinite(NonFiniteDynamics),
     /// No regularisation up to the largest gave a factorisable matrix of the right inertia.
     Factorisation(Option<LdlError>),
+    /// The time limit of the solve was spent.
+    TimeLimit,
 }
 
 /// Where the method stopped and what it did.
@@ -205,6 +207,10 @@ pub(super) fn solve(
     let mut dual = vec![0.0; nlp.unknowns()];
     for iteration in 1..=settings.max_iterations {
         let started = Instant::now();
+        if observer.out_of_time() {
+            out.stop = InteriorStop::TimeLimit;
+            break;
+        }
         if let Err(e) = nlp.evaluate(&it.y) {
             out.stop = InteriorStop::NonFinite(e);
             break;

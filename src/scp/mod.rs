@@ -36,6 +36,7 @@ mod ptr;
 mod residual;
 mod restoration;
 mod saddle;
+mod setting_rules;
 mod settings;
 mod subproblem;
 
@@ -139,6 +140,11 @@ impl IterationRecord {
 pub trait ScpObserver {
     /// Called after every iteration.
     fn iteration(&mut self, record: &IterationRecord);
+    /// Whether the solve is to stop now with the point it reached (its time limit spent);
+    /// asked before every iteration.
+    fn out_of_time(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that ignores everything.
@@ -247,6 +253,14 @@ pub enum DirectStatus {
         /// Clarabel's message.
         message: String,
     },
+    /// The wall-clock limit of the direct solve (`time_limit`) was spent before the
+    /// tolerances were met.
+    TimeLimit {
+        /// The limit in seconds.
+        limit: f64,
+        /// Intervals of the mesh it stopped on.
+        intervals: usize,
+    },
 }
 
 impl DirectStatus {
@@ -267,10 +281,11 @@ impl DirectStatus {
             DirectStatus::NotReachedInTime { largest_time, intervals } => format!("the final state was reached in no time tried: with T fixed at the guess and at larger values up to {largest_time:.6e} the defects stayed open on the mesh of {intervals} intervals"),
             DirectStatus::LineSearchFailed { intervals } => format!("the interior-point method found no step that lowers its merit function on the mesh of {intervals} intervals"),
             DirectStatus::NewtonSystemFailed { intervals } => format!("the Newton system could not be factorised with the right inertia on the mesh of {intervals} intervals, even with the largest regularisation"),
-            DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics (or, at the final node, the terminal constraints) are not finite at node {node} (t = {time:.6}): division by zero or a value outside a function's domain along the trajectory"),
+            DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics (or, at the final node, the terminal constraints) are not finite at node {node} (t = {time_fixed}): division by zero or a value outside a function's domain along the trajectory", time_fixed = crate::numbers::Fixed(*time, 6)),
             DirectStatus::TimeCollapsed => "the final time reached its lower bound with the defects closed: the target is reached in the shortest time the transcription admits (set from the guess of T), so the minimum time may be shorter still; give a smaller [guess] final_time or --final-time".into(),
             DirectStatus::Saddle { intervals, regularisation } => format!("the iterates settled at a stationary point that is not a minimum on the mesh of {intervals} intervals: its Newton systems need a regularisation δ = {regularisation:.1e} for the inertia of a minimum (negative curvature: a saddle, typically on a symmetry of the problem that the start respects), also from a perturbed straight line; try --guess with a start off the symmetry"),
             DirectStatus::SolverError { message } => format!("the conic solver rejected the subproblem: {message}"),
+            DirectStatus::TimeLimit { limit, intervals } => format!("the time limit of the direct solve ({} s, [direct] time_limit) was spent on the mesh of {intervals} intervals before the tolerances were met", crate::numbers::Shown::shown(limit)),
         }
     }
 }

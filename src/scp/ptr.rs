@@ -35,6 +35,8 @@ pub(super) enum MeshStop {
     Infeasible(f64),
     /// T stayed at its lower bound for several accepted iterations.
     TimeCollapsed,
+    /// The time limit of the solve was spent.
+    TimeLimit,
 }
 
 /// The state of the loop when it stops.
@@ -64,6 +66,9 @@ struct Weights {
     virtual_control: f64,
     /// Consecutive small steps that left defects the linearisation cannot close.
     stalled_infeasible: usize,
+    /// The least largest scaled defect of the iterates so far, and the iterations since it
+    /// was last lowered by `infeasibility_progress` (the feasibility measure of a stall).
+    least_defect: (f64, usize),
     /// Consecutive accepted iterates with T at its lower bound.
     at_minimum_time: usize,
     /// Consecutive accepted feasible iterates whose objective did not change (cones only),
@@ -154,18 +159,27 @@ fn stop_test(
     (step_norm, max_defect, solved): (f64, f64, bool),
     handover: Option<f64>,
 ) -> Option<MeshStop> {
-    if step_norm <= settings.stall_step && step.virtual_control > settings.stall_virtual_control {
+    let open = step.virtual_control > settings.stall_virtual_control;
+    if step_norm <= settings.stall_step && open {
         w.stalled_infeasible += 1;
-        if w.stalled_infeasible >= settings.stall_iterations {
-            if w.virtual_control < settings.unreachable_virtual_weight {
-                w.virtual_control *= 10.0;
-                w.stalled_infeasible = 0;
-            } else {
-                return Some(MeshStop::Infeasible(step.virtual_control));
-            }
-        }
     } else {
         w.stalled_infeasible = 0;
+    }
+    if max_defect < w.least_defect.0 * (1.0 - settings.infeasibility_progress) || !open {
+        w.least_defect = (w.least_defect.0.min(max_defect), 0);
+    } else {
+        w.least_defect.1 += 1;
+    }
+    let stalled = w.stalled_infeasible >= settings.stall_iterations
+        || w.least_defect.1 >= settings.infeasibility_window;
+    if stalled {
+        if w.virtual_control < settings.unreachable_virtual_weight {
+            w.virtual_control *= 10.0;
+            w.stalled_infeasible = 0;
+            w.least_defect.1 = 0;
+        } else {
+            return Some(MeshStop::Infeasible(step.virtual_control));
+        }
     }
     if !accepted {
         return None;
@@ -378,6 +392,7 @@ pub(super) fn solve_on_mesh(
             trust: trust_weight,
             virtual_control: settings.virtual_weight,
             stalled_infeasible: 0,
+            least_defect: (f64::INFINITY, 0),
             at_minimum_time: 0,
             settled: (0, f64::NAN),
         },
@@ -386,6 +401,10 @@ pub(super) fn solve_on_mesh(
     };
     let mut stop = MeshStop::IterationLimit;
     for iteration in 1..=settings.max_iterations {
+        if observer.out_of_time() {
+            stop = MeshStop::TimeLimit;
+            break;
+        }
         if let Some(s) = state.iteration(iteration, observer) {
             stop = s;
             break;

@@ -194,6 +194,9 @@ pub(super) fn restore(
     let (mut low, mut high) = (None, None);
     let mut time = y0[t];
     for _ in 0..r.attempts {
+        if observer.out_of_time() {
+            break;
+        }
         record.solves += 1;
         record.largest_time = scale * time;
         if let Some(y) = feasible_at(tr, settings, y0, time, stats, observer) {

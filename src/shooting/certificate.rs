@@ -210,6 +210,7 @@ pub fn certify(
             tolerances.hamiltonian,
         ),
         Check {
+            undetermined: false,
             kind: CheckKind::Lambda0,
             check: "λ0 < 0 (λ0 = -1, the paper's normalisation)".into(),
             value: flow.lambda0,
@@ -236,7 +237,11 @@ pub fn certify(
                     true => "relative to max|ν|",
                     false => "relative to |λ0|/half range: ν vanishes on the whole horizon",
                 },
-                span: format!("[{start:.6}, {end:.6}]"),
+                span: format!(
+                    "[{start_fixed}, {end_fixed}]",
+                    start_fixed = crate::numbers::Fixed(start, 6),
+                    end_fixed = crate::numbers::Fixed(end, 6)
+                ),
                 inside: inside(sequence, samples, k, mode, (start, end), 1e-6),
                 closed: inside(sequence, samples, k, mode, (start, end), -1e-12),
             };
@@ -431,6 +436,7 @@ impl Visitor<'_> {
         })?;
         let relative = smallest / largest.max(1e-300);
         Ok(Some(Check {
+            undetermined: false,
             kind: CheckKind::SaturatedDirection {
                 group: self.flow.norm_group_names[g].clone(),
             },
@@ -455,14 +461,15 @@ impl Visitor<'_> {
         let (k, phases) = (arc.control, &self.sequence.phases);
         let upper = crate::problem::at_upper_bound(bound, arc.bounds);
         let sign = if upper { 1.0 } else { -1.0 };
-        let mut wrong = 0.0f64;
+        let (mut wrong, mut largest) = (0.0f64, 0.0f64);
         self.visit(arc, &mut |flow, j, z| {
             let (nu, _) = flow.function(Function::Switching, z, &phases[j])?;
             wrong = wrong.max(-sign * nu[k] / arc.scale);
+            largest = largest.max(nu[k].abs() / arc.scale);
             Ok(())
         })?;
         let (name, span) = (&arc.name, &arc.span);
-        Ok(Check::at_most(
+        let check = Check::at_most(
             CheckKind::BangSign {
                 control: name.clone(),
             },
@@ -472,7 +479,22 @@ impl Visitor<'_> {
             ),
             wrong.max(0.0),
             tolerances.sign,
-        ))
+        );
+        // ν within the singular arcs' zero level on the whole arc: H does not depend on the
+        // control there, the maximum condition holds with equality for every value, and the
+        // sign of ν (noise) decides nothing.
+        Ok(match largest <= tolerances.singular {
+            true => Check {
+                passed: true,
+                undetermined: true,
+                ..check
+            }
+            .noted(&format!(
+                "undetermined: |ν|/max|ν| ≤ {} on the whole arc, every value of {name} maximises H there",
+                crate::numbers::Shown::shown(&tolerances.singular)
+            )),
+            false => check,
+        })
     }
 
     /// A singular arc: `νᵏ = ν̇ᵏ = 0`, the control within its bounds, Kelley's `L ≤ 0`.
@@ -552,6 +574,7 @@ impl Visitor<'_> {
                 0.0,
             ),
             Check {
+                undetermined: false,
                 kind: CheckKind::InteriorCurvature {
                     control: name.clone(),
                 },

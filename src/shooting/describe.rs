@@ -12,9 +12,9 @@ impl ShootingProblem<'_> {
         starts: &[f64],
     ) -> String {
         let at = |phase: usize| {
-            starts
-                .get(phase)
-                .map_or(String::new(), |t| format!(" t = {t:.6}"))
+            starts.get(phase).map_or(String::new(), |t| {
+                format!(" t = {t_fixed}", t_fixed = crate::numbers::Fixed(*t, 6))
+            })
         };
         let n = self.initial_state.len();
         let z_name = |c: usize| {

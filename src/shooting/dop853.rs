@@ -128,7 +128,11 @@ pub enum IntegrationError {
 impl fmt::Display for IntegrationError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::StepSizeTooSmall { t, step } => write!(f, "step {step:e} too small at t = {t}"),
+            Self::StepSizeTooSmall { t, step } => write!(
+                f,
+                "step {step:e} too small at t = {}",
+                crate::numbers::shown(t)
+            ),
             Self::TooManySteps { t, steps } => write!(f, "{steps} steps reached only t = {t}"),
             Self::NonFinite { t } => write!(f, "non-finite state or derivative at t = {t}"),
             Self::Field { t, message } => write!(f, "vector field failed at t = {t}: {message}"),

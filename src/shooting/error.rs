@@ -87,7 +87,7 @@ impl std::fmt::Display for TapeRole {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ShootingError {
     /// The integration of one phase stopped before its end (the integrator's own error).
-    #[error("phase {phase} (from t = {start:.6}): {error}")]
+    #[error("phase {phase} (from t = {}): {error}", crate::numbers::fixed(.start, 6))]
     Integration {
         /// The phase, from 1.
         phase: usize,

@@ -148,10 +148,13 @@ impl std::fmt::Display for Repair {
             } => {
                 write!(
                     f,
-                    "inserted {arc} of {control} on [{start:.6}, {end:.6}] where {violation} (by {size:.3e}); the new structure "
-                )?;
+                    "inserted {arc} of {control} on [{start_fixed}, {end_fixed}] where {violation} (by {size:.3e}); the new structure ", start_fixed = crate::numbers::Fixed(*start, 6), end_fixed = crate::numbers::Fixed(*end, 6))?;
                 match solved {
-                    Some(t) => write!(f, "solves, T = {t:.12}"),
+                    Some(t) => write!(
+                        f,
+                        "solves, T = {t_fixed}",
+                        t_fixed = crate::numbers::Fixed(*t, 12)
+                    ),
                     None => write!(f, "still misses by {residual:.3e}"),
                 }
             }

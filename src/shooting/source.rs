@@ -41,18 +41,22 @@ impl<'a> IndirectSource<'a> {
             let t_final = solution.final_time;
             match source.raw(name, n.time) {
                 _ if n.time > t_final => {
-                    source.failure =
-                        Some(format!("{name}({}) is outside [0, {t_final:.6}]", n.time));
+                    source.failure = Some(format!(
+                        "{name}({}) is outside [0, {t_final_fixed}]",
+                        n.time,
+                        t_final_fixed = crate::numbers::Fixed(t_final, 6)
+                    ));
                 }
                 Some((v, _)) => {
                     let factor = n.value / v;
                     if factor.is_finite() && factor > 0.0 {
                         source.factor = factor;
                     } else {
-                        source.failure = Some(format!(
-                            "{name}({}) = {v:.6} cannot be rescaled to {} by a positive factor",
+                        source.failure =
+                            Some(format!(
+                            "{name}({}) = {v_fixed} cannot be rescaled to {} by a positive factor",
                             n.time, n.value
-                        ));
+                        , v_fixed = crate::numbers::Fixed(v, 6)));
                     }
                 }
                 None => {

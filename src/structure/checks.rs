@@ -106,6 +106,11 @@ pub struct Check {
     pub tolerance: f64,
     /// The verdict.
     pub passed: bool,
+    /// The condition holds, but only trivially: what it measures vanishes (a switching
+    /// function that is zero on a whole bang arc: H does not depend on the control there, so
+    /// every admissible value maximises it and the bound is not determined by it).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub undetermined: bool,
     /// How to read the value (empty where the words say it all).
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub note: String,
@@ -115,6 +120,7 @@ impl Check {
     /// A check that passes when `value ≤ tolerance`.
     pub fn at_most(kind: CheckKind, check: String, value: f64, tolerance: f64) -> Check {
         Check {
+            undetermined: false,
             kind,
             check,
             value,
@@ -171,6 +177,7 @@ pub(super) fn run(
         .noted("the discrete stationarity in T; nonzero means the costates were misread"),
     );
     checks.push(Check {
+        undetermined: false,
         kind: CheckKind::Lambda0,
         check: "λ0 < 0".into(),
         value: lambda0,
@@ -208,6 +215,7 @@ pub(super) fn run(
                 }
             }
             checks.push(Check {
+                undetermined: false,
                 kind: CheckKind::BangSign {
                     control: name.clone(),
                 },
@@ -236,6 +244,7 @@ pub(super) fn run(
             }
         }
         checks.push(Check {
+            undetermined: false,
             kind: CheckKind::SingularSwitching {
                 control: name.clone(),
             },
@@ -247,6 +256,7 @@ pub(super) fn run(
         });
         if kelley.is_nan() || kelley == f64::NEG_INFINITY {
             checks.push(Check {
+                undetermined: false,
                 kind: CheckKind::Kelley {
                     control: name.clone(),
                 },
@@ -259,6 +269,7 @@ pub(super) fn run(
             continue;
         }
         checks.push(Check {
+            undetermined: false,
             kind: CheckKind::Kelley {
                 control: name.clone(),
             },

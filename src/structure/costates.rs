@@ -33,7 +33,7 @@ pub enum NormalizationError {
         states: String,
     },
     /// The instant is past the end of the solution.
-    #[error("{costate}({time}) is outside the solution's time interval [0, {final_time:.6}]")]
+    #[error("{costate}({}) is outside the solution's time interval [0, {}]", crate::numbers::shown(.time), crate::numbers::fixed(.final_time, 6))]
     OutsideHorizon {
         /// The costate's name.
         costate: String,
@@ -55,7 +55,7 @@ pub enum NormalizationError {
         estimate: f64,
     },
     /// Only a negative factor would give the value: λ0 would become positive.
-    #[error("{costate}({time}) = {estimate:.6} has the opposite sign of {value}: rescaling by a negative factor would make λ0 positive")]
+    #[error("{costate}({}) = {} has the opposite sign of {}: rescaling by a negative factor would make λ0 positive", crate::numbers::shown(.time), crate::numbers::fixed(.estimate, 6), crate::numbers::shown(.value))]
     OppositeSign {
         /// The costate's name.
         costate: String,

@@ -117,7 +117,13 @@ pub enum Reading {
 impl Reading {
     /// In words.
     pub fn describe(&self) -> String {
-        let span = |a: f64, b: f64| format!("[{a:.6}, {b:.6}]");
+        let span = |a: f64, b: f64| {
+            format!(
+                "[{a_fixed}, {b_fixed}]",
+                a_fixed = crate::numbers::Fixed(a, 6),
+                b_fixed = crate::numbers::Fixed(b, 6)
+            )
+        };
         match self {
             Reading::AsClassified => "the arcs as classified".into(),
             Reading::FastTurns { runs } => {

@@ -27,8 +27,8 @@ impl std::fmt::Display for IndefiniteMetric {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "the mass matrix is not positive definite along the solution: at {} of {} nodes, first at t = {:.6} (Cholesky pivot {} of its inverse a(q) is {:.3e}); the kinetic energy is not positive there",
-            self.nodes.0, self.nodes.1, self.time, self.pivot.0, self.pivot.1
+            "the mass matrix is not positive definite along the solution: at {} of {} nodes, first at t = {} (Cholesky pivot {} of its inverse a(q) is {:.3e}); the kinetic energy is not positive there",
+            self.nodes.0, self.nodes.1, crate::numbers::Fixed(self.time, 6), self.pivot.0, self.pivot.1
         )
     }
 }

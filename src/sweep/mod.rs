@@ -74,6 +74,9 @@ pub enum SweepError {
         /// The validation message.
         message: String,
     },
+    /// More than two keys: the table and the figure of a sweep are a line or a plane.
+    #[error("a sweep varies one or two keys (a line or a plane of values), found {0} --vary")]
+    TooManyKeys(usize),
     /// More points than [`MAX_POINTS`].
     #[error("the grid has {0} points, more than the {MAX_POINTS} a sweep may have")]
     TooLarge(usize),
@@ -306,6 +309,9 @@ impl Sweep {
         if axes.is_empty() {
             return Err(SweepError::Base("a sweep needs at least one --vary".into()));
         }
+        if axes.len() > 2 {
+            return Err(SweepError::TooManyKeys(axes.len()));
+        }
         for (i, a) in axes.iter().enumerate() {
             a.key.check(&table)?;
             if axes[..i].iter().any(|b| b.key == a.key) {
@@ -433,7 +439,13 @@ impl Sweep {
         for s in &solved {
             progress(&s.record);
         }
-        let line: Vec<&Solved> = solved.iter().chain(next.iter()).collect();
+        // Neighbours in the sense of certified points: a change across a failed point is
+        // located between the certified points on either side of it.
+        let line: Vec<&Solved> = solved
+            .iter()
+            .chain(next.iter())
+            .filter(|s| s.branch.is_some())
+            .collect();
         let changes = line
             .windows(2)
             .filter_map(|w| self.change_between(w[0], w[1]))

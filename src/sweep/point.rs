@@ -78,8 +78,12 @@ fn empty_record(index: usize, values: &[f64], start: PointStart) -> PointRecord 
 }
 
 /// Fills the polish part of a record from an indirect solution; its branch when certified.
+/// T is the polished one only when the shooting converged: an unconverged shooting's T is its
+/// last iterate, no answer (the direct T, when there is one, stays).
 fn polished(record: &mut PointRecord, problem: &Problem, indirect: &IndirectSolution) -> bool {
-    record.final_time = Some(indirect.final_time);
+    if indirect.converged {
+        record.final_time = Some(indirect.final_time);
+    }
     record.structure = indirect_structure(problem, indirect);
     record.shooting_residual = Some(indirect.residual);
     record.shooting_iterations += indirect.newton_iterations;
@@ -166,9 +170,12 @@ fn fill_from_solution(
     solution: &Solution,
 ) -> Option<Branch> {
     let direct = &solution.direct;
-    record.direct_final_time = Some(direct.trajectory.final_time);
-    record.final_time = Some(direct.trajectory.final_time);
     record.direct_iterations = (direct.scp_iterations, direct.newton_iterations);
+    // A direct solve that did not converge has no T: its last iterate is not a trajectory.
+    if direct.status == DirectStatus::Converged {
+        record.direct_final_time = Some(direct.trajectory.final_time);
+        record.final_time = Some(direct.trajectory.final_time);
+    }
     if direct.status != DirectStatus::Converged {
         record.verdict = Verdict::DirectFailed;
         record.reason = Some(direct.status.describe());
