@@ -257,6 +257,15 @@ impl<'a> Validator<'a> {
         value: &Spanned<Scalar>,
         what: &str,
     ) -> Result<f64, ProblemError> {
+        // A TOML `nan` or `inf` is written, not computed: no operation is to blame.
+        if let Scalar::Number(x) = value.get_ref() {
+            if !x.is_finite() {
+                return Err(self.src.error(
+                    value.span(),
+                    format!("{what} is written as `{x}`, which is not a finite number"),
+                ));
+            }
+        }
         let e = self.build(value, what, &[Role::Parameter])?;
         let values = &self.values;
         let v = self

@@ -99,6 +99,14 @@ pub fn plain(message: &str) -> String {
             &format!("invalid type: {user},"),
         );
     }
+    // toml reads an integer beyond i64 as an i128, which serde calls a type: it is a range.
+    if let (Some(at), Some(end)) = (m.find("invalid type: integer `"), m.find("` as i128,")) {
+        if at < end {
+            let digits = &m[at + "invalid type: integer `".len()..end];
+            let rest = &m[end + "` as i128,".len()..];
+            m = format!("{}integer `{digits}` out of range,{rest}", &m[..at]);
+        }
+    }
     // `expected struct InteriorSettings` and the like.
     while let Some(at) = m.find("expected struct ") {
         let rest = &m[at + "expected struct ".len()..];
