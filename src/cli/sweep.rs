@@ -4,7 +4,8 @@
 use super::output::OutputDir;
 use super::{emit, load, run_settings, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::report::{sweep as tables, sweep_svg};
-use crate::sweep::shard::{merge, parse_shard, shard_chunks, shard_from_slurm, shard_lines};
+use crate::sweep::shard::run::ShardRun;
+use crate::sweep::shard::{check_shard_count, merge, parse_shard, shard_from_slurm, ShardError};
 use crate::sweep::{Axis, PointRecord, Sweep, SweepResult, SweepSettings, Verdict};
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
@@ -58,8 +59,11 @@ struct RunArgs {
     /// Threads (default: the number of cores).
     #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     jobs: Option<usize>,
-    /// Solve only shard I of N (1-based) and write DIR/shard-I-of-N.jsonl; default from
-    /// SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT inside a Slurm job array.
+    /// Solve only shard I of N (1-based, N at most the number of chunks) into
+    /// DIR/shard-I-of-N.jsonl, written as chunks finish; run again, an interrupted shard
+    /// resumes from its finished chunks. Default inside a Slurm job array: task
+    /// (SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN) / SLURM_ARRAY_TASK_STEP + 1 of
+    /// SLURM_ARRAY_TASK_COUNT.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
     /// Points per continuation chunk (each chunk starts with a direct solve).
@@ -124,6 +128,12 @@ fn run_sweep(args: &RunArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return invalid(e),
     };
+    if let Some(s) = shard {
+        let chunks = sweep.chunks().len();
+        if let Err(e) = check_shard_count(s, chunks, sweep.settings.chunk) {
+            return invalid(e);
+        }
+    }
     let jobs = match args.jobs {
         Some(0) => return invalid("--jobs must be at least 1"),
         Some(j) => j,
@@ -138,24 +148,35 @@ fn run_sweep(args: &RunArgs) -> ExitCode {
         Some(Ok(out)) => Some(out),
         Some(Err(e)) => return invalid(e),
     };
-    let total = match shard {
-        Some(s) => shard_chunks(sweep.chunks().len(), s)
-            .iter()
-            .map(|&c| sweep.chunks()[c].points.len())
-            .sum(),
-        None => sweep.grid.len(),
-    };
-    let done = AtomicUsize::new(0);
-    let progress = |p: &PointRecord| {
-        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-        eprintln!("{}", progress_line(&sweep, p, k, total));
-    };
     match shard {
-        Some(s) => run_shard(&sweep, s, jobs, out.as_ref(), &progress),
+        Some(s) => run_shard(&sweep, s, jobs, out.as_ref()),
         None => {
-            let result = sweep.run_all(jobs, &progress);
+            let progress = Progress::new(&sweep, 0, sweep.grid.len());
+            let result = sweep.run_all(jobs, &|p| progress.point(p));
             finish(&result, out.as_ref(), args.json)
         }
+    }
+}
+
+/// The progress lines on standard error: `[k/total]` and the point.
+struct Progress<'a> {
+    sweep: &'a Sweep,
+    done: AtomicUsize,
+    total: usize,
+}
+
+impl<'a> Progress<'a> {
+    fn new(sweep: &'a Sweep, done: usize, total: usize) -> Progress<'a> {
+        Progress {
+            sweep,
+            done: AtomicUsize::new(done),
+            total,
+        }
+    }
+
+    fn point(&self, p: &PointRecord) {
+        let k = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        eprintln!("{}", progress_line(self.sweep, p, k, self.total));
     }
 }
 
@@ -177,32 +198,48 @@ fn progress_line(sweep: &Sweep, p: &PointRecord, k: usize, total: usize) -> Stri
     )
 }
 
+/// Exit 2 for a shard file that is invalid input, 1 when the file cannot be written.
+fn shard_failed(e: &ShardError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(if e.is_io() {
+        EXIT_FAILED
+    } else {
+        EXIT_INVALID_INPUT
+    })
+}
+
+/// One shard into `DIR/shard-I-of-N.jsonl`, written as its chunks finish; a file left by an
+/// interrupted run of the same shard and sweep is resumed from its finished chunks.
 fn run_shard(
     sweep: &Sweep,
     shard: (usize, usize),
     jobs: usize,
     out: Option<&OutputDir>,
-    progress: &(dyn Fn(&PointRecord) + Sync),
 ) -> ExitCode {
     let Some(out) = out else {
         return invalid("--shard needs --out DIR for its shard file");
     };
-    let started = std::time::Instant::now();
-    let which = shard_chunks(sweep.chunks().len(), shard);
-    let outcomes = sweep.run(&which, jobs, progress);
-    let text = shard_lines(
-        &sweep.spec,
-        shard,
-        &which,
-        &outcomes,
-        started.elapsed().as_secs_f64(),
-    );
     let name = shard_file(shard);
-    if let Err(e) = out.commit(&[(name.clone(), text)]) {
-        eprintln!("error: {e}");
-        return ExitCode::from(EXIT_FAILED);
+    let path = out.path().join(&name);
+    let run = match ShardRun::open(sweep, shard, &path) {
+        Ok(run) => run,
+        Err(e) => return shard_failed(&e),
+    };
+    let (kept_chunks, kept_points) = run.kept();
+    if run.complete() {
+        eprintln!("{}: complete already; nothing to solve", path.display());
+    } else if kept_chunks > 0 {
+        eprintln!(
+            "{}: resuming: {kept_chunks} finished chunk(s), {kept_points} point(s) kept",
+            path.display()
+        );
     }
-    let points: Vec<&PointRecord> = outcomes.iter().flat_map(|o| &o.points).collect();
+    let progress = Progress::new(sweep, kept_points, kept_points + run.remaining_points());
+    let outcome = match run.run(jobs, &|p| progress.point(p)) {
+        Ok(o) => o,
+        Err(e) => return shard_failed(&e),
+    };
+    let points: Vec<&PointRecord> = outcome.outcomes.iter().flat_map(|o| &o.points).collect();
     let certified = points
         .iter()
         .filter(|p| p.verdict == Verdict::Certified)
@@ -211,9 +248,9 @@ fn run_shard(
         "shard {}/{}: {} chunk(s), {} point(s), {certified} certified → {}\n",
         shard.0,
         shard.1,
-        which.len(),
+        outcome.chunks,
         points.len(),
-        out.path().join(&name).display()
+        path.display()
     ));
     if certified == points.len() {
         ExitCode::SUCCESS

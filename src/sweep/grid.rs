@@ -260,7 +260,8 @@ impl Grid {
         for first in (0..self.len()).step_by(line) {
             let mut start = first;
             while start < first + line {
-                let end = (start + length).min(first + line);
+                // Saturating: a chunk length read from a shard file may be any number.
+                let end = start.saturating_add(length).min(first + line);
                 chunks.push(Chunk {
                     points: (start..end).collect(),
                     next: (end < first + line).then_some(end),
@@ -352,5 +353,9 @@ mod tests {
             }
         );
         assert_eq!(chunks[3].points, vec![5, 6]);
+        // Any length (a shard file's `chunk` may be any number): one chunk per line.
+        let whole_lines = grid.chunks(usize::MAX);
+        assert_eq!(whole_lines.len(), 2);
+        assert_eq!(whole_lines[1].points, vec![5, 6, 7, 8, 9]);
     }
 }

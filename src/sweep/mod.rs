@@ -86,9 +86,6 @@ pub enum SweepError {
     /// A sweep setting out of range.
     #[error("{0}")]
     Setting(#[from] InvalidSetting),
-    /// Shard files that do not make one sweep.
-    #[error("{0}")]
-    Merge(String),
 }
 
 /// The settings of a sweep.
