@@ -244,7 +244,9 @@ impl Layout {
                 format!("[{p}, {q}] is not inside [{lo}, {hi}]"),
             ));
         }
-        if c.overlap_time_difference.is_some_and(|d| d < 0.0 || d.is_nan()) {
+        if c.overlap_time_difference
+            .is_some_and(|d| d < 0.0 || d.is_nan())
+        {
             return Err(bad("overlap_time_difference", "is negative".into()));
         }
         if c.resolved == c.note.is_some() {
