@@ -18,6 +18,17 @@ pub enum ShardChoiceError {
         /// `I` or `N`.
         part: &'static str,
     },
+    /// `I` or `N` is a whole number beyond any count of shards.
+    #[error(
+        "--shard {text}: {part} is beyond any number of shards (at most {})",
+        usize::MAX
+    )]
+    TooLarge {
+        /// The argument.
+        text: String,
+        /// `I` or `N`.
+        part: &'static str,
+    },
     /// Not 1 ≤ I ≤ N.
     #[error("--shard {shard}/{shards}: need 1 ≤ I ≤ N")]
     Range {

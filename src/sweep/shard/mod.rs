@@ -170,12 +170,16 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize), ShardChoiceError> {
         text: text.to_string(),
     })?;
     let whole = |t: &str, part| {
-        t.trim()
-            .parse::<usize>()
-            .map_err(|_| ShardChoiceError::NotWhole {
-                text: text.to_string(),
-                part,
-            })
+        let t = t.trim();
+        t.parse::<usize>().map_err(|e| {
+            let (text, digits) = (text.to_string(), !t.is_empty());
+            match e.kind() {
+                std::num::IntErrorKind::PosOverflow if digits => {
+                    ShardChoiceError::TooLarge { text, part }
+                }
+                _ => ShardChoiceError::NotWhole { text, part },
+            }
+        })
     };
     let (shard, shards) = (whole(i, "I")?, whole(n, "N")?);
     if shards == 0 || shard == 0 || shard > shards {

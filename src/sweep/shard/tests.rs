@@ -22,6 +22,9 @@ fn shards_partition_the_chunks_and_their_count_is_bounded() {
     ] {
         assert!(parse_shard(bad).is_err(), "{bad}");
     }
+    // Before: a number beyond usize was "not a whole number".
+    let e = parse_shard("1/99999999999999999999999").unwrap_err();
+    assert!(e.to_string().contains("beyond any number of shards"), "{e}");
     assert!(check_shard_count((1, 5), 4, 8).is_err());
     assert!(check_shard_count((1, 4), 4, 8).is_ok());
 }
