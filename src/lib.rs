@@ -19,23 +19,51 @@
 //! The method follows A. Obradović, "Optimal control of a rigid body system in a complex
 //! case" (1992): a mechanical system in canonical form (eq. 1) with bounded generalised forces
 //! (eq. 2) is brought to a target state (eq. 3) in minimum time. The layers, each using only
-//! those before it: [`expr`] (expressions, derivatives, tapes), [`problem`] (the file format
-//! and its validation), [`model`] (the explicit dynamics), [`pmp`] (the maximum-principle
-//! system, eqs. 4, 5, 8-10), [`sparse`] and [`conic`] (linear algebra, Clarabel),
-//! [`transcription`] (trapezoidal collocation with free final time and its scaling), [`scp`]
-//! (the direct solve to the certified discrete optimum), [`structure`] (costates, arcs,
-//! subsystems, checks), [`shooting`] (multiple shooting, repair, certificate), [`pipeline`]
-//! (all of it as one call), [`benchmark`] and [`report`] (measurements and the results as
-//! Markdown, JSON, CSV and SVG) and [`cli`], the command line over the library.
+//! those before it ([`LAYERS`]): [`expr`] (expressions, derivatives, tapes), [`numbers`],
+//! [`fit`] and [`json`] (bounded printing, the least-squares line, JSON with non-finite
+//! numbers), [`problem`] (the file format and its validation), [`model`] (the explicit
+//! dynamics), [`pmp`] (the maximum-principle system, eqs. 4, 5, 8-10), [`sparse`] and
+//! [`conic`] (linear algebra, Clarabel), [`transcription`] (trapezoidal collocation with free
+//! final time and its scaling), [`scp`] (the direct solve to the certified discrete optimum),
+//! [`structure`] (costates, arcs, subsystems, checks), [`shooting`] (multiple shooting,
+//! repair, certificate), [`pipeline`] (all of it as one call), [`portfolio`] and [`sweep`]
+//! (many starts, many problems), [`benchmark`] and [`report`] (measurements and the results
+//! as Markdown, JSON, CSV and SVG) and [`cli`], the command line over the library.
 
 // Index loops over nodes k and states i mirror the formulas they implement.
 #![allow(clippy::needless_range_loop)]
+
+/// The modules in layer order, lowest first: a module uses only those before it (and
+/// [`cli`], the last, only the library). Declared here once; `tests/layers.rs` fails on an
+/// import from a later layer and on a module missing from the list.
+pub const LAYERS: [&str; 19] = [
+    "expr",
+    "numbers",
+    "fit",
+    "json",
+    "problem",
+    "model",
+    "pmp",
+    "sparse",
+    "conic",
+    "transcription",
+    "scp",
+    "structure",
+    "shooting",
+    "pipeline",
+    "portfolio",
+    "sweep",
+    "benchmark",
+    "report",
+    "cli",
+];
 
 pub mod benchmark;
 pub mod cli;
 pub mod conic;
 pub mod expr;
 pub mod fit;
+pub mod json;
 pub mod model;
 pub mod numbers;
 pub mod pipeline;

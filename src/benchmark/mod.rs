@@ -8,6 +8,7 @@
 //! continuous conditions to ~1e-15, so it is the reference the direct errors are measured
 //! against. The wall-time exponent is the slope of `log t(N)` against `log N`.
 
+pub mod results;
 mod study;
 
 pub use study::{dashboard_row, study, StudyOptions};

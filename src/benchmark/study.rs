@@ -3,6 +3,7 @@
 //! against them; the polish from the finest mesh cross-checks T*. And the dashboard row of a
 //! problem file: the pipeline at one N against the file's `[reference]`.
 
+use super::results::{BenchReport, CrossCheck, DashboardRow, Headline, Orders, PolishSummary};
 use super::{
     convergence_order, median, memory_peak_mib, reset_memory_peak, switching_error, time_exponent,
     MeshRun,
@@ -10,9 +11,6 @@ use super::{
 use crate::pipeline::{Pipeline, PipelineSettings, Solution, Start};
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
-use crate::report::bench::{
-    BenchReport, CrossCheck, DashboardRow, Headline, Orders, PolishSummary,
-};
 use crate::scp::{solve_direct, DirectSolution, DirectStatus, InvalidSetting, Silent};
 use crate::shooting::IndirectSolution;
 use crate::structure::{nearest, StructureAnalysis, SubsystemTime};

@@ -3,9 +3,10 @@
 
 use super::output::OutputDir;
 use super::{emit, load, EXIT_FAILED, EXIT_INVALID_INPUT};
+use crate::benchmark::results::DashboardRow;
 use crate::benchmark::{dashboard_row, study, StudyOptions};
 use crate::problem::Problem;
-use crate::report::bench::{dashboard_markdown, DashboardRow};
+use crate::report::bench::dashboard_markdown;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

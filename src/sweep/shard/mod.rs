@@ -97,9 +97,9 @@ struct EndFields {
 
 impl ShardLine {
     /// Parses one line: its `record` tag, then the rest as that record with
-    /// [`crate::report::read::from_value`].
+    /// [`crate::json::from_value`].
     pub fn read(line: &str) -> Result<ShardLine, RecordProblem> {
-        use crate::report::read::from_value;
+        use crate::json::from_value;
         let mut value: serde_json::Value =
             serde_json::from_str(line).map_err(|e| RecordProblem::Json(e.to_string()))?;
         let tag = value
@@ -111,7 +111,7 @@ impl ShardLine {
             .into_iter()
             .find(|t| tag.as_str() == Some(*t))
             .ok_or_else(unknown)?;
-        let error = |e: crate::report::read::ReadError| RecordProblem::Fields {
+        let error = |e: crate::json::ReadError| RecordProblem::Fields {
             record,
             message: e.to_string(),
         };

@@ -1,0 +1,129 @@
+//! The layers hold: no module of the library names a module of a later layer
+//! ([`rigid_tmin::LAYERS`], declared once in `lib.rs`). Comments are not imports and are
+//! skipped; every `crate::NAME` in code is, in a `use` or in a path.
+
+use std::path::{Path, PathBuf};
+
+/// Every `.rs` file under `dir`.
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The top-level modules a line of code names after `crate::`: `crate::a::b` gives `a`,
+/// `crate::{a::b, c}` gives `a` and `c`.
+fn named_modules(code: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    let mut rest = code;
+    while let Some(at) = rest.find("crate::") {
+        let after = &rest[at + "crate::".len()..];
+        let preceded = rest[..at]
+            .chars()
+            .next_back()
+            .is_some_and(|c| c.is_alphanumeric() || c == '_');
+        if !preceded {
+            if let Some(group) = after.strip_prefix('{') {
+                let (mut depth, mut item) = (0usize, String::new());
+                for c in group.chars() {
+                    match c {
+                        '{' => depth += 1,
+                        '}' if depth == 0 => break,
+                        '}' => depth -= 1,
+                        ',' if depth == 0 => {
+                            names.push(first_segment(&item));
+                            item.clear();
+                            continue;
+                        }
+                        _ => {}
+                    }
+                    item.push(c);
+                }
+                names.push(first_segment(&item));
+            } else {
+                names.push(first_segment(after));
+            }
+        }
+        rest = after;
+    }
+    names.retain(|n| !n.is_empty() && n != "self");
+    names
+}
+
+fn first_segment(path: &str) -> String {
+    path.trim()
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect()
+}
+
+/// The top-level module a file under `src/` belongs to.
+fn module_of(src: &Path, file: &Path) -> String {
+    let relative = file.strip_prefix(src).unwrap();
+    let first = relative.components().next().unwrap().as_os_str();
+    first.to_string_lossy().trim_end_matches(".rs").to_string()
+}
+
+#[test]
+fn the_layer_list_names_every_module_of_the_library() {
+    let lib = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/lib.rs")).unwrap();
+    let mut declared: Vec<&str> = lib
+        .lines()
+        .filter_map(|l| l.strip_prefix("pub mod ")?.strip_suffix(';'))
+        .collect();
+    let mut layers = rigid_tmin::LAYERS.to_vec();
+    declared.sort_unstable();
+    layers.sort_unstable();
+    assert_eq!(declared, layers);
+}
+
+#[test]
+fn no_module_imports_from_a_later_layer() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let rank = |m: &str| rigid_tmin::LAYERS.iter().position(|l| *l == m);
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut upward = Vec::new();
+    for file in &files {
+        let module = module_of(&src, file);
+        // lib.rs and the binary's main.rs sit above every layer.
+        let Some(own) = rank(&module) else { continue };
+        let text = std::fs::read_to_string(file).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for name in named_modules(code) {
+                match rank(&name) {
+                    Some(r) if r > own => upward.push(format!(
+                        "{}:{}: {module} uses {name}",
+                        file.strip_prefix(&src).unwrap().display(),
+                        n + 1
+                    )),
+                    _ => {}
+                }
+            }
+        }
+    }
+    assert!(
+        upward.is_empty(),
+        "imports from a later layer:\n{}",
+        upward.join("\n")
+    );
+}
+
+#[test]
+fn the_scanner_reads_paths_and_groups() {
+    assert_eq!(named_modules("use crate::scp::X;"), ["scp"]);
+    assert_eq!(
+        named_modules("use crate::{expr::{A, B}, model, self};"),
+        ["expr", "model"]
+    );
+    assert_eq!(
+        named_modules("let x = crate::report::f(rigid_crate::y);"),
+        ["report"]
+    );
+}
