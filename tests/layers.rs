@@ -127,3 +127,52 @@ fn the_scanner_reads_paths_and_groups() {
         ["report"]
     );
 }
+
+/// Whether `code` (a line without its comment) holds a string literal naming a command-line
+/// option: `--` then a lowercase letter inside double quotes.
+fn names_an_option(code: &str) -> bool {
+    let mut inside = false;
+    let chars: Vec<char> = code.chars().collect();
+    for (i, &c) in chars.iter().enumerate() {
+        match c {
+            '"' if i == 0 || chars[i - 1] != '\\' => inside = !inside,
+            '-' if inside
+                && chars.get(i + 1) == Some(&'-')
+                && chars.get(i + 2).is_some_and(|c| c.is_ascii_lowercase()) =>
+            {
+                return true
+            }
+            _ => {}
+        }
+    }
+    false
+}
+
+#[test]
+fn library_messages_leave_command_line_words_to_the_cli() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut found = Vec::new();
+    for file in &files {
+        let module = module_of(&src, file);
+        if module == "cli" || module == "main" {
+            continue;
+        }
+        let text = std::fs::read_to_string(file).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            if names_an_option(code) {
+                let place = file.strip_prefix(&src).unwrap().display();
+                found.push(format!("{place}:{}: {}", n + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "library messages naming an option (the CLI's words; say it in the problem's terms and let the CLI name its option):\n{}",
+        found.join("\n")
+    );
+    assert!(names_an_option(r#"format!("--vary {key}")"#));
+    assert!(!names_an_option(r#"let x = a--b; "a - b""#));
+}

@@ -1,11 +1,13 @@
 //! Command-line interface: argument parsing, file I/O, progress and exit codes. The only
 //! layer that prints; the numerical layers report through return values and observers.
 
+mod advice;
 mod analyze;
 mod bench;
 pub mod output;
 mod plot;
 mod progress;
+mod shard_choice;
 mod sweep;
 mod transcribe;
 

@@ -2,11 +2,12 @@
 //! continuation and structure tracking; `sweep merge DIR`: the shards of a sweep assembled.
 
 use super::output::OutputDir;
+use super::shard_choice::{parse_shard, shard_from_slurm};
 use super::{emit, load, run_settings, EXIT_FAILED, EXIT_INVALID_INPUT};
 use crate::report::{sweep as tables, sweep_svg};
 use crate::sweep::shard::run::ShardRun;
-use crate::sweep::shard::{check_shard_count, merge, parse_shard, shard_from_slurm, ShardError};
-use crate::sweep::{Axis, PointRecord, Sweep, SweepResult, SweepSettings, Verdict};
+use crate::sweep::shard::{check_shard_count, merge, ShardError};
+use crate::sweep::{Axis, PointRecord, Sweep, SweepError, SweepResult, SweepSettings, Verdict};
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -109,10 +110,22 @@ fn set_up(args: &RunArgs) -> Result<Sweep, ExitCode> {
         .iter()
         .map(|v| Axis::parse(v))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(invalid)?;
+        .map_err(|e| invalid(vary_words(&e)))?;
     let mut settings = SweepSettings::new(intervals, pipeline);
     settings.chunk = args.chunk;
-    Sweep::new(file, &text, axes, settings).map_err(invalid)
+    Sweep::new(file, &text, axes, settings).map_err(|e| invalid(vary_words(&e)))
+}
+
+/// A sweep's error in the command line's words: a key is the argument of a `--vary`.
+fn vary_words(e: &SweepError) -> String {
+    match e {
+        SweepError::Key { .. } | SweepError::Values { .. } | SweepError::InvalidPoint { .. } => {
+            format!("--vary {e}")
+        }
+        SweepError::TooManyKeys(_) => format!("{e} --vary"),
+        SweepError::NoKeys => "a sweep needs at least one --vary".into(),
+        _ => e.to_string(),
+    }
 }
 
 fn run_sweep(args: &RunArgs) -> ExitCode {

@@ -12,7 +12,7 @@ use crate::problem::{parse_normalization, Problem};
 use crate::report::direct::SolutionReport;
 use crate::report::indirect::PolishOutputs;
 use crate::report::structure_summary::StructureOutputs;
-use crate::scp::{advice, Tried};
+use crate::scp::{advice, Advice, Tried};
 use crate::scp::{ControlGuess, DirectStatus};
 use clap::Args;
 use std::path::PathBuf;
@@ -281,7 +281,7 @@ impl Outputs {
         &self,
         args: &TranscribeArgs,
         direct: &DirectStatus,
-        advice: &[String],
+        advice: &[Advice],
     ) -> ExitCode {
         let file = &args.file;
         if let Some(e) = &self.failure {
@@ -333,7 +333,7 @@ impl Outputs {
                 }
             );
             for a in advice {
-                eprintln!("  what may help: {a}");
+                eprintln!("  what may help: {}", super::advice::words(a));
             }
             return ExitCode::from(EXIT_FAILED);
         }

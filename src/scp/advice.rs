@@ -2,6 +2,10 @@
 //! already tried (docs/numerics.md §2e): a suggestion the run has already followed — a larger
 //! T after the search for a feasible start in T, the midpoint of the bounds when that is the
 //! zero start, more starts after a portfolio — is not given.
+//!
+//! The suggestions are typed ([`Advice`]): they name what to change in the problem's terms (the
+//! guess of T, the mesh, a setting), and the front end that has options for them (the command
+//! line's `--final-time`, `--intervals`, `--settings`) puts them in its own words.
 
 use super::{ControlGuess, DirectSolution, DirectStatus, Phase, ScpSettings};
 use crate::problem::Problem;
@@ -11,69 +15,95 @@ use crate::problem::Problem;
 pub struct Tried {
     /// The controls of the straight-line start.
     pub controls: ControlGuess,
-    /// Whether the start was a given trajectory (`--guess`), not the straight line.
+    /// Whether the start was a given trajectory (a saved solution), not the straight line.
     pub guess: bool,
     /// Whether a portfolio of starts ran.
     pub portfolio: bool,
 }
 
-/// Suggestions, each one sentence naming the option or setting and why it may help; empty
-/// when the solve converged or nothing the user can set is likely to help.
+/// One suggestion, with what it changes and why it may help.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Advice {
+    /// The target is most likely not reachable under the control bounds: check the bounds and
+    /// the final state.
+    CheckReachability,
+    /// A start meeting the dynamics was found at `feasible_time`, but the minimum-time solve
+    /// from it stalled: a finer mesh or a start from a solution of a nearby problem.
+    FinerMeshOrNearbyStart {
+        /// The final time of the start that met the dynamics.
+        feasible_time: f64,
+    },
+    /// A larger guess of the final time starts where the target can be reached.
+    LargerFinalTime,
+    /// The iterations were still making progress or stalled at their limit: a higher limit
+    /// (the setting of the `[direct]` table and its value now), or a finer mesh.
+    MoreIterations {
+        /// The setting, relative to `[direct]`.
+        setting: &'static str,
+        /// Its value now.
+        value: usize,
+    },
+    /// The iterates were still moving when the time ran out: a larger `[direct] time_limit`.
+    LongerTimeLimit {
+        /// The limit now, in seconds.
+        limit: f64,
+    },
+    /// A smaller guess of the final time lowers the transcription's lower bound on T.
+    SmallerFinalTime,
+    /// The trajectory left the dynamics' domain: state bounds that keep it inside, or a start
+    /// that avoids the singular point.
+    StayInTheDomain,
+    /// A start off the symmetry that the straight line keeps.
+    OffTheSymmetry,
+    /// A start with the controls at the middle of their bounds.
+    MidpointControls,
+    /// Other starts: the control profiles and T guesses of a portfolio.
+    Portfolio,
+}
+
+/// Suggestions, most specific first; empty when the solve converged or nothing the user can
+/// set is likely to help.
 pub fn advice(
     solution: &DirectSolution,
     problem: &Problem,
     settings: &ScpSettings,
     tried: Tried,
-) -> Vec<String> {
+) -> Vec<Advice> {
     let mut out = Vec::new();
-    let restoration = solution.restoration.as_ref();
     match &solution.status {
         DirectStatus::Converged | DirectStatus::SolverError { .. } => return out,
-        DirectStatus::NotReachedInTime { .. } => out.push(
-            "the final state is most likely not reachable under the control bounds: check [controls] and [final]".into(),
-        ),
-        DirectStatus::Unreachable { .. } => match restoration {
-            Some(r) => out.push(format!(
-                "a start meeting the dynamics was found at T = {}, but the minimum-time solve from it stalled: a finer mesh (--intervals) or a start from a solution of a nearby problem (--guess) may help", crate::numbers::Fixed(r.feasible_time.unwrap_or(r.start_time), 6))),
-            None => out.push(
-                "a larger guess of the final time (--final-time, [guess] final_time) starts where the target can be reached".into(),
-            ),
-        },
-        DirectStatus::IterationLimit { phase, .. } => {
-            let (name, value) = match phase {
-                Phase::Scp => ("max_iterations", settings.max_iterations),
-                _ => ("interior.max_iterations", settings.interior.max_iterations),
-            };
-            out.push(format!(
-                "the iterations were still making progress or stalled at the limit: a higher [direct] {name} (now {value}) in --settings, or a finer mesh (--intervals)"
-            ));
+        DirectStatus::NotReachedInTime { .. } => out.push(Advice::CheckReachability),
+        DirectStatus::Unreachable { .. } => out.push(match solution.restoration.as_ref() {
+            Some(r) => Advice::FinerMeshOrNearbyStart {
+                feasible_time: r.feasible_time.unwrap_or(r.start_time),
+            },
+            None => Advice::LargerFinalTime,
+        }),
+        DirectStatus::IterationLimit { phase, .. } => out.push(match phase {
+            Phase::Scp => Advice::MoreIterations {
+                setting: "max_iterations",
+                value: settings.max_iterations,
+            },
+            _ => Advice::MoreIterations {
+                setting: "interior.max_iterations",
+                value: settings.interior.max_iterations,
+            },
+        }),
+        DirectStatus::TimeLimit { limit, .. } => {
+            out.push(Advice::LongerTimeLimit { limit: *limit })
         }
-        DirectStatus::TimeLimit { limit, .. } => out.push(format!(
-            "the iterates were still moving when the time ran out: a larger [direct] time_limit (now {} s) in --settings",
-            crate::numbers::Shown::shown(limit)
-        )),
-        DirectStatus::TimeCollapsed => out.push(
-            "a smaller guess of the final time (--final-time) lowers the transcription's lower bound on T".into(),
-        ),
-        DirectStatus::NonFiniteDynamics { .. } => out.push(
-            "the trajectory left the dynamics' domain: state bounds ([state_bounds]) that keep it inside, or a start that avoids the singular point (--guess)".into(),
-        ),
-        DirectStatus::Saddle { .. } => out.push(
-            "a start off the symmetry the straight line keeps (--guess, or [guess] controls with non-zero values)".into(),
-        ),
+        DirectStatus::TimeCollapsed => out.push(Advice::SmallerFinalTime),
+        DirectStatus::NonFiniteDynamics { .. } => out.push(Advice::StayInTheDomain),
+        DirectStatus::Saddle { .. } => out.push(Advice::OffTheSymmetry),
         _ => {}
     }
     // A portfolio's starts include the midpoint.
     let midpoint_tried = tried.controls == ControlGuess::Midpoint || tried.portfolio;
     if !midpoint_tried && !tried.guess && midpoint_differs(problem) {
-        out.push(
-            "a start with the controls at the middle of their bounds (--controls midpoint)".into(),
-        );
+        out.push(Advice::MidpointControls);
     }
     if !tried.portfolio {
-        out.push(
-            "other starts (--starts 8): the control profiles and T guesses of a portfolio".into(),
-        );
+        out.push(Advice::Portfolio);
     }
     out
 }

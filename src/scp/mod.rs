@@ -40,7 +40,7 @@ mod setting_rules;
 mod settings;
 mod subproblem;
 
-pub use advice::{advice, Tried};
+pub use advice::{advice, Advice, Tried};
 pub use crossover::SecondOrder;
 pub use degenerate::{blind_states, state_names, StartPerturbation};
 pub use driver::{solve_direct, solve_direct_on_mesh};
@@ -282,8 +282,8 @@ impl DirectStatus {
             DirectStatus::LineSearchFailed { intervals } => format!("the interior-point method found no step that lowers its merit function on the mesh of {intervals} intervals"),
             DirectStatus::NewtonSystemFailed { intervals } => format!("the Newton system could not be factorised with the right inertia on the mesh of {intervals} intervals, even with the largest regularisation"),
             DirectStatus::NonFiniteDynamics { node, time } => format!("the dynamics (or, at the final node, the terminal constraints) are not finite at node {node} (t = {time_fixed}): division by zero or a value outside a function's domain along the trajectory", time_fixed = crate::numbers::Fixed(*time, 6)),
-            DirectStatus::TimeCollapsed => "the final time reached its lower bound with the defects closed: the target is reached in the shortest time the transcription admits (set from the guess of T), so the minimum time may be shorter still; give a smaller [guess] final_time or --final-time".into(),
-            DirectStatus::Saddle { intervals, regularisation } => format!("the iterates settled at a stationary point that is not a minimum on the mesh of {intervals} intervals: its Newton systems need a regularisation δ = {regularisation:.1e} for the inertia of a minimum (negative curvature: a saddle, typically on a symmetry of the problem that the start respects), also from a perturbed straight line; try --guess with a start off the symmetry"),
+            DirectStatus::TimeCollapsed => "the final time reached its lower bound with the defects closed: the target is reached in the shortest time the transcription admits (set from the guess of T), so the minimum time may be shorter still".into(),
+            DirectStatus::Saddle { intervals, regularisation } => format!("the iterates settled at a stationary point that is not a minimum on the mesh of {intervals} intervals: its Newton systems need a regularisation δ = {regularisation:.1e} for the inertia of a minimum (negative curvature: a saddle, typically on a symmetry of the problem that the start respects), also from a perturbed straight line"),
             DirectStatus::SolverError { message } => format!("the conic solver rejected the subproblem: {message}"),
             DirectStatus::TimeLimit { limit, intervals } => format!("the time limit of the direct solve ({} s, [direct] time_limit) was spent on the mesh of {intervals} intervals before the tolerances were met", crate::numbers::Shown::shown(limit)),
         }

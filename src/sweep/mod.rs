@@ -48,7 +48,7 @@ use std::time::Instant;
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SweepError {
     /// A key that names no number of the file.
-    #[error("--vary {key}: {reason}")]
+    #[error("{key}: {reason}")]
     Key {
         /// The key as written.
         key: String,
@@ -56,7 +56,7 @@ pub enum SweepError {
         reason: String,
     },
     /// Values that cannot be used.
-    #[error("--vary {key}: {reason}")]
+    #[error("{key}: {reason}")]
     Values {
         /// The key.
         key: String,
@@ -65,7 +65,7 @@ pub enum SweepError {
     },
     /// The problem at one point of the grid is invalid (a value outside a bound, a minimum
     /// above a maximum, …).
-    #[error("--vary {key}: at {assignment} the problem is invalid: {message}")]
+    #[error("{key}: at {assignment} the problem is invalid: {message}")]
     InvalidPoint {
         /// The first varied key.
         key: String,
@@ -75,8 +75,11 @@ pub enum SweepError {
         message: String,
     },
     /// More than two keys: the table and the figure of a sweep are a line or a plane.
-    #[error("a sweep varies one or two keys (a line or a plane of values), found {0} --vary")]
+    #[error("a sweep varies one or two keys (a line or a plane of values), found {0}")]
     TooManyKeys(usize),
+    /// No key to vary.
+    #[error("a sweep needs a key to vary")]
+    NoKeys,
     /// More points than [`MAX_POINTS`].
     #[error("the grid has {0} points, more than the {MAX_POINTS} a sweep may have")]
     TooLarge(usize),
@@ -304,7 +307,7 @@ impl Sweep {
         let table: toml::Table =
             toml::from_str(text).map_err(|e| SweepError::Base(format!("{path}: {e}")))?;
         if axes.is_empty() {
-            return Err(SweepError::Base("a sweep needs at least one --vary".into()));
+            return Err(SweepError::NoKeys);
         }
         if axes.len() > 2 {
             return Err(SweepError::TooManyKeys(axes.len()));

@@ -1,74 +1,18 @@
 //! Why a shard cannot be chosen, read, merged or resumed: typed, in the user's words, with the
 //! file and line of the record at fault where there is one.
 
-/// Why `--shard I/N` or the Slurm array variables do not name a shard of this sweep (exit 2).
+/// More shards than chunks: some shards would have nothing to solve.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum ShardChoiceError {
-    /// Not of the form `I/N`.
-    #[error("--shard {text}: expected I/N, e.g. 2/8")]
-    Form {
-        /// The argument.
-        text: String,
-    },
-    /// `I` or `N` is not a whole number.
-    #[error("--shard {text}: {part} is not a whole number")]
-    NotWhole {
-        /// The argument.
-        text: String,
-        /// `I` or `N`.
-        part: &'static str,
-    },
-    /// `I` or `N` is a whole number beyond any count of shards.
-    #[error(
-        "--shard {text}: {part} is beyond any number of shards (at most {})",
-        usize::MAX
-    )]
-    TooLarge {
-        /// The argument.
-        text: String,
-        /// `I` or `N`.
-        part: &'static str,
-    },
-    /// Not 1 ≤ I ≤ N.
-    #[error("--shard {shard}/{shards}: need 1 ≤ I ≤ N")]
-    Range {
-        /// I.
-        shard: usize,
-        /// N.
-        shards: usize,
-    },
-    /// More shards than chunks: some shards would have nothing to solve.
-    #[error("shard {shard}/{shards}: the sweep has {chunks} chunk(s) of --chunk {chunk} point(s), so at most {chunks} shard(s)")]
-    MoreShardsThanChunks {
-        /// I.
-        shard: usize,
-        /// N.
-        shards: usize,
-        /// The sweep's chunks.
-        chunks: usize,
-        /// Points per chunk.
-        chunk: usize,
-    },
-    /// A Slurm variable that is not a whole number.
-    #[error("{name}={value} is not a whole number")]
-    SlurmNotWhole {
-        /// The variable.
-        name: &'static str,
-        /// Its value.
-        value: String,
-    },
-    /// A Slurm variable that a job array always sets is missing.
-    #[error("SLURM_ARRAY_TASK_ID is set but neither {name} nor SLURM_ARRAY_TASK_MAX is: not a Slurm job array's environment (give --shard I/N)")]
-    SlurmMissing {
-        /// The missing variable.
-        name: &'static str,
-    },
-    /// The Slurm variables do not describe an array `MIN-MAX:STEP` holding the task.
-    #[error("the Slurm array variables do not fit together: {reason}; give --shard I/N")]
-    SlurmInconsistent {
-        /// What does not fit.
-        reason: String,
-    },
+#[error("shard {shard}/{shards}: the sweep has {chunks} chunk(s) of {chunk} point(s), so at most {chunks} shard(s)")]
+pub struct ShardCountError {
+    /// I.
+    pub shard: usize,
+    /// N.
+    pub shards: usize,
+    /// The sweep's chunks.
+    pub chunks: usize,
+    /// Points per chunk.
+    pub chunk: usize,
 }
 
 /// What is wrong with one record (line) of a shard file.
@@ -268,7 +212,7 @@ pub enum ShardError {
         shards: usize,
     },
     /// A shard file to resume that belongs to another sweep: it is not overwritten.
-    #[error("{file} holds a shard of a different sweep (digest {found}, this sweep's {expected}): the problem, the settings or the grid changed since it was written; it is left as it is: remove it or give another --out")]
+    #[error("{file} holds a shard of a different sweep (digest {found}, this sweep's {expected}): the problem, the settings or the grid changed since it was written; it is left as it is: remove it or write to another directory")]
     NotThisSweep {
         /// The file.
         file: String,
@@ -278,7 +222,7 @@ pub enum ShardError {
         expected: String,
     },
     /// A shard file to resume that is of another shard than its name says.
-    #[error("{file} holds shard {found}, not {expected}: it is left as it is: remove it or give another --out")]
+    #[error("{file} holds shard {found}, not {expected}: it is left as it is: remove it or write to another directory")]
     OtherShard {
         /// The file.
         file: String,

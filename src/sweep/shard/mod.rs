@@ -20,7 +20,7 @@ mod merge;
 mod reader;
 pub mod run;
 
-pub use error::{RecordProblem, ShardChoiceError, ShardError};
+pub use error::{RecordProblem, ShardCountError, ShardError};
 pub use merge::merge;
 
 use super::{ChunkOutcome, PointRecord, StructureChange, SweepSpec};
@@ -164,118 +164,14 @@ pub fn check_file(file: &str, text: &str, resuming: bool) -> Result<usize, Shard
     reader::read(file, text, resuming, &|_| Ok(())).map(|c| c.closed.len())
 }
 
-/// Reads `i/n` (1 ≤ i ≤ n).
-pub fn parse_shard(text: &str) -> Result<(usize, usize), ShardChoiceError> {
-    let (i, n) = text.split_once('/').ok_or_else(|| ShardChoiceError::Form {
-        text: text.to_string(),
-    })?;
-    let whole = |t: &str, part| {
-        let t = t.trim();
-        t.parse::<usize>().map_err(|e| {
-            let (text, digits) = (text.to_string(), !t.is_empty());
-            match e.kind() {
-                std::num::IntErrorKind::PosOverflow if digits => {
-                    ShardChoiceError::TooLarge { text, part }
-                }
-                _ => ShardChoiceError::NotWhole { text, part },
-            }
-        })
-    };
-    let (shard, shards) = (whole(i, "I")?, whole(n, "N")?);
-    if shards == 0 || shard == 0 || shard > shards {
-        return Err(ShardChoiceError::Range { shard, shards });
-    }
-    Ok((shard, shards))
-}
-
-/// The shard of a Slurm job array `--array=MIN-MAX:STEP`: task `SLURM_ARRAY_TASK_ID` is shard
-/// `(ID - MIN) / STEP + 1` of `SLURM_ARRAY_TASK_COUNT` (so `--array=0-7`, `1-8` and `0-14:2`
-/// all make 8 shards, and `5-9:2` maps tasks 5, 7, 9 to shards 1, 2, 3 of 3); without COUNT,
-/// of the number of tasks from MIN to `SLURM_ARRAY_TASK_MAX` by STEP. MIN defaults to 0 and
-/// STEP to 1. `None` outside a job array. Variables that do not fit together (an ID off the
-/// array, a COUNT that is not the number of IDs from MIN to MAX by STEP, as for an array given
-/// as a list) are refused rather than guessed at: a wrong guess would solve one shard twice
-/// and another never.
-pub fn shard_from_slurm(
-    var: impl Fn(&str) -> Option<String>,
-) -> Option<Result<(usize, usize), ShardChoiceError>> {
-    let id = var("SLURM_ARRAY_TASK_ID")?;
-    let number = |name: &'static str, value: Option<String>| {
-        value
-            .map(|v| {
-                v.trim()
-                    .parse::<usize>()
-                    .map_err(|_| ShardChoiceError::SlurmNotWhole { name, value: v })
-            })
-            .transpose()
-    };
-    Some((|| {
-        let get = |name: &'static str| number(name, var(name));
-        let id = number("SLURM_ARRAY_TASK_ID", Some(id))?.unwrap_or(0);
-        let count = get("SLURM_ARRAY_TASK_COUNT")?;
-        let min = get("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
-        let max = get("SLURM_ARRAY_TASK_MAX")?;
-        let step = get("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
-        slurm_shard(id, count, (min, max, step))
-    })())
-}
-
-/// Shard `(id - min) / step + 1` of `count` (or of the array's tasks), when `id` is on the
-/// array `min-max:step` and the array has `count` tasks.
-fn slurm_shard(
-    id: usize,
-    count: Option<usize>,
-    (min, max, step): (usize, Option<usize>, usize),
-) -> Result<(usize, usize), ShardChoiceError> {
-    let off = |reason: String| Err(ShardChoiceError::SlurmInconsistent { reason });
-    if step == 0 {
-        return off("SLURM_ARRAY_TASK_STEP=0".into());
-    }
-    let array = match max {
-        Some(max) => format!("{min}-{max}:{step}"),
-        None => format!("{min}-:{step}"),
-    };
-    let not_a_task = || format!("SLURM_ARRAY_TASK_ID={id} is not a task of the array {array}");
-    let Some(from_min) = id.checked_sub(min).filter(|d| d % step == 0) else {
-        return off(not_a_task());
-    };
-    let tasks = match max {
-        Some(max) if id > max => return off(not_a_task()),
-        Some(max) => Some((max - min) / step + 1),
-        None => None,
-    };
-    let count = match (count, tasks) {
-        (Some(count), Some(tasks)) if count != tasks => {
-            return off(format!(
-                "SLURM_ARRAY_TASK_COUNT={count}, but the array {array} has {tasks} tasks \
-                 (an array given as a list of IDs cannot be mapped to shards)"
-            ))
-        }
-        (Some(count), _) | (None, Some(count)) => count,
-        (None, None) => {
-            return Err(ShardChoiceError::SlurmMissing {
-                name: "SLURM_ARRAY_TASK_COUNT",
-            })
-        }
-    };
-    let shard = from_min / step + 1;
-    if shard > count {
-        return off(format!(
-            "SLURM_ARRAY_TASK_ID={id} is task {shard} of the array {array}, \
-             but SLURM_ARRAY_TASK_COUNT={count}"
-        ));
-    }
-    Ok((shard, count))
-}
-
 /// Checks that shard `i` of `n` has chunks to solve: at most as many shards as chunks.
 pub fn check_shard_count(
     (shard, shards): (usize, usize),
     chunks: usize,
     chunk: usize,
-) -> Result<(), ShardChoiceError> {
+) -> Result<(), ShardCountError> {
     if shards > chunks {
-        return Err(ShardChoiceError::MoreShardsThanChunks {
+        return Err(ShardCountError {
             shard,
             shards,
             chunks,

@@ -1,5 +1,4 @@
-//! Shards: the partition of the chunks, the Slurm array's tasks, and the merge's checks of
-//! every file and record.
+//! Shards: the partition of the chunks and the merge's checks of every file and record.
 
 use super::*;
 use crate::sweep::{PointStart, Verdict};
@@ -10,84 +9,8 @@ fn shards_partition_the_chunks_and_their_count_is_bounded() {
     let mut sorted = all.clone();
     sorted.sort_unstable();
     assert_eq!(sorted, (0..7).collect::<Vec<_>>());
-    assert_eq!(parse_shard("2/3"), Ok((2, 3)));
-    for bad in [
-        "0/3",
-        "4/3",
-        "1/0",
-        "a/2",
-        "3",
-        "1/-2",
-        "1/99999999999999999999999",
-    ] {
-        assert!(parse_shard(bad).is_err(), "{bad}");
-    }
-    // Before: a number beyond usize was "not a whole number".
-    let e = parse_shard("1/99999999999999999999999").unwrap_err();
-    assert!(e.to_string().contains("beyond any number of shards"), "{e}");
     assert!(check_shard_count((1, 5), 4, 8).is_err());
     assert!(check_shard_count((1, 4), 4, 8).is_ok());
-}
-
-/// The shard of a Slurm environment of `vars`.
-fn slurm(vars: &[(&str, &str)]) -> Option<Result<(usize, usize), ShardChoiceError>> {
-    shard_from_slurm(|k| {
-        vars.iter()
-            .find(|(name, _)| *name == k)
-            .map(|(_, v)| v.to_string())
-    })
-}
-
-const ID: &str = "SLURM_ARRAY_TASK_ID";
-const COUNT: &str = "SLURM_ARRAY_TASK_COUNT";
-const MIN: &str = "SLURM_ARRAY_TASK_MIN";
-const MAX: &str = "SLURM_ARRAY_TASK_MAX";
-const STEP: &str = "SLURM_ARRAY_TASK_STEP";
-
-#[test]
-fn slurm_tasks_follow_the_arrays_min_and_step() {
-    assert_eq!(
-        slurm(&[(ID, "0"), (COUNT, "4"), (MIN, "0")]),
-        Some(Ok((1, 4)))
-    );
-    assert_eq!(
-        slurm(&[(ID, "4"), (COUNT, "4"), (MIN, "1")]),
-        Some(Ok((4, 4)))
-    );
-    // --array=5-9:2: tasks 5, 7, 9 are shards 1, 2, 3 of 3.
-    for (task, shard) in [("5", 1), ("7", 2), ("9", 3)] {
-        let vars = [
-            (ID, task),
-            (COUNT, "3"),
-            (MIN, "5"),
-            (MAX, "9"),
-            (STEP, "2"),
-        ];
-        assert_eq!(slurm(&vars), Some(Ok((shard, 3))), "task {task}");
-    }
-    // Without COUNT: the tasks from MIN to MAX by STEP.
-    let vars = [(ID, "9"), (MIN, "5"), (MAX, "9"), (STEP, "2")];
-    assert_eq!(slurm(&vars), Some(Ok((3, 3))));
-    let refused: [&[(&str, &str)]; 7] = [
-        &[
-            (ID, "11"),
-            (COUNT, "3"),
-            (MIN, "5"),
-            (MAX, "9"),
-            (STEP, "2"),
-        ],
-        &[(ID, "9"), (COUNT, "4"), (MIN, "0")],
-        &[(ID, "6"), (COUNT, "3"), (MIN, "5"), (MAX, "9"), (STEP, "2")],
-        // --array=1,3,8: COUNT is not the tasks from MIN to MAX.
-        &[(ID, "3"), (COUNT, "3"), (MIN, "1"), (MAX, "8"), (STEP, "1")],
-        &[(ID, "1"), (COUNT, "3"), (MIN, "1"), (MAX, "3"), (STEP, "0")],
-        &[(ID, "x"), (COUNT, "3")],
-        &[(ID, "1")],
-    ];
-    for vars in refused {
-        assert!(slurm(vars).unwrap().is_err(), "{vars:?}");
-    }
-    assert_eq!(shard_from_slurm(|_| None), None);
 }
 
 const DIGEST: &str = "0123456789abcdef";
