@@ -117,6 +117,10 @@ pub struct Mechanics {
     pub inverse_mass: Vec<Vec<ExprId>>,
     /// Which matrix the file gives.
     pub given: MassMatrix,
+    /// `M_ij(q)` itself when the file gives `mass` (`None` for `inverse_mass`): the
+    /// canonical equations take `∂a/∂q = -a (∂M/∂q) a` from it instead of differentiating
+    /// the adjugate.
+    pub mass: Option<Vec<Vec<ExprId>>>,
     /// `Π(q)`.
     pub potential: ExprId,
     /// `Q_k(q, p, u)`.

@@ -546,10 +546,13 @@ fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechan
     };
     let matrix = read_matrix(v, raw_matrix, given.key(), n)?;
     check_symmetric(v, raw_matrix, given.key(), &matrix)?;
-    let inverse_mass = match given {
-        MassMatrix::Inverse => matrix,
-        MassMatrix::Mass => symbolic_inverse(&mut v.ctx, &matrix)
-            .map_err(|e| src.error(raw_matrix.span(), format!("mass: {e}")))?,
+    let (inverse_mass, mass) = match given {
+        MassMatrix::Inverse => (matrix, None),
+        MassMatrix::Mass => (
+            symbolic_inverse(&mut v.ctx, &matrix)
+                .map_err(|e| src.error(raw_matrix.span(), format!("mass: {e}")))?,
+            Some(matrix),
+        ),
     };
     let config = [Role::Coordinate, Role::Parameter];
     let potential = match &mech.potential {
@@ -579,6 +582,7 @@ fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechan
     Ok(Mechanics {
         inverse_mass,
         given,
+        mass,
         potential,
         forces,
     })

@@ -2,6 +2,7 @@
 //! functions of a [`DirectSolution`].
 
 use super::structure::{SeriesReport, StructureReport};
+use crate::numbers::Shown;
 use crate::problem::Problem;
 use crate::scp::{DirectSolution, DirectStatus, StartPerturbation, Trajectory};
 use indexmap::IndexMap;
@@ -65,6 +66,10 @@ pub struct DirectSummary {
     /// defects on the first mesh (absent when it did not run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restoration: Option<crate::scp::Restoration>,
+    /// The guesses of T of the repeats of a failed solve from the time scale it pointed at
+    /// (docs/numerics.md §2f; absent when the first solve stood).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub time_rescales: Vec<f64>,
     /// The terminal constraints of a target manifold at the discrete solution (absent
     /// without one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -237,6 +242,7 @@ impl SolutionReport {
                     .as_ref()
                     .map(|p| StartPerturbationReport::new(problem, p)),
                 restoration: s.restoration.clone(),
+                time_rescales: s.time_rescales.clone(),
                 target_manifold: (!problem.terminal.is_empty()).then(|| ManifoldSummary {
                     constraints: problem.terminal.iter().map(|c| c.text.clone()).collect(),
                     max_violation: s.terminal_violation,
@@ -413,6 +419,14 @@ impl SolutionReport {
         }
         if let Some(r) = &d.restoration {
             let _ = writeln!(s, "  feasible start    {}", describe_restoration(r));
+        }
+        if !d.time_rescales.is_empty() {
+            let guesses: Vec<String> = d.time_rescales.iter().map(|t| t.shown()).collect();
+            let _ = writeln!(
+                s,
+                "  time scale        the solve failed far from its guess of T and was repeated from T = {} (the scale its outcome pointed at)",
+                guesses.join(", then ")
+            );
         }
         if let Some(eps) = d.perturbed_start {
             let _ = writeln!(

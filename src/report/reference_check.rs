@@ -268,7 +268,7 @@ pub fn summary(
             let _ = write!(
                 s,
                 "; table: {} of {} entries beyond their printed precision",
-                t.flagged.len(),
+                t.columns.iter().map(|c| c.flagged).sum::<usize>(),
                 t.columns.iter().map(|c| c.entries).sum::<usize>()
             );
         }

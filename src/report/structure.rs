@@ -440,7 +440,8 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
         } else {
             let _ = writeln!(
                 s,
-                "\nEntries that disagree by more than their printed precision allows:\n"
+                "\nEntries that disagree by more than their printed precision allows (the first {} of every column):\n",
+                crate::structure::LISTED_PER_COLUMN
             );
             let _ = writeln!(s, "| t | column | printed | ours | deviation | allowed |");
             let _ = writeln!(s, "|---|---|---|---|---|---|");

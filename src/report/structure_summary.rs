@@ -258,7 +258,7 @@ fn reference_lines(s: &mut String, reference: Option<&ReferenceComparison>) {
             let _ = writeln!(
                 s,
                 "  reference table: {} of {} entries disagree beyond their printed precision (see structure.md)",
-                t.flagged.len(),
+                t.columns.iter().map(|c| c.flagged).sum::<usize>(),
                 t.columns.iter().map(|c| c.entries).sum::<usize>()
             );
         }

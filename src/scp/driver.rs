@@ -235,8 +235,22 @@ fn settled_by_scp(scp: MeshOutcome, status: DirectStatus) -> Settled {
 /// the solve stalls at a saddle (its last Newton systems needed a regularisation of at least
 /// `saddle_regularisation`), it is repeated once from the start with every control perturbed
 /// by `saddle_perturbation` (docs/numerics.md §2c); a solve that stalls there again ends with
-/// [`DirectStatus::Saddle`].
+/// [`DirectStatus::Saddle`]. A solve that fails at a time scale far from its guess of T is
+/// repeated from that scale (§2f).
 pub fn solve_direct(
+    problem: &Problem,
+    model: &Model,
+    options: &DirectOptions,
+    observer: &mut dyn ScpObserver,
+) -> DirectSolution {
+    let guess = first_trajectory(problem, model, options).final_time;
+    super::rescale::with_time_rescales(options, guess, |o| {
+        solve_from_start(problem, model, o, observer)
+    })
+}
+
+/// [`solve_direct`] from the start of `options` as it stands.
+fn solve_from_start(
     problem: &Problem,
     model: &Model,
     options: &DirectOptions,
@@ -584,6 +598,7 @@ fn finish(
         perturbed_start: None,
         start_perturbation: None,
         restoration: None,
+        time_rescales: Vec::new(),
     }
 }
 

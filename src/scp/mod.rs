@@ -33,6 +33,7 @@ pub mod memory;
 mod nlp;
 mod psd;
 mod ptr;
+mod rescale;
 mod residual;
 mod restoration;
 mod saddle;
@@ -384,6 +385,9 @@ pub struct DirectSolution {
     /// The search for a feasible start in T on the first mesh, when SCP from the start could
     /// not close the defects (docs/numerics.md §2e); `None` when it did not run.
     pub restoration: Option<Restoration>,
+    /// The guesses of T of the repeats of a failed solve from the time scale it pointed at
+    /// (docs/numerics.md §2f), in order; empty when the first solve stands.
+    pub time_rescales: Vec<f64>,
 }
 
 /// The convex subproblem of one SCP iteration at the scaled unknowns `y` of `tr` (trust-region

@@ -74,6 +74,11 @@ struct Weights {
     /// Consecutive accepted feasible iterates whose objective did not change (cones only),
     /// and the objective of the last accepted one.
     settled: (usize, f64),
+    /// Accepted feasible iterates since the objective last went below its lowest value so far
+    /// by more than `cone_objective_tolerance` (cones only), and that lowest value: a loop
+    /// that cycles among a few points (a flat discrete optimum of a group of many
+    /// components) makes no new record.
+    record: (usize, f64),
 }
 
 /// The merit test of a trial step: the ratio of actual to predicted decrease of `Φ` and the
@@ -215,7 +220,13 @@ fn stop_test(
         let unchanged = (objective - w.settled.1).abs()
             <= settings.cone_objective_tolerance * (1.0 + objective.abs());
         w.settled = (if unchanged { w.settled.0 + 1 } else { 0 }, objective);
-        w.settled.0 >= settings.cone_settled_iterations
+        let lowered =
+            objective < w.record.1 - settings.cone_objective_tolerance * (1.0 + objective.abs());
+        w.record = match lowered {
+            true => (0, objective),
+            false => (w.record.0 + 1, w.record.1),
+        };
+        w.settled.0.max(w.record.0) >= settings.cone_settled_iterations
     };
     let done = (feasible && step_norm <= step_tolerance) || stationary() || settled;
     if done {
@@ -395,6 +406,7 @@ pub(super) fn solve_on_mesh(
             least_defect: (f64::INFINITY, 0),
             at_minimum_time: 0,
             settled: (0, f64::NAN),
+            record: (0, f64::INFINITY),
         },
         conic_iterations: 0,
         iterations: 0,

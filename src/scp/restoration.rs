@@ -48,6 +48,12 @@ pub struct RestorationSettings {
     pub defect: f64,
     /// SCP iterations of one feasibility solve.
     pub max_iterations: usize,
+    /// Repeats of a failed direct solve from the time scale its outcome points at
+    /// (docs/numerics.md §2f; 0: none).
+    pub rescale_rounds: usize,
+    /// A failed solve whose final T differs from its guess by at least this factor (either
+    /// way) is repeated from that T (§2f).
+    pub rescale_ratio: f64,
 }
 
 impl Default for RestorationSettings {
@@ -59,6 +65,8 @@ impl Default for RestorationSettings {
             bracket: 1.25,
             defect: 1e-6,
             max_iterations: 60,
+            rescale_rounds: 4,
+            rescale_ratio: 10.0,
         }
     }
 }
@@ -66,6 +74,9 @@ impl Default for RestorationSettings {
 /// The largest number of feasibility solves at growing T (`growth^attempts` must stay a
 /// number of the same order as a time).
 const MAX_ATTEMPTS: usize = 64;
+
+/// The most repeats of a failed solve from a re-chosen time scale (each a whole solve).
+const MAX_RESCALE_ROUNDS: usize = 16;
 
 impl RestorationSettings {
     /// Checks the settings; the error names the field.
@@ -88,6 +99,23 @@ impl RestorationSettings {
                 name: "restoration.defect".into(),
                 value: self.defect.shown(),
                 requirement: "below 1".into(),
+            });
+        }
+        if !(self.rescale_ratio.is_finite()
+            && self.rescale_ratio > 1.0
+            && self.rescale_ratio <= 1e6)
+        {
+            return Err(InvalidSetting {
+                name: "restoration.rescale_ratio".into(),
+                value: self.rescale_ratio.shown(),
+                requirement: "a number above 1 and at most 1e6".into(),
+            });
+        }
+        if self.rescale_rounds > MAX_RESCALE_ROUNDS {
+            return Err(InvalidSetting {
+                name: "restoration.rescale_rounds".into(),
+                value: self.rescale_rounds.shown(),
+                requirement: "at most 16".into(),
             });
         }
         at_least_one("restoration.attempts", self.attempts)?;
@@ -270,6 +298,20 @@ mod tests {
                     ..Default::default()
                 },
                 "restoration.attempts",
+            ),
+            (
+                RestorationSettings {
+                    rescale_ratio: 1.0,
+                    ..Default::default()
+                },
+                "restoration.rescale_ratio",
+            ),
+            (
+                RestorationSettings {
+                    rescale_rounds: 17,
+                    ..Default::default()
+                },
+                "restoration.rescale_rounds",
             ),
         ] {
             assert_eq!(bad.validate().unwrap_err().name, name);

@@ -33,7 +33,9 @@ pub struct ScpSettings {
     pub cone_kkt_tolerance: f64,
     /// With norm-bounded controls SCP has also stopped when, with the defects within their
     /// tolerance, the objective of this many accepted iterates in a row changed by at most
-    /// `cone_objective_tolerance` (relative): no progress is left to make.
+    /// `cone_objective_tolerance` (relative), or none of this many went below the lowest
+    /// objective so far by more than that (a cycle among a few points): no progress is left
+    /// to make.
     pub cone_settled_iterations: usize,
     /// See `cone_settled_iterations`.
     pub cone_objective_tolerance: f64,

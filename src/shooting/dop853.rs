@@ -258,6 +258,9 @@ const MIN_FACTOR: f64 = 1.0 / 3.0;
 const MAX_FACTOR: f64 = 6.0;
 /// Steps below this multiple of |t| resolve time too coarsely to be meaningful.
 const MIN_RELATIVE_STEP: f64 = 1e-14;
+/// The initial step where the norms of the state and its rate give no guess, as a fraction
+/// of the integration's span `t1 - t0` (Hairer's 1e-6, made relative to the time scale).
+const FALLBACK_STEP: f64 = 1e-6;
 
 type Outcome<T> = Result<T, IntegrationError>;
 
@@ -408,7 +411,19 @@ impl<'f, F: VectorField> Stepper<'f, F> {
     /// Hairer's initial step guess: an explicit Euler step of size h0 ~ 0.01‖y‖/‖y'‖ probes the
     /// second derivative, and h is chosen so that h⁸·max(‖y'‖, ‖y''‖) ≈ 0.01 (one evaluation).
     /// The probe stays within h_max, so the field is never evaluated beyond t0 + h_max ≤ t1.
-    fn initial_step(&mut self, t: f64, y: &[f64], s: &Settings, h_max: f64) -> Outcome<f64> {
+    ///
+    /// Where the norms say nothing (a state or rate at rounding level) Hairer's code falls
+    /// back on the absolute steps 1e-6 and `max(1e-6, 10⁻³ h0)`, which presume a time of
+    /// order 1: at t = 10¹⁰⁰ a step of 1e-6 does not move t at all. Here the fallbacks are
+    /// those fractions of `span = t1 - t0`, the time scale of the integration, so the guess
+    /// (and every step after it) scales with the unit of time.
+    fn initial_step(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        s: &Settings,
+        (h_max, span): (f64, f64),
+    ) -> Outcome<f64> {
         let (n, nc) = (self.n, self.field.controlled());
         let rms = |v: &dyn Fn(usize) -> f64| {
             let sum: f64 = (0..nc)
@@ -418,7 +433,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
         };
         let (d0, d1) = (rms(&|i| y[i]), rms(&|i| self.k[i]));
         let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
+            FALLBACK_STEP * span
         } else {
             0.01 * d0 / d1
         }
@@ -429,7 +444,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
         self.evaluate(t + h0, 1)?; // stage row 1 is free until the first step
         let d12 = d1.max(rms(&|i| self.k[n + i] - self.k[i]) / h0);
         let h1 = if d12 <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
+            (h0 * 1e-3).max(FALLBACK_STEP * span)
         } else {
             (0.01 / d12).powf(1.0 / 8.0)
         };
@@ -471,7 +486,7 @@ pub fn integrate<F: VectorField>(
     let h_max = s.max_step.unwrap_or(f64::INFINITY).min(t1 - t0);
     let mut h = match s.initial_step {
         Some(h) => h,
-        None if t1 > t0 => stepper.initial_step(t0, y0, s, h_max)?,
+        None if t1 > t0 => stepper.initial_step(t0, y0, s, (h_max, t1 - t0))?,
         None => 0.0,
     }
     .min(h_max);

@@ -164,12 +164,25 @@ impl std::fmt::Display for LmStop {
 
 /// The Levenberg–Marquardt step: the least-squares solution of `[J; √μ D] δ = [-r; 0]`
 /// with `D` the column norms of J (Marquardt's scaling), by QR.
+///
+/// The QR is of the column-scaled matrix `[J S⁻¹; √μ D S⁻¹]` in the unknowns `δ̂ = S δ`, S the
+/// powers of two nearest D: the same step, every column of norm about 1 whatever its
+/// unknown's unit. Unscaled, a duration of 10¹⁰⁰ (columns of 10⁻²⁰⁰) squared its entries
+/// below the smallest double inside the Householder reflections, and R had a zero on its
+/// diagonal. Scaling a column by a power of two is exact, and Householder QR commutes with
+/// it, so where nothing underflows the step is the unscaled one to the last bit.
 fn damped_step(jac: &DMatrix<f64>, r: &[f64], mu: f64) -> Result<DVector<f64>, ShootingError> {
     let (rows, cols) = jac.shape();
+    let norms: Vec<f64> = (0..cols)
+        .map(|c| column_norm(jac.column(c).as_slice()).max(1e-300))
+        .collect();
+    let scale: Vec<f64> = norms.iter().map(|&d| power_of_two_near(d)).collect();
     let mut stacked = DMatrix::<f64>::zeros(rows + cols, cols);
-    stacked.view_mut((0, 0), (rows, cols)).copy_from(jac);
     for c in 0..cols {
-        stacked[(rows + c, c)] = mu.sqrt() * jac.column(c).norm().max(1e-300);
+        for i in 0..rows {
+            stacked[(i, c)] = jac[(i, c)] / scale[c];
+        }
+        stacked[(rows + c, c)] = mu.sqrt() * (norms[c] / scale[c]);
     }
     let mut rhs = DVector::<f64>::zeros(rows + cols);
     for i in 0..rows {
@@ -177,9 +190,36 @@ fn damped_step(jac: &DMatrix<f64>, r: &[f64], mu: f64) -> Result<DVector<f64>, S
     }
     let qr = stacked.qr();
     let qtb = qr.q().transpose() * &rhs;
-    qr.r()
+    let scaled = qr
+        .r()
         .solve_upper_triangular(&qtb.rows(0, cols).into_owned())
-        .ok_or(ShootingError::RankDeficient)
+        .ok_or(ShootingError::RankDeficient)?;
+    Ok(DVector::from_iterator(
+        cols,
+        scaled.iter().zip(&scale).map(|(d, s)| d / s),
+    ))
+}
+
+/// The Euclidean norm of `v`: the plain one where its squares neither underflow nor
+/// overflow, else computed relative to the largest entry.
+fn column_norm(v: &[f64]) -> f64 {
+    let plain = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if plain > 1e-150 && plain < 1e150 {
+        return plain;
+    }
+    let largest = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if largest == 0.0 || !largest.is_finite() {
+        return largest;
+    }
+    largest * v.iter().map(|x| (x / largest).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The power of two nearest `d > 0` in the logarithm (1 for a `d` that is not finite).
+fn power_of_two_near(d: f64) -> f64 {
+    match d.log2().round() {
+        e if e.is_finite() => 2f64.powi(e.clamp(-1000.0, 1000.0) as i32),
+        _ => 1.0,
+    }
 }
 
 /// The fraction of the step `delta` that keeps the unknowns in `positive` (the durations)

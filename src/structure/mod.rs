@@ -31,7 +31,7 @@ pub use subsystems::{
 };
 pub use table::{
     compare_reference, nearest, subsystem_time, DirectSource, ReferenceComparison, ReferenceSource,
-    TableEntry,
+    TableEntry, LISTED_PER_COLUMN,
 };
 
 use crate::model::Model;

@@ -13,6 +13,13 @@ use crate::problem::Problem;
 use crate::scp::DirectSolution;
 use serde::{Deserialize, Serialize};
 
+/// The flagged entries of one column that are listed ([`TableComparison::flagged`]); the
+/// column's [`ColumnSummary::flagged`] counts them all. A long table that disagrees
+/// everywhere (a different solution, a coarser precision than printed) would otherwise carry
+/// an entry of about 100 bytes per printed number into every report and copy of the result:
+/// 36 110 of them, 100 MB of reports, for a 1.8 MB table.
+pub const LISTED_PER_COLUMN: usize = 100;
+
 /// One scalar compared with its published value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
@@ -76,7 +83,8 @@ pub struct TableComparison {
     pub decimals: u32,
     /// Per column.
     pub columns: Vec<ColumnSummary>,
-    /// Every entry that disagrees by more than its precision allows.
+    /// The entries that disagree by more than their precision allows, the first
+    /// [`LISTED_PER_COLUMN`] of every column in time order.
     pub flagged: Vec<TableEntry>,
 }
 
@@ -313,6 +321,9 @@ pub fn compare_reference(
                 summary.max_deviation = summary.max_deviation.max(deviation.abs());
                 if deviation.abs() > allowed {
                     summary.flagged += 1;
+                    if summary.flagged > LISTED_PER_COLUMN {
+                        continue;
+                    }
                     flagged.push(TableEntry {
                         t,
                         column: name.clone(),
