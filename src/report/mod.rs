@@ -13,6 +13,7 @@ pub mod reference_check;
 pub mod structure;
 pub mod structure_summary;
 pub mod svg;
+mod svg_decimate;
 pub mod sweep;
 pub mod sweep_svg;
 

@@ -27,8 +27,11 @@
 //! - Tick density follows the plot size (fewer ticks on short panels); a
 //!   series with an empty `color` takes [`palette`] by its position and one
 //!   with an empty `name` is left out of the legend (but still drawn).
-//! - Coordinates are printed with at most two decimals.
+//! - Coordinates are printed with at most two decimals, and every series is decimated in
+//!   pixel space (first, lowest, highest and last point of each pixel column; markers a pixel
+//!   apart), so a figure of a million nodes is as large as one of a thousand.
 
+use super::svg_decimate::{decimate_line, decimate_markers};
 use std::fmt::Write as _;
 
 /// The scale of an axis.
@@ -269,12 +272,14 @@ fn style_attrs(style: Style, color: &str) -> String {
     }
 }
 
-/// Path data for px `points` (`None` breaks the line) in the given style.
+/// Path data for px `points` (`None` breaks the line) in the given style, decimated in pixel
+/// space ([`svg_decimate`](super::svg_decimate)): its size follows the pixels, not the points.
 fn path_data(style: Style, points: &[Option<(f64, f64)>]) -> String {
     let mut d = String::new();
+    let line = decimate_line(points);
     if style != Style::Markers {
         let mut run = 0;
-        for p in points.iter().chain([&None]) {
+        for p in line.iter().chain([&None]) {
             match p {
                 Some((x, y)) => {
                     let _ = write!(d, "{}{} {}", if run == 0 { 'M' } else { 'L' }, N(*x), N(*y));
@@ -291,7 +296,7 @@ fn path_data(style: Style, points: &[Option<(f64, f64)>]) -> String {
     }
     if matches!(style, Style::Markers | Style::LineAndMarkers) {
         let (r, r2) = (N(MARKER_R), N(2.0 * MARKER_R));
-        for (x, y) in points.iter().flatten() {
+        for (x, y) in &decimate_markers(points) {
             let (x, y) = (N(x - MARKER_R), N(*y));
             let _ = write!(d, "M{x} {y}a{r} {r} 0 1 0 {r2} 0a{r} {r} 0 1 0 -{r2} 0");
         }
