@@ -13,6 +13,10 @@ use crate::expr::{Context, ExprId, SparseJacobian, SymbolId, Tape, TapeInput};
 use crate::problem::{Form, Problem, StateKind};
 use std::collections::HashMap;
 
+/// How far, in units of each free state's scale, [`Model::target_point`] moves the end of the
+/// straight line off a point where the projection onto the target manifold fails.
+const OFF_CRITICAL: f64 = 1e-3;
+
 /// Explicit dynamics of a problem; see the module documentation.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -216,8 +220,9 @@ impl Model {
     /// The final state a straight-line start aims at: the fixed final values of `[final]`, the
     /// initial values elsewhere, and with `[final] constraints` the nearest point of the target
     /// manifold (in the free states, each measured by the larger of its initial magnitude and
-    /// 1); the unprojected point when the projection fails (the direct stage then starts off
-    /// the manifold and its constraint rows pull the end onto it).
+    /// 1); where the projection fails, the projection of a point moved off a critical point of
+    /// the constraints (below), and the unprojected point when that fails too (the direct
+    /// stage then starts off the manifold and its constraint rows pull the end onto it).
     pub fn target_point(&self, problem: &Problem) -> Vec<f64> {
         let end: Vec<f64> = (0..self.n_states())
             .map(|i| problem.final_state[i].unwrap_or(problem.initial[i]))
@@ -226,8 +231,26 @@ impl Model {
             return end;
         }
         let scale: Vec<f64> = problem.initial.iter().map(|x| x.abs().max(1.0)).collect();
+        if let Ok(z) = self.target.project(&end, &problem.final_state, &scale) {
+            return z;
+        }
+        // A point where the projection fails is typically a critical point of the
+        // constraints, fixed by a symmetry of theirs (the centre of a circle: the normals
+        // vanish, or for `sqrt(x² + y²) - r` are not finite). Every direction from it is
+        // alike, and the straight line that stays there starts the solve on the symmetry.
+        // Project instead from the point moved by `OFF_CRITICAL` of each free state's scale
+        // along (sin 1, sin 2, ...), a direction no permutation or reflection of the states
+        // maps to itself.
+        let moved: Vec<f64> = end
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| match problem.final_state[i] {
+                None => x + OFF_CRITICAL * scale[i] * ((i + 1) as f64).sin(),
+                Some(_) => x,
+            })
+            .collect();
         self.target
-            .project(&end, &problem.final_state, &scale)
+            .project(&moved, &problem.final_state, &scale)
             .unwrap_or(end)
     }
 
