@@ -6,7 +6,7 @@
 #[path = "support/cli.rs"]
 mod cli;
 
-use cli::{certified, transcribe_json};
+use cli::{certified, rigid_tmin, scratch, transcribe_json};
 
 /// The fixture `name`'s path, relative to the crate.
 fn fixture(name: &str) -> String {
@@ -68,4 +68,76 @@ fn a_four_by_four_mass_matrix_of_cosines_is_certified_in_seconds() {
     let polished = v["indirect"]["final_time"].as_f64().unwrap();
     assert!((direct - polished).abs() < 1e-3, "{direct} vs {polished}");
     assert!(elapsed < 10.0, "{elapsed:.1} s");
+}
+
+/// `analyze FILE --json`, parsed.
+fn analysis(file: &str) -> serde_json::Value {
+    serde_json::from_slice(&rigid_tmin(&["analyze", file, "--json"]).stdout).unwrap()
+}
+
+#[test]
+fn a_mass_matrix_gives_canonical_equations_without_the_derivatives_of_its_inverse() {
+    // The same system given by the inverse the tool computed: its momentum equations carry
+    // the derivatives of adj(M)/det(M), the mass form the entries of dM/dq (numerics.md §1b).
+    let file = fixture("mass_cosines_4");
+    let mass = analysis(&file);
+    let inverse: Vec<Vec<String>> =
+        serde_json::from_value(mass["kinetic_energy"]["inverse_mass"].clone()).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let (start, end) = (
+        text.find("mass = [").unwrap(),
+        text.find("]\nforces").unwrap() + 2,
+    );
+    let rows: Vec<String> = inverse
+        .iter()
+        .map(|r| {
+            format!(
+                "    [{}],",
+                r.iter()
+                    .map(|e| format!("{e:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect();
+    let with_inverse = format!(
+        "{}inverse_mass = [\n{}\n]\n{}",
+        &text[..start],
+        rows.join("\n"),
+        &text[end..]
+    );
+    let path = scratch("scale-mass").join("inverse.toml");
+    std::fs::write(&path, with_inverse).unwrap();
+    let inverse = analysis(path.to_str().unwrap());
+    for k in 1..=4 {
+        let size = |v: &serde_json::Value| {
+            v["sizes"]["costate_equations"][format!("lambda_q{k}")]
+                .as_u64()
+                .unwrap()
+        };
+        let (m, a) = (size(&mass), size(&inverse));
+        assert!(
+            3 * m < a,
+            "lambda_q{k}: {m} nodes with mass, {a} with inverse_mass"
+        );
+    }
+}
+
+#[test]
+fn a_long_reference_table_that_disagrees_lists_a_bounded_number_of_entries() {
+    // 20 000 rows of x off by 0.1 everywhere: every entry flagged and counted, 100 listed.
+    let mut text = std::fs::read_to_string("problems/double_integrator.toml").unwrap();
+    text.push_str("\n[reference.table]\ndecimals = 6\ncolumns = [\"t\", \"x\"]\nrows = [\n");
+    let n: u64 = 20_000;
+    for k in 0..n {
+        let t = 3.0 * k as f64 / n as f64;
+        text.push_str(&format!("    [{t:.6}, {:.6}],\n", 5.0 + t));
+    }
+    text.push_str("]\n");
+    let path = scratch("scale-table").join("table.toml");
+    std::fs::write(&path, text).unwrap();
+    let v = transcribe_json(path.to_str().unwrap(), &[]);
+    let table = &v["structure"]["reference"]["table"];
+    assert_eq!(table["columns"][0]["flagged"].as_u64(), Some(n));
+    assert_eq!(table["flagged"].as_array().unwrap().len(), 100);
 }
