@@ -231,26 +231,8 @@ fn settled_by_scp(scp: MeshOutcome, status: DirectStatus) -> Settled {
     }
 }
 
-/// Solves the discrete minimum-time problem on a uniform mesh of `options.intervals`. When
-/// the solve stalls at a saddle (its last Newton systems needed a regularisation of at least
-/// `saddle_regularisation`), it is repeated once from the start with every control perturbed
-/// by `saddle_perturbation` (docs/numerics.md §2c); a solve that stalls there again ends with
-/// [`DirectStatus::Saddle`]. A solve that fails at a time scale far from its guess of T is
-/// repeated from that scale (§2f).
-pub fn solve_direct(
-    problem: &Problem,
-    model: &Model,
-    options: &DirectOptions,
-    observer: &mut dyn ScpObserver,
-) -> DirectSolution {
-    let guess = first_trajectory(problem, model, options).final_time;
-    super::rescale::with_time_rescales(options, guess, |o| {
-        solve_from_start(problem, model, o, observer)
-    })
-}
-
-/// [`solve_direct`] from the start of `options` as it stands.
-fn solve_from_start(
+/// [`solve_direct`](super::solve_direct) from the start of `options` as it stands.
+pub(super) fn solve_from_start(
     problem: &Problem,
     model: &Model,
     options: &DirectOptions,
@@ -298,7 +280,7 @@ pub(super) fn perturbed_options(
     }
 }
 
-/// [`solve_direct`] without the escape from a saddle.
+/// [`solve_direct`](super::solve_direct) without the escape from a saddle.
 pub(super) fn solve_sequence(
     problem: &Problem,
     model: &Model,

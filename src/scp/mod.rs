@@ -44,10 +44,11 @@ mod subproblem;
 pub use advice::{advice, Tried};
 pub use crossover::SecondOrder;
 pub use degenerate::{blind_states, state_names, StartPerturbation};
-pub use driver::{solve_direct, solve_direct_on_mesh};
+pub use driver::solve_direct_on_mesh;
 pub use guess::{
     estimate_final_time, guessed_final_time, interpolate, straight_line, ControlGuess, Trajectory,
 };
+pub use rescale::solve_direct;
 pub use restoration::{Restoration, RestorationSettings};
 pub use settings::{
     at_least_one, count_within, locate_setting, plain, positive, read_toml, setting_at,

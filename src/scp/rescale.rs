@@ -23,7 +23,27 @@
 //! fails at a T of the order of its guess, is returned as it is.
 
 use super::saddle::absorb;
-use super::{DirectOptions, DirectSolution, DirectStatus};
+use super::{DirectOptions, DirectSolution, DirectStatus, ScpObserver};
+use crate::model::Model;
+use crate::problem::Problem;
+
+/// Solves the discrete minimum-time problem on a uniform mesh of `options.intervals`. When
+/// the solve stalls at a saddle (its last Newton systems needed a regularisation of at least
+/// `saddle_regularisation`), it is repeated once from the start with every control perturbed
+/// by `saddle_perturbation` (docs/numerics.md §2c); a solve that stalls there again ends with
+/// [`DirectStatus::Saddle`]. A solve that fails at a time scale far from its guess of T is
+/// repeated from that scale (§2f).
+pub fn solve_direct(
+    problem: &Problem,
+    model: &Model,
+    options: &DirectOptions,
+    observer: &mut dyn ScpObserver,
+) -> DirectSolution {
+    let guess = super::driver::first_trajectory(problem, model, options).final_time;
+    with_time_rescales(options, guess, |o| {
+        super::driver::solve_from_start(problem, model, o, observer)
+    })
+}
 
 /// The guess of T for the repeat of a solve from `guess` that ended in `solution`, or
 /// `None` when the solve converged or its outcome points at no other time scale.
