@@ -231,12 +231,8 @@ fn settled_by_scp(scp: MeshOutcome, status: DirectStatus) -> Settled {
     }
 }
 
-/// Solves the discrete minimum-time problem on a uniform mesh of `options.intervals`. When
-/// the solve stalls at a saddle (its last Newton systems needed a regularisation of at least
-/// `saddle_regularisation`), it is repeated once from the start with every control perturbed
-/// by `saddle_perturbation` (docs/numerics.md §2c); a solve that stalls there again ends with
-/// [`DirectStatus::Saddle`].
-pub fn solve_direct(
+/// [`solve_direct`](super::solve_direct) from the start of `options` as it stands.
+pub(super) fn solve_from_start(
     problem: &Problem,
     model: &Model,
     options: &DirectOptions,
@@ -284,7 +280,7 @@ pub(super) fn perturbed_options(
     }
 }
 
-/// [`solve_direct`] without the escape from a saddle.
+/// [`solve_direct`](super::solve_direct) without the escape from a saddle.
 pub(super) fn solve_sequence(
     problem: &Problem,
     model: &Model,
@@ -584,6 +580,7 @@ fn finish(
         perturbed_start: None,
         start_perturbation: None,
         restoration: None,
+        time_rescales: Vec::new(),
     }
 }
 
