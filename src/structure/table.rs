@@ -13,8 +13,8 @@ use crate::problem::Problem;
 use crate::scp::DirectSolution;
 use serde::{Deserialize, Serialize};
 
-/// The flagged entries of one column that are listed ([`TableComparison::flagged`]); the
-/// column's [`ColumnSummary::flagged`] counts them all. A long table that disagrees
+/// The flagged entries of one column that are listed (`TableComparison::flagged`); the
+/// column's `ColumnSummary::flagged` counts them all. A long table that disagrees
 /// everywhere (a different solution, a coarser precision than printed) would otherwise carry
 /// an entry of about 100 bytes per printed number into every report and copy of the result:
 /// 36 110 of them, 100 MB of reports, for a 1.8 MB table.
