@@ -67,7 +67,10 @@ fn rejected(text: &str, needle: &str) {
     let p = manipulator();
     match parse_normalization(text, &p) {
         Ok(n) => panic!("{text:?} accepted as {n:?}; expected an error containing {needle:?}"),
-        Err(e) => assert!(e.contains(needle), "{text:?}: {e:?} lacks {needle:?}"),
+        Err(e) => assert!(
+            e.to_string().contains(needle),
+            "{text:?}: {e:?} lacks {needle:?}"
+        ),
     }
 }
 
@@ -138,9 +141,11 @@ fn normalization_rejects_bad_numbers() {
 #[test]
 fn normalization_example_names_the_problems_own_costate() {
     let p = load("double_integrator.toml");
-    let e = parse_normalization("x = 1", &p).unwrap_err();
+    let e = parse_normalization("x = 1", &p).unwrap_err().to_string();
     assert!(e.contains(r#"e.g. "lambda_x(3.1155) = -10""#), "{e}");
-    let e = parse_normalization("lambda_q1(0) = 1", &p).unwrap_err();
+    let e = parse_normalization("lambda_q1(0) = 1", &p)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("(the costates are lambda_x, lambda_v)"), "{e}");
 }
 

@@ -8,11 +8,11 @@ use super::{
     convergence_order, median, memory_peak_mib, reset_memory_peak, switching_error, time_exponent,
     MeshRun,
 };
-use crate::pipeline::{Pipeline, PipelineSettings, Solution, Start};
+use crate::pipeline::{Pipeline, PipelineSettings, Solution, StageError, Start};
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
 use crate::scp::{solve_direct, DirectSolution, DirectStatus, InvalidSetting, Silent};
-use crate::shooting::IndirectSolution;
+use crate::shooting::{IndirectSolution, LmStop};
 use crate::structure::{nearest, StructureAnalysis, SubsystemTime};
 use indexmap::IndexMap;
 use std::time::Instant;
@@ -105,7 +105,7 @@ fn polish_summary(
     let indirect = match last.polished() {
         Ok(indirect) => indirect,
         Err(e) => {
-            report.polish_failure = Some(e);
+            report.polish_failure = Some(e.to_string());
             return None;
         }
     };
@@ -215,7 +215,7 @@ fn cross_check(
         if p.converged {
             Ok(p)
         } else {
-            Err(format!("the shooting did not converge: {}", p.reason))
+            Err(NoExtremal::NotConverged(p.reason))
         }
     });
     let p = match cross {
@@ -332,7 +332,7 @@ pub fn dashboard_row(
             row.reference_failures = failures;
         }
         Ok(p) => row.failure = Some(format!("the polish did not converge: {}", p.reason)),
-        Err(e) => row.failure = Some(e),
+        Err(e) => row.failure = Some(e.to_string()),
     }
     Ok(row)
 }
@@ -365,22 +365,40 @@ impl Run {
     }
 
     /// The polished extremal, or why there is none.
-    fn polished(&self) -> Result<&IndirectSolution, String> {
+    fn polished(&self) -> Result<&IndirectSolution, NoExtremal> {
         polished(&self.solution)
     }
 }
 
 /// The polished extremal of a pipeline run, or why there is none.
-fn polished(solution: &Solution) -> Result<&IndirectSolution, String> {
+fn polished(solution: &Solution) -> Result<&IndirectSolution, NoExtremal> {
     match (&solution.structure, &solution.polish) {
         (_, Some(Ok(p))) => Ok(&p.indirect),
-        (_, Some(Err(e))) | (Some(Err(e)), _) => Err(e.to_string()),
-        _ => Err(format!(
-            "the direct solve at N = {} did not converge: {}",
-            solution.direct.intervals,
-            solution.direct.status.describe()
-        )),
+        (_, Some(Err(e))) | (Some(Err(e)), _) => Err(NoExtremal::Stage(e.clone())),
+        _ => Err(NoExtremal::Direct {
+            intervals: solution.direct.intervals,
+            status: solution.direct.status.clone(),
+        }),
     }
+}
+
+/// Why a benchmark run has no polished extremal to measure against.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+enum NoExtremal {
+    /// The structure stage or the polish failed.
+    #[error("{0}")]
+    Stage(StageError),
+    /// The direct solve did not converge, so no later stage ran.
+    #[error("the direct solve at N = {intervals} did not converge: {}", .status.describe())]
+    Direct {
+        /// Its mesh.
+        intervals: usize,
+        /// Why it stopped.
+        status: DirectStatus,
+    },
+    /// The shooting ran and did not converge.
+    #[error("the shooting did not converge: {0}")]
+    NotConverged(LmStop),
 }
 
 /// The arcs of the polished solution in words, controls separated by `;`.

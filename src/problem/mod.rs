@@ -19,7 +19,7 @@ mod toml_errors;
 mod validate;
 
 pub use error::{ProblemError, SourceFile};
-pub use reference::parse_normalization;
+pub use reference::{parse_normalization, NormalizationError};
 pub use schema::Scalar;
 
 use crate::expr::{Context, ExprId, SymbolId};

@@ -20,19 +20,81 @@ use toml::Spanned;
 /// a momentum); the time and the value are plain decimal or scientific numbers (Rust's `f64`
 /// syntax); the time must be finite and `≥ 0`, the value finite and non-zero. The error says
 /// what is wrong, e.g. `unknown costate "lambda_q9" (the costates are lambda_q1, …, nu_p3)`.
-pub fn parse_normalization(text: &str, problem: &Problem) -> Result<Normalization, String> {
+pub fn parse_normalization(
+    text: &str,
+    problem: &Problem,
+) -> Result<Normalization, NormalizationError> {
     normalization(text, &problem.states)
 }
 
+/// Why a costate normalisation cannot be read; each message shows the expected form with the
+/// problem's first costate.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum NormalizationError {
+    /// A part of `<costate>(<time>) = <value>` is missing.
+    #[error("{what}: {form}; found \"{found}\"")]
+    Syntax {
+        /// What is missing.
+        what: &'static str,
+        /// The expected form.
+        form: String,
+        /// The text, trimmed.
+        found: String,
+    },
+    /// A state's name where its costate's is expected.
+    #[error(
+        "\"{name}\" is a state, not a costate; its costate is {costate} (the costates are {list})"
+    )]
+    StateNotCostate {
+        /// The name written.
+        name: String,
+        /// Its costate.
+        costate: String,
+        /// Every costate.
+        list: String,
+    },
+    /// A name that is no costate.
+    #[error("unknown costate \"{name}\" (the costates are {list})")]
+    UnknownCostate {
+        /// The name written.
+        name: String,
+        /// Every costate.
+        list: String,
+    },
+    /// A time or value that is not a number.
+    #[error("the {part} \"{text}\" is not a number; {form}")]
+    NotANumber {
+        /// `time` or `value`.
+        part: &'static str,
+        /// As written.
+        text: String,
+        /// The expected form.
+        form: String,
+    },
+    /// A time that is negative or not finite.
+    #[error("the time must be finite and ≥ 0, found {0}")]
+    Time(String),
+    /// A value that is not finite.
+    #[error("the value must be finite, found {0}")]
+    ValueNotFinite(String),
+    /// A zero value.
+    #[error("the value must be non-zero: a zero costate does not fix the scale")]
+    ValueZero,
+}
+
 /// [`parse_normalization`] for the states of a problem under validation.
-fn normalization(text: &str, states: &[State]) -> Result<Normalization, String> {
+fn normalization(text: &str, states: &[State]) -> Result<Normalization, NormalizationError> {
     let costates: Vec<String> = states
         .iter()
         .map(|s| costate_name(&s.name, s.kind))
         .collect();
     let first = costates.first().map_or("lambda_x", String::as_str);
     let form = format!("expected <costate>(<time>) = <value>, e.g. \"{first}(3.1155) = -10\"");
-    let syntax = |what: &str| format!("{what}: {form}; found \"{}\"", text.trim());
+    let syntax = |what: &'static str| NormalizationError::Syntax {
+        what,
+        form: form.clone(),
+        found: text.trim().to_string(),
+    };
 
     let Some(open) = text.find('(') else {
         return Err(syntax("no \"(\" after the costate name"));
@@ -52,33 +114,35 @@ fn normalization(text: &str, states: &[State]) -> Result<Normalization, String> 
     let value_text = value_text.trim();
 
     let Some(costate) = costates.iter().position(|c| c == name) else {
-        let list = costates.join(", ");
+        let (name, list) = (name.to_string(), costates.join(", "));
         return Err(match states.iter().position(|s| s.name == name) {
-            Some(i) => format!(
-                "\"{name}\" is a state, not a costate; its costate is {} (the costates are {list})",
-                costates[i]
-            ),
-            None => format!("unknown costate \"{name}\" (the costates are {list})"),
+            Some(i) => NormalizationError::StateNotCostate {
+                name,
+                costate: costates[i].clone(),
+                list,
+            },
+            None => NormalizationError::UnknownCostate { name, list },
         });
+    };
+    let not_a_number = |part, text: &str| NormalizationError::NotANumber {
+        part,
+        text: text.to_string(),
+        form: form.clone(),
     };
     let time: f64 = time_text
         .parse()
-        .map_err(|_| format!("the time \"{time_text}\" is not a number; {form}"))?;
+        .map_err(|_| not_a_number("time", time_text))?;
     if !time.is_finite() || time < 0.0 {
-        return Err(format!(
-            "the time must be finite and ≥ 0, found {time_text}"
-        ));
+        return Err(NormalizationError::Time(time_text.to_string()));
     }
     let value: f64 = value_text
         .parse()
-        .map_err(|_| format!("the value \"{value_text}\" is not a number; {form}"))?;
+        .map_err(|_| not_a_number("value", value_text))?;
     if !value.is_finite() {
-        return Err(format!("the value must be finite, found {value_text}"));
+        return Err(NormalizationError::ValueNotFinite(value_text.to_string()));
     }
     if value == 0.0 {
-        return Err(
-            "the value must be non-zero: a zero costate does not fix the scale".to_string(),
-        );
+        return Err(NormalizationError::ValueZero);
     }
     Ok(Normalization {
         costate,

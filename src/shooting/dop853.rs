@@ -29,8 +29,11 @@ pub trait VectorField {
     fn controlled(&self) -> usize {
         self.dimension()
     }
-    /// Writes F(t, y) into `dy`. An Err (a message) aborts the integration.
-    fn evaluate(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), String>;
+    /// Why the field cannot be evaluated at a point: the field's own typed error, handed back
+    /// unchanged in [`IntegrationError::Field`].
+    type Error: fmt::Display + fmt::Debug + Clone + PartialEq;
+    /// Writes F(t, y) into `dy`. An Err aborts the integration.
+    fn evaluate(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), Self::Error>;
 }
 
 /// Tolerances and limits of the adaptive integration [`integrate`].
@@ -93,9 +96,62 @@ pub struct Statistics {
     pub evaluations: usize,
 }
 
-/// Why an integration stopped before reaching its end point.
+/// What is wrong with the input of an integration (found before any step).
 #[derive(Clone, Debug, PartialEq)]
-pub enum IntegrationError {
+pub enum InvalidInput {
+    /// `y0` does not have the field's dimension.
+    Dimension {
+        /// The components of `y0`.
+        given: usize,
+        /// The field's dimension.
+        field: usize,
+    },
+    /// More controlled components than components.
+    Controlled {
+        /// `controlled()`.
+        controlled: usize,
+        /// `dimension()`.
+        dimension: usize,
+    },
+    /// An interval that is not finite or runs backward.
+    Interval {
+        /// Start.
+        t0: f64,
+        /// End.
+        t1: f64,
+    },
+    /// Tolerances, scales or step bounds out of their ranges.
+    Settings(String),
+    /// A fixed-step integration of no step over a non-empty interval.
+    NoSteps,
+}
+
+impl fmt::Display for InvalidInput {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Dimension { given, field } => {
+                write!(f, "y0 has {given} components, the field {field}")
+            }
+            Self::Controlled {
+                controlled,
+                dimension,
+            } => write!(
+                f,
+                "controlled() = {controlled} exceeds dimension() = {dimension}"
+            ),
+            Self::Interval { t0, t1 } => write!(
+                f,
+                "invalid interval [{t0}, {t1}] (backward integration is not supported)"
+            ),
+            Self::Settings(settings) => write!(f, "invalid settings {settings}"),
+            Self::NoSteps => f.write_str("integrate_fixed needs at least one step"),
+        }
+    }
+}
+
+/// Why an integration stopped before reaching its end point; `E` is the field's error.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IntegrationError<E> {
     /// The step-size controller asked for a step below 1e-14·|t| (other than a final step
     /// that ends exactly on t1, which may be as short as the remaining interval).
     StepSizeTooSmall {
@@ -116,16 +172,23 @@ pub enum IntegrationError {
         /// The time at which the non-finite value occurred.
         t: f64,
     },
-    /// The vector field reported an error, or the input was invalid.
+    /// The vector field reported an error.
     Field {
-        /// The time of the failing evaluation (the start time for invalid input).
+        /// The time of the failing evaluation.
         t: f64,
-        /// The message of the vector field or a description of the invalid input.
-        message: String,
+        /// The field's error.
+        error: E,
+    },
+    /// The input was invalid; nothing was integrated.
+    Invalid {
+        /// The start time.
+        t: f64,
+        /// What is wrong.
+        input: InvalidInput,
     },
 }
 
-impl fmt::Display for IntegrationError {
+impl<E: fmt::Display> fmt::Display for IntegrationError<E> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::StepSizeTooSmall { t, step } => write!(
@@ -135,12 +198,13 @@ impl fmt::Display for IntegrationError {
             ),
             Self::TooManySteps { t, steps } => write!(f, "{steps} steps reached only t = {t}"),
             Self::NonFinite { t } => write!(f, "non-finite state or derivative at t = {t}"),
-            Self::Field { t, message } => write!(f, "vector field failed at t = {t}: {message}"),
+            Self::Field { t, error } => write!(f, "vector field failed at t = {t}: {error}"),
+            Self::Invalid { t, input } => write!(f, "cannot integrate from t = {t}: {input}"),
         }
     }
 }
 
-impl std::error::Error for IntegrationError {}
+impl<E: fmt::Display + fmt::Debug> std::error::Error for IntegrationError<E> {}
 
 /// The result of one integration from t0 to t1.
 #[derive(Clone, Debug, PartialEq)]
@@ -262,7 +326,7 @@ const MIN_RELATIVE_STEP: f64 = 1e-14;
 /// of the integration's span `t1 - t0` (Hairer's 1e-6, made relative to the time scale).
 const FALLBACK_STEP: f64 = 1e-6;
 
-type Outcome<T> = Result<T, IntegrationError>;
+type Outcome<T, E> = Result<T, IntegrationError<E>>;
 
 /// Component `i` of Σ_j w_j·k_j over stage rows `k` of length `n`. Every component is summed
 /// in the same order, so carried components see exactly the arithmetic of controlled ones.
@@ -282,14 +346,20 @@ struct Stepper<'f, F: VectorField> {
 
 impl<'f, F: VectorField> Stepper<'f, F> {
     /// Checks the input and, unless t1 == t0, evaluates the first stage at (t0, y0).
-    fn new(field: &'f mut F, t0: f64, y0: &[f64], t1: f64) -> Outcome<Self> {
+    fn new(field: &'f mut F, t0: f64, y0: &[f64], t1: f64) -> Outcome<Self, F::Error> {
         let (n, nc) = (field.dimension(), field.controlled());
-        let message = if y0.len() != n {
-            format!("y0 has {} components, the field {n}", y0.len())
+        let input = if y0.len() != n {
+            InvalidInput::Dimension {
+                given: y0.len(),
+                field: n,
+            }
         } else if nc > n {
-            format!("controlled() = {nc} exceeds dimension() = {n}")
+            InvalidInput::Controlled {
+                controlled: nc,
+                dimension: n,
+            }
         } else if !((t1 - t0).is_finite() && t1 >= t0) {
-            format!("invalid interval [{t0}, {t1}] (backward integration is not supported)")
+            InvalidInput::Interval { t0, t1 }
         } else if t1 == t0 && y0.iter().any(|v| !v.is_finite()) {
             return Err(IntegrationError::NonFinite { t: t0 });
         } else {
@@ -308,18 +378,18 @@ impl<'f, F: VectorField> Stepper<'f, F> {
             }
             return Ok(stepper);
         };
-        Err(IntegrationError::Field { t: t0, message })
+        Err(IntegrationError::Invalid { t: t0, input })
     }
 
     /// Evaluates the field at (t, `y_stage`) into stage row `row`, checking for non-finite values.
-    fn evaluate(&mut self, t: f64, row: usize) -> Outcome<()> {
+    fn evaluate(&mut self, t: f64, row: usize) -> Outcome<(), F::Error> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !finite(&self.y_stage) {
             return Err(IntegrationError::NonFinite { t });
         }
         self.statistics.evaluations += 1;
         let dy = &mut self.k[row * self.n..(row + 1) * self.n];
-        let failed = |message| IntegrationError::Field { t, message };
+        let failed = |error| IntegrationError::Field { t, error };
         self.field.evaluate(t, &self.y_stage, dy).map_err(failed)?;
         finite(dy)
             .then_some(())
@@ -327,7 +397,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
     }
 
     /// Evaluates stage `s` of a step of size h from (t, y).
-    fn stage(&mut self, s: usize, t: f64, y: &[f64], h: f64) -> Outcome<()> {
+    fn stage(&mut self, s: usize, t: f64, y: &[f64], h: f64) -> Outcome<(), F::Error> {
         for (i, (z, y)) in self.y_stage.iter_mut().zip(y).enumerate() {
             *z = y + h * combine(&self.k, self.n, A[s], i);
         }
@@ -335,7 +405,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
     }
 
     /// Stages 1..=11 and the 8th-order solution in `y_new` (stage 0 must hold F(t, y)).
-    fn trial(&mut self, t: f64, y: &[f64], h: f64) -> Outcome<()> {
+    fn trial(&mut self, t: f64, y: &[f64], h: f64) -> Outcome<(), F::Error> {
         for s in 1..12 {
             self.stage(s, t, y, h)?;
         }
@@ -377,7 +447,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
         t_new: f64,
         y: &mut Vec<f64>,
         dense: Option<&mut DenseOutput>,
-    ) -> Outcome<()> {
+    ) -> Outcome<(), F::Error> {
         let n = self.n;
         self.y_stage.copy_from_slice(&self.y_new);
         self.evaluate(t_new, 12)?;
@@ -423,7 +493,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
         y: &[f64],
         s: &Settings,
         (h_max, span): (f64, f64),
-    ) -> Outcome<f64> {
+    ) -> Outcome<f64, F::Error> {
         let (n, nc) = (self.n, self.field.controlled());
         let rms = |v: &dyn Fn(usize) -> f64| {
             let sum: f64 = (0..nc)
@@ -453,7 +523,7 @@ impl<'f, F: VectorField> Stepper<'f, F> {
 }
 
 /// Adaptive integration from t0 to t1 ≥ t0. `t1 == t0` returns y0 with zero steps and no
-/// evaluation; `t1 < t0` (backward integration) is rejected with [`IntegrationError::Field`], as
+/// evaluation; `t1 < t0` (backward integration) is rejected with [`IntegrationError::Invalid`], as
 /// are invalid settings and a `y0` whose length differs from the field's dimension. The last step
 /// is shortened (or stretched by at most 1 %) to land exactly on t1.
 ///
@@ -467,7 +537,7 @@ pub fn integrate<F: VectorField>(
     t1: f64,
     settings: &Settings,
     dense: bool,
-) -> Result<Solution, IntegrationError> {
+) -> Result<Solution, IntegrationError<F::Error>> {
     let s = settings;
     let tolerance = |x: f64| (0.0..f64::INFINITY).contains(&x);
     let positive = |h: Option<f64>| h.is_none_or(|h| h > 0.0);
@@ -476,8 +546,8 @@ pub fn integrate<F: VectorField>(
         && s.rtol + s.atol > 0.0
         && s.scale.iter().all(|&c| c.is_finite() && c > 0.0);
     if !(valid && positive(s.initial_step) && positive(s.max_step)) {
-        let message = format!("invalid settings {s:?}");
-        return Err(IntegrationError::Field { t: t0, message });
+        let input = InvalidInput::Settings(format!("{s:?}"));
+        return Err(IntegrationError::Invalid { t: t0, input });
     }
     let mut stepper = Stepper::new(field, t0, y0, t1)?;
     let nc = stepper.field.controlled();
@@ -556,11 +626,11 @@ pub fn integrate_fixed<F: VectorField>(
     y0: &[f64],
     t1: f64,
     steps: usize,
-) -> Result<Solution, IntegrationError> {
+) -> Result<Solution, IntegrationError<F::Error>> {
     let mut stepper = Stepper::new(field, t0, y0, t1)?;
     if steps == 0 && t1 > t0 {
-        let message = "integrate_fixed needs at least one step".to_string();
-        return Err(IntegrationError::Field { t: t0, message });
+        let input = InvalidInput::NoSteps;
+        return Err(IntegrationError::Invalid { t: t0, input });
     }
     let h = (t1 - t0) / steps.max(1) as f64;
     let mut y = y0.to_vec();

@@ -1,7 +1,7 @@
 //! Tests of the DOP853 integrator: order, tolerance proportionality, dense output,
 //! uncontrolled components, failures, evaluation counts.
 use super::*;
-use IntegrationError::{Field, NonFinite, StepSizeTooSmall, TooManySteps};
+use IntegrationError::{Field, Invalid, NonFinite, StepSizeTooSmall, TooManySteps};
 
 /// The test problems; `Test(rhs, dimension, controlled, evaluations)` counts evaluations.
 #[derive(Clone, Copy)]
@@ -23,12 +23,13 @@ impl VectorField for Test {
     fn controlled(&self) -> usize {
         self.2
     }
-    fn evaluate(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), String> {
+    type Error = &'static str;
+    fn evaluate(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), &'static str> {
         self.3 += 1;
         match self.0 {
             Rhs::ExpSin => dy[0] = y[0] * t.cos(),
             Rhs::Square => dy[0] = y[0] * y[0],
-            Rhs::Failing if t > 0.5 => return Err("out of range".to_string()),
+            Rhs::Failing if t > 0.5 => return Err("out of range"),
             Rhs::Failing => dy[0] = 1.0,
             Rhs::Oscillators => dy.chunks_mut(2).zip(y.chunks(2)).for_each(|(d, y)| {
                 (d[0], d[1]) = (y[1], -y[0]);
@@ -164,7 +165,7 @@ fn failures_are_errors_not_panics() {
     let s = Settings::default();
     let try_run = |f: &mut Test, y0: &[f64], t1, s: &Settings| integrate(f, 0.0, y0, t1, s, false);
     match try_run(&mut scalar(Rhs::Failing), &[0.0], 1.0, &s) {
-        Err(Field { t, message }) => assert!(t > 0.5 && message == "out of range"),
+        Err(Field { t, error }) => assert!(t > 0.5 && error == "out of range"),
         other => panic!("unexpected {other:?}"),
     }
     let blow_up = try_run(&mut scalar(Rhs::Square), &[1.0], 2.0, &s);
@@ -187,7 +188,7 @@ fn failures_are_errors_not_panics() {
         "non-finite state or derivative at t = 0"
     );
     // Invalid input.
-    let invalid = |r: Result<Solution, _>| matches!(r, Err(Field { .. }));
+    let invalid = |r: Result<Solution, _>| matches!(r, Err(Invalid { .. }));
     let mut f = scalar(Rhs::ExpSin);
     assert!(invalid(integrate(&mut f, 1.0, &[1.0], 0.0, &s, false)));
     assert!(invalid(try_run(&mut f, &[1.0, 2.0], 1.0, &s)));

@@ -94,7 +94,7 @@ pub enum ShootingError {
         /// Its start time.
         start: f64,
         /// Why the integrator stopped.
-        error: IntegrationError,
+        error: IntegrationError<FlowError>,
     },
     /// A phase duration that is negative or not finite.
     #[error("phase {phase} has duration {duration}")]

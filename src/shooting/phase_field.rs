@@ -2,7 +2,7 @@
 //! equations `Φ̇ = (∂F/∂z) Φ` alongside when asked; a reversed phase integrates `-F` in the
 //! time `s = -t` (docs/numerics.md §17).
 
-use super::{ControlMode, Flow};
+use super::{ControlMode, Flow, FlowError};
 use crate::shooting::dop853::VectorField;
 
 /// The canonical system of one phase as a vector field for the integrator; with
@@ -47,21 +47,20 @@ impl VectorField for PhaseField<'_> {
         self.flow.dimension()
     }
 
-    fn evaluate(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), String> {
+    type Error = FlowError;
+
+    fn evaluate(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), FlowError> {
         let d = self.flow.dimension();
         let (z, phi) = y.split_at(d);
         let (dz, dphi) = dy.split_at_mut(d);
         let sign = if self.reversed { -1.0 } else { 1.0 };
         if !self.variational {
-            self.flow
-                .field(z, self.modes, dz, None)
-                .map_err(|e| e.to_string())?;
+            self.flow.field(z, self.modes, dz, None)?;
             dz.iter_mut().for_each(|v| *v *= sign);
             return Ok(());
         }
         self.flow
-            .field(z, self.modes, dz, Some(&mut self.jacobian))
-            .map_err(|e| e.to_string())?;
+            .field(z, self.modes, dz, Some(&mut self.jacobian))?;
         dz.iter_mut().for_each(|v| *v *= sign);
         self.jacobian.iter_mut().for_each(|v| *v *= sign);
         for c in 0..d {

@@ -170,7 +170,7 @@ impl Axis {
                 .trim()
                 .parse()
                 .map_err(|_| bad(format!("COUNT `{}` is not a whole number", count.trim())))?;
-            range(start, stop, count).map_err(bad)?
+            range(start, stop, count).map_err(|e| bad(e.to_string()))?
         } else {
             values
                 .split(',')
@@ -189,14 +189,31 @@ impl Axis {
     }
 }
 
+/// Why `START:STOP:COUNT` gives no range.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum RangeError {
+    /// No values.
+    #[error("COUNT 0: an empty range")]
+    Empty,
+    /// One value cannot be both ends.
+    #[error("COUNT 1 cannot reach STOP from a different START")]
+    OneValue,
+    /// Several values on no interval.
+    #[error("START equals STOP: an empty range")]
+    NoInterval,
+    /// More values than a sweep may have.
+    #[error("COUNT {0} exceeds {MAX_POINTS} points")]
+    TooMany(usize),
+}
+
 /// `count` equally spaced values from `start` to `stop`, both included.
-fn range(start: f64, stop: f64, count: usize) -> Result<Vec<f64>, String> {
+fn range(start: f64, stop: f64, count: usize) -> Result<Vec<f64>, RangeError> {
     match count {
-        0 => Err("COUNT 0: an empty range".into()),
+        0 => Err(RangeError::Empty),
         1 if start == stop => Ok(vec![start]),
-        1 => Err("COUNT 1 cannot reach STOP from a different START".into()),
-        _ if start == stop => Err("START equals STOP: an empty range".into()),
-        _ if count > MAX_POINTS => Err(format!("COUNT {count} exceeds {MAX_POINTS} points")),
+        1 => Err(RangeError::OneValue),
+        _ if start == stop => Err(RangeError::NoInterval),
+        _ if count > MAX_POINTS => Err(RangeError::TooMany(count)),
         _ => Ok((0..count)
             .map(|i| {
                 if i + 1 == count {

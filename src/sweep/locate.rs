@@ -15,6 +15,34 @@ use super::record::{
 use super::Sweep;
 use crate::shooting::ExtremalStart;
 
+/// Why one bisection step could not decide on which side of a structure change a value lies:
+/// the bisection stops there and its change is reported with this as its note.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Undecided {
+    /// The bracket is as narrow as floating-point numbers allow.
+    #[error("the bracket reached the spacing of floating-point numbers")]
+    FloatSpacing,
+    /// The problem at the trial value is invalid.
+    #[error("the problem is invalid there: {0}")]
+    InvalidPoint(super::SweepError),
+    /// The pipeline certified a structure of neither side.
+    #[error("a third structure at {at}: {structure}")]
+    ThirdStructure {
+        /// The trial point.
+        at: String,
+        /// Its structure in words.
+        structure: String,
+    },
+    /// Neither continuation nor the whole pipeline gave a certified extremal.
+    #[error("at {at} neither structure continues and the pipeline is not certified ({reason})")]
+    NeitherCertified {
+        /// The trial point.
+        at: String,
+        /// Why the pipeline's point failed.
+        reason: String,
+    },
+}
+
 /// What one bisection step decided: the side whose structure holds at the trial value, its
 /// new branch (none when decided by elimination), and, when both structures were certified
 /// there, the difference of their T.
@@ -69,7 +97,7 @@ impl Sweep {
                     }
                 }
                 Err(why) => {
-                    note = Some(why);
+                    note = Some(why.to_string());
                     break;
                 }
             }
@@ -162,12 +190,16 @@ impl Sweep {
     /// its new branch. Exactly at a change the arc that differs has no length and neither
     /// structure can be shot there, so when the midpoint decides nothing the quarter points
     /// are tried (the bracket then shrinks to a quarter or three quarters).
-    fn bisection_step(&self, line: &[f64], sides: [&Side; 2]) -> Result<(f64, Decision), String> {
-        let mut why = String::new();
+    fn bisection_step(
+        &self,
+        line: &[f64],
+        sides: [&Side; 2],
+    ) -> Result<(f64, Decision), Undecided> {
+        let mut why = Undecided::FloatSpacing;
         for fraction in [0.5, 0.25, 0.75] {
             let value = sides[0].value + fraction * (sides[1].value - sides[0].value);
             if value == sides[0].value || value == sides[1].value {
-                return Err("the bracket reached the spacing of floating-point numbers".into());
+                return Err(Undecided::FloatSpacing);
             }
             let mut values = line.to_vec();
             values.push(value);
@@ -184,8 +216,8 @@ impl Sweep {
     /// certified extremal of either structure puts the point on that side; a polished extremal
     /// of one side's structure whose certificate fails (the structure does not hold there)
     /// puts it on the other side by elimination, without a new branch.
-    fn side_at(&self, values: &[f64], sides: [&Side; 2]) -> Result<Decision, String> {
-        let problem = self.problem_at(values).map_err(|e| e.to_string())?;
+    fn side_at(&self, values: &[f64], sides: [&Side; 2]) -> Result<Decision, Undecided> {
+        let problem = self.problem_at(values).map_err(Undecided::InvalidPoint)?;
         let (s, n) = (&self.settings.pipeline, self.settings.intervals);
         // Both continuations: where both structures are certified they coincide to the
         // certificate's tolerances, and the change is not sharp there.
@@ -233,14 +265,14 @@ impl Sweep {
                     both: None,
                 })
             }
-            (Some(_), None) => Err(format!(
-                "a third structure at {at}: {}",
-                super::structure_text(&solved.record.structure)
-            )),
-            (None, _) => Err(format!(
-                "at {at} neither structure continues and the pipeline is not certified ({})",
-                solved.record.reason.unwrap_or_default()
-            )),
+            (Some(_), None) => Err(Undecided::ThirdStructure {
+                at,
+                structure: super::structure_text(&solved.record.structure),
+            }),
+            (None, _) => Err(Undecided::NeitherCertified {
+                at,
+                reason: solved.record.reason.unwrap_or_default(),
+            }),
         }
     }
 }

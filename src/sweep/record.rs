@@ -204,7 +204,7 @@ pub fn arc_changes(below: &Structure, above: &Structure) -> Vec<ArcChange> {
 }
 
 /// Which elements of `x` and `y` are in one longest common subsequence.
-fn common_subsequence(x: &[String], y: &[String]) -> (Vec<bool>, Vec<bool>) {
+fn common_subsequence<T: PartialEq>(x: &[T], y: &[T]) -> (Vec<bool>, Vec<bool>) {
     let (n, m) = (x.len(), y.len());
     let mut len = vec![vec![0usize; m + 1]; n + 1];
     for i in (0..n).rev() {
@@ -236,12 +236,24 @@ fn common_subsequence(x: &[String], y: &[String]) -> (Vec<bool>, Vec<bool>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pipeline::arcs::ArcShape;
 
     fn control(arcs: &[&str]) -> Structure {
         vec![ControlArcs {
             control: "u2".into(),
             arcs: arcs.iter().map(|s| s.to_string()).collect(),
-            pattern: arcs.iter().map(|s| s.to_string()).collect(),
+            // bang(6) is at the upper bound 6, bang(-6) at the lower.
+            pattern: arcs
+                .iter()
+                .map(|s| {
+                    let shape = match s.split_once('(') {
+                        Some((kind, value)) if value.starts_with('-') => format!("{kind}(min)"),
+                        Some((kind, _)) => format!("{kind}(max)"),
+                        None => s.to_string(),
+                    };
+                    ArcShape::try_from(shape).unwrap()
+                })
+                .collect(),
             switching_times: Vec::new(),
         }]
     }

@@ -23,48 +23,75 @@ pub(super) struct Layout {
 
 /// The spec as a grid: keys that parse, as many axes as keys, every axis non-empty with
 /// finite distinct values, at most [`MAX_POINTS`] points, a chunk of at least one point.
-fn grid_of(spec: &SweepSpec) -> Result<Grid, String> {
+fn grid_of(spec: &SweepSpec) -> Result<Grid, RecordProblem> {
     if spec.keys.is_empty() || spec.keys.len() != spec.axes.len() {
-        return Err(format!(
+        return Err(RecordProblem::Spec(format!(
             "{} keys and {} axes (need as many, at least one)",
             spec.keys.len(),
             spec.axes.len()
-        ));
+        )));
     }
     let mut points = 1usize;
     let mut axes = Vec::new();
     for (k, (key, values)) in spec.keys.iter().zip(&spec.axes).enumerate() {
-        let key = SweepKey::parse(key).map_err(|e| format!("`keys[{k}]`: {e}"))?;
+        let key =
+            SweepKey::parse(key).map_err(|e| RecordProblem::Spec(format!("`keys[{k}]`: {e}")))?;
         if axes.iter().any(|a: &Axis| a.key == key) {
-            return Err(format!("`keys[{k}]`: {key} is varied twice"));
+            return Err(RecordProblem::Spec(format!(
+                "`keys[{k}]`: {key} is varied twice"
+            )));
         }
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            return Err(format!("`axes[{k}]`: the value {v} is not finite"));
+            return Err(RecordProblem::Spec(format!(
+                "`axes[{k}]`: the value {v} is not finite"
+            )));
         }
         let mut sorted = values.clone();
         sorted.sort_by(f64::total_cmp);
         if sorted.windows(2).any(|w| w[0] == w[1]) {
-            return Err(format!("`axes[{k}]`: a value is listed twice"));
+            return Err(RecordProblem::Spec(format!(
+                "`axes[{k}]`: a value is listed twice"
+            )));
         }
         points = points
             .checked_mul(values.len())
             .filter(|&n| n <= MAX_POINTS && n > 0)
-            .ok_or_else(|| format!("the grid is empty or has more than {MAX_POINTS} points"))?;
+            .ok_or_else(|| {
+                RecordProblem::Spec(format!(
+                    "the grid is empty or has more than {MAX_POINTS} points"
+                ))
+            })?;
         axes.push(Axis {
             key,
             values: values.clone(),
         });
     }
     if spec.chunk == 0 {
-        return Err("`chunk` is 0".into());
+        return Err(RecordProblem::Spec("`chunk` is 0".into()));
     }
     if spec.intervals < 2 {
-        return Err(format!("`intervals` is {}", spec.intervals));
+        return Err(RecordProblem::Spec(format!(
+            "`intervals` is {}",
+            spec.intervals
+        )));
     }
     if !(spec.bisection_tolerance.is_finite() && spec.bisection_tolerance > 0.0) {
-        return Err("`bisection_tolerance` is not finite and positive".into());
+        return Err(RecordProblem::Spec(
+            "`bisection_tolerance` is not finite and positive".into(),
+        ));
     }
     Ok(Grid { axes })
+}
+
+/// How a structure of a record names its controls wrongly.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+enum Naming {
+    /// A name that is not a control of the sweep.
+    #[error("names `{0}`, not a control of the sweep")]
+    NotAControl(String),
+    /// A control named twice.
+    #[error("names `{0}` twice")]
+    Twice(String),
 }
 
 impl Layout {
@@ -75,7 +102,7 @@ impl Layout {
         (shard, shards): (usize, usize),
         chunks: &[usize],
     ) -> Result<Layout, RecordProblem> {
-        let grid = grid_of(&spec).map_err(RecordProblem::Spec)?;
+        let grid = grid_of(&spec)?;
         let all = grid.chunks(spec.chunk);
         let number = |reason: String| RecordProblem::ShardNumber {
             shard,
@@ -150,7 +177,7 @@ impl Layout {
             return Err(bad("wall_time", format!("{} is negative", p.wall_time)));
         }
         let names = |s: &[super::super::ControlArcs]| self.controls_named(s);
-        names(&p.structure).map_err(|r| bad("structure", r))?;
+        names(&p.structure).map_err(|r| bad("structure", r.to_string()))?;
         if p.verdict == Verdict::Certified {
             match p.final_time {
                 Some(t) if t.is_finite() && t > 0.0 => {}
@@ -176,13 +203,13 @@ impl Layout {
     }
 
     /// Every control of a structure is one of the sweep's, once.
-    fn controls_named(&self, structure: &[super::super::ControlArcs]) -> Result<(), String> {
+    fn controls_named(&self, structure: &[super::super::ControlArcs]) -> Result<(), Naming> {
         for (k, c) in structure.iter().enumerate() {
             if !self.spec.controls.contains(&c.control) {
-                return Err(format!("names `{}`, not a control of the sweep", c.control));
+                return Err(Naming::NotAControl(c.control.clone()));
             }
             if structure[..k].iter().any(|d| d.control == c.control) {
-                return Err(format!("names `{}` twice", c.control));
+                return Err(Naming::Twice(c.control.clone()));
             }
         }
         Ok(())
@@ -255,8 +282,10 @@ impl Layout {
                 "contradicts `note` (a change is resolved when nothing stopped it)".into(),
             ));
         }
-        self.controls_named(&c.below).map_err(|r| bad("below", r))?;
-        self.controls_named(&c.above).map_err(|r| bad("above", r))?;
+        self.controls_named(&c.below)
+            .map_err(|r| bad("below", r.to_string()))?;
+        self.controls_named(&c.above)
+            .map_err(|r| bad("above", r.to_string()))?;
         if let Some(arc) = c
             .arcs
             .iter()
