@@ -5,7 +5,7 @@
 //! In the suite: each class from a guess of T a quarter of and four times its minimum time
 //! and from its file's guess at N = 100, to the direct optimum and a certified extremal (the
 //! file's T from the file's guess). Ignored (run by
-//! hand, numbers in the README): the whole study over T guesses T*/4 … 4 T* and N = 50 … 1600
+//! hand, numbers in docs/measured.md): the whole study over T guesses T*/4 … 4 T* and N = 50 … 1600
 //! (`cargo test --release --test robustness -- --ignored --nocapture study`), and the share of
 //! the starts of `--starts 8` on every catalogue problem that end without a converged direct
 //! solution (`... -- --ignored --nocapture start_failure_rate`).
@@ -112,7 +112,7 @@ fn every_class_converges_from_a_quarter_and_four_times_its_minimum_time() {
 }
 
 #[test]
-#[ignore = "a study of minutes; its numbers are in the README"]
+#[ignore = "a study of minutes; its numbers are in docs/measured.md"]
 fn study() {
     let factors = [0.25, 0.5, 1.0, 2.0, 4.0];
     let meshes = [50, 100, 200, 400, 800, 1600];
@@ -151,7 +151,7 @@ fn study() {
 }
 
 #[test]
-#[ignore = "a study of minutes; its numbers are in the README"]
+#[ignore = "a study of minutes; its numbers are in docs/measured.md"]
 fn start_failure_rate() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
     let mut files: Vec<_> = std::fs::read_dir(dir)

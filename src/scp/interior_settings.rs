@@ -60,7 +60,7 @@ pub struct InteriorSettings {
     pub factorisation: crate::sparse::symmetric::Factorisation,
     /// Refine the interior-point directions (and check their accuracy) against the matrix;
     /// off, the matrix's storage is factorised in place and the directions are unrefined:
-    /// measured, the same iterates with fewer passes over memory (README).
+    /// measured, the same iterates with fewer passes over memory (docs/measured.md).
     pub refine_directions: bool,
     /// Iterative refinement of an interior-point direction stops at this relative
     /// residual (a direction need not be exact)...

@@ -7,7 +7,7 @@
 //! Lagrangian (`subproblem`), from the straight-line guess, until the step and the defects are
 //! small; the primal-dual interior-point method (`interior`) then converges on that mesh with
 //! the exact Hessian, a regularised LDLᵀ of the KKT matrix in stage order (`kkt`, linear in N)
-//! and a merit line search, and the crossover (`crossover`) finishes on the active bounds to
+//! and a filter line search, and the crossover (`crossover`) finishes on the active bounds to
 //! near machine precision, certified by the KKT residual and the inertia. Every finer mesh
 //! starts the interior-point method from the interpolated solution and multipliers of the
 //! previous one (SCP only when that fails). The scaling (`transcription::scaling`) makes all

@@ -113,13 +113,13 @@ pub struct ScpSettings {
     pub conic_tolerance: f64,
     /// Interior-point tolerance of the subproblems while the iterate is far from feasible
     /// (largest scaled defect above `handover_defect`): inexact SCP. Measured: 1e-3 instead of
-    /// 1e-9 takes 35-45 % fewer interior-point iterations with the same SCP iterates (README).
+    /// 1e-9 takes 35-45 % fewer interior-point iterations with the same SCP iterates (docs/measured.md).
     pub conic_tolerance_far: f64,
     /// Clarabel's iterative refinement of its KKT solves. Measured: off halves the time of a
-    /// subproblem with the same SCP iterates on every catalogue problem (README).
+    /// subproblem with the same SCP iterates on every catalogue problem (docs/measured.md).
     pub conic_refinement: bool,
     /// Clarabel's KKT factorisation: `qdldl` (default) or `faer` (crate feature
-    /// `clarabel-faer`; measured: the same iterates, no faster, README).
+    /// `clarabel-faer`; measured: the same iterates, no faster, docs/measured.md).
     pub conic_backend: crate::conic::ConicBackend,
     /// On every mesh after the first, start the interior-point Newton method from the
     /// interpolated solution (SCP only if it fails).

@@ -3,7 +3,7 @@
 //!
 //! A symmetric `n × n` matrix `K` is stored by rows of its lower triangle: row `i` holds the
 //! columns `fᵢ ..= i`, where `fᵢ` is the first structural non-zero of the row (its
-//! *envelope*). Without pivoting, `K = L D Lᵀ` has its fill inside the envelope, so the
+//! *envelope*). With static pivots, `K = L D Lᵀ` has its fill inside the envelope, so the
 //! storage of `L` is that of `K`: the symbolic analysis is the envelope itself, computed once
 //! per sparsity pattern. The factorisation by rows computes, for `j < i`,
 //!
@@ -14,12 +14,17 @@
 //! last row adds only `Σᵢ wᵢ` — which is why the final time T of the transcription, coupled to
 //! every stage, is ordered last.
 //!
-//! No pivoting is done. That is safe for quasi-definite matrices `[H + δ I, Jᵀ; J, -δ I]`
-//! with `H + δ I` positive definite (every symmetric ordering factorises), and for a KKT
-//! matrix whose reduced Hessian is positive definite it works in practice when the primal
-//! and dual diagonals are regularised; by Sylvester's law of inertia, the signs of `D` are the
-//! inertia of `K` whatever the ordering, which is how a caller certifies that the reduced
-//! Hessian is positive definite (as many negative pivots as constraints).
+//! The pivots are static: 1 × 1, or 2 × 2 blocks on the pairs of rows the caller names
+//! ([`Envelope::with_pairs`]), chosen with the sparsity pattern before any value is known; no
+//! row is exchanged at factorisation time, so the fill stays inside the envelope. 1 × 1
+//! pivots are safe for quasi-definite matrices `[H + δ I, Jᵀ; J, -δ I]` with `H + δ I`
+//! positive definite (every symmetric ordering factorises), and for a KKT matrix whose reduced
+//! Hessian is positive definite they work in practice when the primal and dual diagonals are
+//! regularised; a 2 × 2 block takes a pair whose diagonal entries may vanish (a defect's
+//! multiplier and the state its row couples to, in the direct stage's stage order). By
+//! Sylvester's law of inertia the signs of the eigenvalues of `D`'s blocks are the inertia of
+//! `K` whatever the ordering, which is how a caller certifies that the reduced Hessian is
+//! positive definite (as many negative eigenvalues as constraints).
 
 use thiserror::Error;
 
