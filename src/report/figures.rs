@@ -156,26 +156,56 @@ pub const FIGURE_FILES: [&str; 5] = [
 /// Every figure as `(file name, SVG)`; figures without data (no costates without the
 /// structure stage) are left out.
 pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
-    let indirect = report.indirect_trajectory.as_ref();
-    let t_final = report
-        .indirect
-        .as_ref()
-        .map_or(report.direct.final_time, |i| i.final_time);
-    let title = |what: &str| {
+    let frame = Frame::new(report);
+    let groups = groups(report);
+    let mut out = vec![frame.draw("states", state_panels(report, &groups))];
+    if let Some(panels) = costate_panels(report, &groups) {
+        out.push(frame.draw("costates", panels));
+    }
+    out.push(frame.draw("controls", control_panels(report)));
+    if let Some(panels) = switching_panels(report) {
+        out.push(frame.draw("switching", panels));
+    }
+    if let Some(panel) = hamiltonian_panel(report) {
+        out.push(frame.draw("hamiltonian", vec![panel]));
+    }
+    out
+}
+
+/// What every figure of one report shares: its problem, final time and legend of markers.
+struct Frame<'a> {
+    report: &'a SolutionReport,
+    t_final: f64,
+}
+
+impl<'a> Frame<'a> {
+    /// The frame of `report`, timed by the extremal's final time if there is one.
+    fn new(report: &'a SolutionReport) -> Self {
+        let t_final = report
+            .indirect
+            .as_ref()
+            .map_or(report.direct.final_time, |i| i.final_time);
+        Self { report, t_final }
+    }
+
+    /// The figure title: problem, quantity, final time and what the markers and lines are.
+    fn title(&self, what: &str) -> String {
         format!(
             "{}: {what}, T = {}{}",
-            report.problem,
-            crate::numbers::Fixed(t_final, 10),
-            if !report.direct.converged {
+            self.report.problem,
+            crate::numbers::Fixed(self.t_final, 10),
+            if !self.report.direct.converged {
                 " (direct solve NOT converged: last iterate)"
-            } else if indirect.is_some() {
+            } else if self.report.indirect_trajectory.is_some() {
                 " (markers: direct, lines: indirect)"
             } else {
                 " (direct)"
             }
         )
-    };
-    let figure = |name: &str, panels: Vec<Panel>| {
+    }
+
+    /// The figure `name.svg` of stacked `panels`, 250 px a panel and at least 500 px high.
+    fn draw(&self, name: &str, panels: Vec<Panel>) -> (String, String) {
         let height = (250.0 * panels.len() as f64).max(500.0);
         let what = match name {
             "states" => "state variables",
@@ -184,21 +214,26 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
             "hamiltonian" => "Pontryagin's function H",
             other => other,
         };
-        (
-            format!("{name}.svg"),
-            Figure {
-                title: title(what),
-                width: 800.0,
-                height,
-                panels,
-            }
-            .to_svg(),
-        )
-    };
-    let mut out = Vec::new();
-    let groups = groups(report);
+        let figure = Figure {
+            title: self.title(what),
+            width: 800.0,
+            height,
+            panels,
+        };
+        (format!("{name}.svg"), figure.to_svg())
+    }
+}
+
+/// The factor `-λ0` that brings the extremal's costates (λ0 = -1) to the report's normalisation.
+fn costate_scale(report: &SolutionReport) -> f64 {
+    report.structure.as_ref().map_or(1.0, |s| -s.lambda0)
+}
+
+/// `states.svg`: one panel per group of states, direct markers and extremal lines.
+fn state_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Vec<Panel> {
     let tr = &report.trajectory;
-    let states: Vec<Panel> = groups
+    let indirect = report.indirect_trajectory.as_ref();
+    groups
         .iter()
         .map(|g| {
             panel(
@@ -212,37 +247,46 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                 ),
             )
         })
+        .collect()
+}
+
+/// `costates.svg`: the costates λ (or ν for momenta) of each state group, if the report has them.
+fn costate_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Option<Vec<Panel>> {
+    let costates = report.costates.as_ref()?;
+    let indirect = report.indirect_trajectory.as_ref();
+    let scale = costate_scale(report);
+    let panels = groups
+        .iter()
+        .map(|g| {
+            let names: Vec<String> = g.iter().map(|s| costate_of(report, s)).collect();
+            panel(
+                names.join(", "),
+                "costate",
+                overlay(
+                    &names,
+                    &costates.t,
+                    &costates.series,
+                    indirect.map(|i| (i.t.as_slice(), &i.costates, scale)),
+                ),
+            )
+        })
         .collect();
-    out.push(figure("states", states));
-    if let Some(costates) = &report.costates {
-        // The report's costates are in its normalisation; the extremal's have λ0 = -1.
-        let scale = report.structure.as_ref().map_or(1.0, |s| -s.lambda0);
-        let panels: Vec<Panel> = groups
-            .iter()
-            .map(|g| {
-                let names: Vec<String> = g.iter().map(|s| costate_of(report, s)).collect();
-                panel(
-                    names.join(", "),
-                    "costate",
-                    overlay(
-                        &names,
-                        &costates.t,
-                        &costates.series,
-                        indirect.map(|i| (i.t.as_slice(), &i.costates, scale)),
-                    ),
-                )
-            })
-            .collect();
-        out.push(figure("costates", panels));
-    }
-    let arcs = report
+    Some(panels)
+}
+
+/// One arc as drawn: kind name, bound it rides (if bang), start and end time.
+type ArcSpan = (String, Option<f64>, f64, f64);
+
+/// The arcs of each control, from the extremal if polished, else from the structure stage.
+fn control_arcs(report: &SolutionReport) -> IndexMap<String, Vec<ArcSpan>> {
+    report
         .indirect
         .as_ref()
         .map(|i| {
             i.arcs
                 .iter()
                 .map(|(k, v)| {
-                    let list: Vec<(String, Option<f64>, f64, f64)> = v
+                    let list: Vec<ArcSpan> = v
                         .iter()
                         .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end))
                         .collect();
@@ -255,7 +299,7 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                 s.controls
                     .iter()
                     .map(|(k, v)| {
-                        let list: Vec<(String, Option<f64>, f64, f64)> = v
+                        let list: Vec<ArcSpan> = v
                             .iter()
                             .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end))
                             .collect();
@@ -264,15 +308,25 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                     .collect()
             })
         })
-        .unwrap_or_default();
-    let switching_times: IndexMap<String, Vec<f64>> = report
+        .unwrap_or_default()
+}
+
+/// The switching times of each control, from the extremal if polished, else the structure stage.
+fn switching_times(report: &SolutionReport) -> IndexMap<String, Vec<f64>> {
+    report
         .indirect
         .as_ref()
         .map(|i| i.switching_times.clone())
         .or_else(|| report.structure.as_ref().map(|s| s.switching_times.clone()))
-        .unwrap_or_default();
-    let controls: Vec<Panel> = tr
-        .controls
+        .unwrap_or_default()
+}
+
+/// `controls.svg`: one panel per control, with its bounds as lines and its arcs as bands.
+fn control_panels(report: &SolutionReport) -> Vec<Panel> {
+    let tr = &report.trajectory;
+    let indirect = report.indirect_trajectory.as_ref();
+    let arcs = control_arcs(report);
+    tr.controls
         .keys()
         .map(|name| {
             let names = vec![name.clone()];
@@ -286,91 +340,101 @@ pub fn figures(report: &SolutionReport) -> Vec<(String, String)> {
                     indirect.map(|i| (i.t.as_slice(), &i.controls, 1.0)),
                 ),
             );
-            if let Some(b) = &report.control_bounds {
-                if let Some(&(lo, hi)) = b.get(name) {
-                    p.horizontal_lines =
-                        vec![(lo, format!("{name} min")), (hi, format!("{name} max"))];
-                }
-            }
             let bounds = report
                 .control_bounds
                 .as_ref()
                 .and_then(|b| b.get(name).copied());
+            if let Some((lo, hi)) = bounds {
+                p.horizontal_lines = vec![(lo, format!("{name} min")), (hi, format!("{name} max"))];
+            }
             p.bands = arcs
                 .get(name)
-                .map(|list| {
-                    list.iter()
-                        .map(|(kind, bound, a, b)| {
-                            let (label, color) = arc_band(kind, *bound, bounds);
-                            Band {
-                                x0: *a,
-                                x1: *b,
-                                label,
-                                color: color.into(),
-                            }
-                        })
+                .map(|list| arc_bands(list, bounds))
+                .unwrap_or_default();
+            p
+        })
+        .collect()
+}
+
+/// The shaded bands of a control's arcs, coloured by kind and by the bound a bang arc rides.
+fn arc_bands(arcs: &[ArcSpan], bounds: Option<(f64, f64)>) -> Vec<Band> {
+    arcs.iter()
+        .map(|(kind, bound, a, b)| {
+            let (label, color) = arc_band(kind, *bound, bounds);
+            Band {
+                x0: *a,
+                x1: *b,
+                label,
+                color: color.into(),
+            }
+        })
+        .collect()
+}
+
+/// `switching.svg`: the switching function ν(u) = ∂H/∂u of each control, its zero line and
+/// switching times, if the report has switching functions.
+fn switching_panels(report: &SolutionReport) -> Option<Vec<Panel>> {
+    let sf = report.switching_functions.as_ref()?;
+    let indirect = report.indirect_trajectory.as_ref();
+    let times = switching_times(report);
+    let scale = costate_scale(report);
+    let panels = report
+        .trajectory
+        .controls
+        .keys()
+        .filter(|name| sf.series.contains_key(*name))
+        .map(|name| {
+            let names = vec![name.clone()];
+            let mut p = panel(
+                format!("ν({name}) = ∂H/∂{name}"),
+                "switching function",
+                overlay_labelled(
+                    &names,
+                    &|n| format!("ν({n})"),
+                    &sf.t,
+                    &sf.series,
+                    indirect.map(|i| (i.t.as_slice(), &i.switching_functions, scale)),
+                ),
+            );
+            p.horizontal_lines = vec![(0.0, String::new())];
+            p.vertical_lines = times
+                .get(name)
+                .map(|ts| {
+                    ts.iter()
+                        .map(|&t| (t, crate::numbers::fixed(t, 4).to_string()))
                         .collect()
                 })
                 .unwrap_or_default();
             p
         })
         .collect();
-    out.push(figure("controls", controls));
-    if let Some(sf) = &report.switching_functions {
-        let panels: Vec<Panel> = tr
-            .controls
-            .keys()
-            .filter(|name| sf.series.contains_key(*name))
-            .map(|name| {
-                let names = vec![name.clone()];
-                let mut p = panel(
-                    format!("ν({name}) = ∂H/∂{name}"),
-                    "switching function",
-                    overlay_labelled(
-                        &names,
-                        &|n| format!("ν({n})"),
-                        &sf.t,
-                        &sf.series,
-                        indirect.map(|i| {
-                            let scale = report.structure.as_ref().map_or(1.0, |s| -s.lambda0);
-                            (i.t.as_slice(), &i.switching_functions, scale)
-                        }),
-                    ),
-                );
-                p.horizontal_lines = vec![(0.0, String::new())];
-                p.vertical_lines = switching_times
-                    .get(name)
-                    .map(|ts| {
-                        ts.iter()
-                            .map(|&t| (t, crate::numbers::fixed(t, 4).to_string()))
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                p
-            })
-            .collect();
-        out.push(figure("switching", panels));
-        let mut hamiltonian = IndexMap::new();
-        if let Some(h) = sf.series.get("H") {
-            hamiltonian.insert("H".to_string(), h.clone());
-        }
-        let mut extremal = IndexMap::new();
-        if let Some(i) = indirect {
-            extremal.insert("H".to_string(), i.hamiltonian.clone());
-        }
-        let scale = report.structure.as_ref().map_or(1.0, |s| -s.lambda0);
-        let mut p = panel(
-            "H(t), zero along a minimum-time extremal".into(),
-            "H",
-            overlay(
-                &["H".to_string()],
-                &sf.t,
-                &hamiltonian,
-                indirect.map(|i| (i.t.as_slice(), &extremal, scale)),
-            ),
-        );
-        p.horizontal_lines = vec![(0.0, String::new())];
-        out.push(figure("hamiltonian", vec![p]));
+    Some(panels)
+}
+
+/// `hamiltonian.svg`: Pontryagin's function H(t) and its zero line (drawn with the switching
+/// functions, so only if the report has them).
+fn hamiltonian_panel(report: &SolutionReport) -> Option<Panel> {
+    let sf = report.switching_functions.as_ref()?;
+    let indirect = report.indirect_trajectory.as_ref();
+    let mut hamiltonian = IndexMap::new();
+    if let Some(h) = sf.series.get("H") {
+        hamiltonian.insert("H".to_string(), h.clone());
     }
-    out
+    let mut extremal = IndexMap::new();
+    if let Some(i) = indirect {
+        extremal.insert("H".to_string(), i.hamiltonian.clone());
+    }
+    let scale = costate_scale(report);
+    let mut p = panel(
+        "H(t), zero along a minimum-time extremal".into(),
+        "H",
+        overlay(
+            &["H".to_string()],
+            &sf.t,
+            &hamiltonian,
+            indirect.map(|i| (i.t.as_slice(), &extremal, scale)),
+        ),
+    );
+    p.horizontal_lines = vec![(0.0, String::new())];
+    Some(p)
 }
