@@ -1,7 +1,9 @@
 //! One shooting attempt on a fixed phase sequence: the unknowns packed from the direct guess
 //! (states and costates at the phase starts, phase durations), the conditions scaled to
 //! the problem's magnitudes, and Levenberg–Marquardt on them. The polish, the structure
-//! repair and the check of a published structure all shoot through [`shoot_with`].
+//! repair and the check of a published structure all shoot through one [`Shot`]: the
+//! problem, the flow of its shot subsystem, the direct guess, the settings, the observer of
+//! Newton's iterations and the running totals, shared instead of passed along.
 
 use super::certificate::CertificateTolerances;
 use super::dop853::{Settings, Statistics};
@@ -232,103 +234,165 @@ pub(super) struct ShootOptions<'s> {
     pub(super) skip: Option<usize>,
 }
 
-pub(super) fn shoot(
-    problem: &Problem,
-    flow: &mut Flow,
-    sequence: &PhaseSequence,
-    guess: &DirectGuess,
-    settings: &ShootingSettings,
-    observer: &mut dyn FnMut(&NewtonRecord),
-) -> Result<Attempt, ShootingError> {
-    shoot_with(
-        problem,
-        flow,
-        sequence,
-        guess,
-        settings,
-        observer,
-        ShootOptions::default(),
-    )
+/// Iterations and integrator statistics over every counted solve of a polish.
+#[derive(Default)]
+pub(super) struct Totals {
+    pub iterations: usize,
+    pub statistics: Statistics,
 }
 
-pub(super) fn shoot_with(
-    problem: &Problem,
-    flow: &mut Flow,
-    sequence: &PhaseSequence,
+/// The context of one polish: what every shooting solve of it shares.
+pub(super) struct Shot<'a> {
+    /// The problem shot.
+    pub(super) problem: &'a Problem,
+    /// The flow of the maximum principle on the shot subsystem.
+    pub(super) flow: Flow,
+    /// The direct solution every solve starts from.
+    pub(super) guess: &'a DirectGuess<'a>,
+    /// The polish's settings.
+    pub(super) settings: &'a ShootingSettings,
+    /// Sees every Newton iteration (`None` while shooting quietly).
+    observer: Option<&'a mut dyn FnMut(&NewtonRecord)>,
+    /// Iterations and integrator statistics of the counted solves so far.
+    pub(super) totals: Totals,
+}
+
+impl<'a> Shot<'a> {
+    /// The context of a polish of `problem` on `flow` from `guess`, reporting to `observer`.
+    pub(super) fn new(
+        problem: &'a Problem,
+        flow: Flow,
+        guess: &'a DirectGuess<'a>,
+        settings: &'a ShootingSettings,
+        observer: &'a mut dyn FnMut(&NewtonRecord),
+    ) -> Self {
+        Shot {
+            problem,
+            flow,
+            guess,
+            settings,
+            observer: Some(observer),
+            totals: Totals::default(),
+        }
+    }
+
+    /// Runs `f` with no observer of Newton's iterations (the reference check is not watched).
+    pub(super) fn quietly<R>(&mut self, f: impl FnOnce(&mut Self) -> R) -> R {
+        let observer = self.observer.take();
+        let out = f(self);
+        self.observer = observer;
+        out
+    }
+
+    /// Solves the shooting problem of `sequence` from the direct guess and adds its
+    /// iterations and integrator statistics to the totals.
+    pub(super) fn solve(&mut self, sequence: &PhaseSequence) -> Result<Attempt, ShootingError> {
+        let next = self.attempt(sequence, ShootOptions::default())?;
+        self.totals.iterations += next.iterations;
+        add(&mut self.totals.statistics, &next.statistics);
+        Ok(next)
+    }
+
+    /// Solves the shooting problem of `sequence` with `options` (not counted in the totals):
+    /// unknowns packed from the direct guess, conditions scaled, Levenberg–Marquardt.
+    pub(super) fn attempt(
+        &mut self,
+        sequence: &PhaseSequence,
+        options: ShootOptions,
+    ) -> Result<Attempt, ShootingError> {
+        let (problem, guess, settings) = (self.problem, self.guess, self.settings);
+        let shot = self.flow.variables.clone();
+        let (x0, xf) = shot_boundary(problem, &shot);
+        let starts = guess_starts(guess, &shot, sequence, &x0);
+        let warm: Vec<Vec<f64>> = sequence
+            .starts
+            .iter()
+            .map(|&t| shot.controls.iter().map(|&k| guess.control(k, t)).collect())
+            .collect();
+        let scale = component_scales(guess, &shot, &starts);
+        let time_scale = sequence.durations().iter().sum::<f64>();
+        let mut integrator = settings.integrator.clone();
+        integrator.scale = scale.clone();
+        let observer = &mut self.observer;
+        let mut shooting =
+            ShootingProblem::new(&mut self.flow, sequence.phases.clone(), x0, xf, integrator);
+        shooting.warm_starts = warm.clone();
+        shooting.row_scale = shooting
+            .conditions
+            .iter()
+            .map(|c| condition_scale(problem, &shot, &scale, time_scale, c))
+            .collect();
+        // z(T) of the direct guess: where the terminal rows are scaled and μ is fitted.
+        let mut end: Vec<f64> = shot
+            .states
+            .iter()
+            .map(|&i| guess.state(i, time_scale))
+            .collect();
+        end.extend(shot.states.iter().map(|&i| guess.costate(i, time_scale)));
+        shooting.scale_terminal_rows(&end, &scale);
+        shooting.fit_multipliers(&end);
+        if let Some(i) = options.skip {
+            shooting.conditions.remove(i);
+            shooting.row_scale.remove(i);
+        }
+        let w0 = match options.start {
+            Some(w) => w.to_vec(),
+            None => shooting.pack(&starts, &end, &sequence.durations()),
+        };
+        let newton_settings = settings.newton.for_junctions(shooting.has_group_junction());
+        let mut observe = |r: &NewtonRecord| {
+            if let Some(o) = observer.as_mut() {
+                o(r);
+            }
+        };
+        let outcome = match newton::solve(&mut shooting, &w0, &newton_settings, &mut observe) {
+            Ok(outcome) => outcome,
+            // The direct guess of this structure does not integrate: an unsolved attempt (its
+            // residual infinite), which the repair may still mend, not yet the end of the polish.
+            Err(ShootingError::Integration { .. } | ShootingError::Flow(_))
+                if options.start.is_none() =>
+            {
+                unevaluable(&w0, shooting.conditions.len())
+            }
+            Err(e) => return Err(e),
+        };
+        Ok(attempt_from(outcome, &shooting, sequence, scale, warm, w0))
+    }
+}
+
+/// `z = (x, λ)` of the direct guess at every phase start of `sequence` (`x(0) = x0`, λ0 = -1).
+fn guess_starts(
     guess: &DirectGuess,
-    settings: &ShootingSettings,
-    observer: &mut dyn FnMut(&NewtonRecord),
-    options: ShootOptions,
-) -> Result<Attempt, ShootingError> {
-    let shot = flow.variables.clone();
-    let (x0, xf) = shot_boundary(problem, &shot);
-    let starts: Vec<Vec<f64>> = sequence
+    shot: &ShotVariables,
+    sequence: &PhaseSequence,
+    x0: &[f64],
+) -> Vec<Vec<f64>> {
+    sequence
         .starts
         .iter()
         .enumerate()
         .map(|(j, &t)| {
             let mut z: Vec<f64> = if j == 0 {
-                x0.clone()
+                x0.to_vec()
             } else {
                 shot.states.iter().map(|&i| guess.state(i, t)).collect()
             };
             z.extend(shot.states.iter().map(|&i| guess.costate(i, t)));
             z
         })
-        .collect();
-    let warm: Vec<Vec<f64>> = sequence
-        .starts
-        .iter()
-        .map(|&t| shot.controls.iter().map(|&k| guess.control(k, t)).collect())
-        .collect();
-    let scale = component_scales(guess, &shot, &starts);
-    let time_scale = sequence.durations().iter().sum::<f64>();
-    let mut integrator = settings.integrator.clone();
-    integrator.scale = scale.clone();
-    let mut shooting = ShootingProblem::new(flow, sequence.phases.clone(), x0, xf, integrator);
-    shooting.warm_starts = warm.clone();
-    shooting.row_scale = shooting
-        .conditions
-        .iter()
-        .map(|c| condition_scale(problem, &shot, &scale, time_scale, c))
-        .collect();
-    // z(T) of the direct guess: where the terminal rows are scaled and μ is fitted.
-    let mut end: Vec<f64> = shot
-        .states
-        .iter()
-        .map(|&i| guess.state(i, time_scale))
-        .collect();
-    end.extend(shot.states.iter().map(|&i| guess.costate(i, time_scale)));
-    shooting.scale_terminal_rows(&end, &scale);
-    shooting.fit_multipliers(&end);
-    if let Some(i) = options.skip {
-        shooting.conditions.remove(i);
-        shooting.row_scale.remove(i);
+        .collect()
+}
+
+/// The outcome of a solve whose start `w0` cannot be evaluated: unsolved, residual infinite.
+fn unevaluable(w0: &[f64], conditions: usize) -> newton::NewtonOutcome {
+    newton::NewtonOutcome {
+        unknowns: w0.to_vec(),
+        residual: vec![f64::INFINITY; conditions],
+        converged: false,
+        iterations: 0,
+        reason: LmStop::StartNotEvaluable,
+        records: Vec::new(),
     }
-    let w0 = match options.start {
-        Some(w) => w.to_vec(),
-        None => shooting.pack(&starts, &end, &sequence.durations()),
-    };
-    let newton_settings = settings.newton.for_junctions(shooting.has_group_junction());
-    let outcome = match newton::solve(&mut shooting, &w0, &newton_settings, observer) {
-        Ok(outcome) => outcome,
-        // The direct guess of this structure does not integrate: an unsolved attempt (its
-        // residual infinite), which the repair may still mend, not yet the end of the polish.
-        Err(ShootingError::Integration { .. } | ShootingError::Flow(_))
-            if options.start.is_none() =>
-        {
-            newton::NewtonOutcome {
-                unknowns: w0.clone(),
-                residual: vec![f64::INFINITY; shooting.conditions.len()],
-                converged: false,
-                iterations: 0,
-                reason: LmStop::StartNotEvaluable,
-                records: Vec::new(),
-            }
-        }
-        Err(e) => return Err(e),
-    };
-    Ok(attempt_from(outcome, &shooting, sequence, scale, warm, w0))
 }
 
 /// The attempt of a finished Newton solve of `shooting` on the phase order of `sequence`,

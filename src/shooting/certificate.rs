@@ -182,20 +182,18 @@ fn manifold_checks(
     ]
 }
 
-/// Builds the certificate. `boundary` is the largest final-condition residual and
-/// `continuity` the largest continuity residual of the converged shooting problem;
+/// Builds the certificate. `(boundary, continuity)` are the largest final-condition residual
+/// and the largest continuity residual of the converged shooting problem;
 /// `warm_starts` are the interior-arc controls at the phase starts (continuation along the
 /// grid starts there, so that Newton's method follows the branch of the maximum); `free`
 /// are the shot states left free at T (for the checks of a target manifold).
-#[allow(clippy::too_many_arguments)]
 pub fn certify(
     flow: &mut Flow,
     sequence: &PhaseSequence,
     samples: &[PhaseSamples],
     warm_starts: &[Vec<f64>],
     free: &[usize],
-    boundary: f64,
-    continuity: f64,
+    (boundary, continuity): (f64, f64),
     tolerances: &CertificateTolerances,
 ) -> Result<Vec<CertificateCheck>, FlowError> {
     let degenerate = sequence.phases.iter().any(|m| flow.has_group_singular(m));
@@ -221,30 +219,8 @@ pub fn certify(
     ];
     for k in 0..flow.variables.m() {
         for (mode, start, end) in sequence.control_arcs(k) {
-            let (lo, hi) = flow.bounds[k];
-            let scale = switching_scale(
-                max_nu[k],
-                flow.lambda0,
-                0.5 * (hi - lo),
-                tolerances.singular,
-            );
-            let arc = ArcSamples {
-                control: k,
-                name: flow.control_names[k].clone(),
-                bounds: flow.bounds[k],
-                scale,
-                scale_words: match scale == max_nu[k] {
-                    true => "relative to max|ν|",
-                    false => "relative to |λ0|/half range: ν vanishes on the whole horizon",
-                },
-                span: format!(
-                    "[{start_fixed}, {end_fixed}]",
-                    start_fixed = crate::numbers::Fixed(start, 6),
-                    end_fixed = crate::numbers::Fixed(end, 6)
-                ),
-                inside: inside(sequence, samples, k, mode, (start, end), 1e-6),
-                closed: inside(sequence, samples, k, mode, (start, end), -1e-12),
-            };
+            let grid = (sequence, samples);
+            let arc = arc_samples(flow, grid, k, (mode, start, end), max_nu[k], tolerances);
             let mut visitor = Visitor {
                 flow: &mut *flow,
                 sequence,
@@ -284,6 +260,38 @@ pub fn certify(
     ));
     out.sort_by_key(|c| c.passed);
     Ok(out)
+}
+
+/// The grid samples of the arc `(mode, start, end)` of shot control `k`, with the scale of
+/// its switching function (max |ν| over the horizon, or |λ0| over the half range where ν
+/// vanishes throughout).
+fn arc_samples(
+    flow: &Flow,
+    (sequence, samples): (&PhaseSequence, &[PhaseSamples]),
+    k: usize,
+    (mode, start, end): (ControlMode, f64, f64),
+    max_nu: f64,
+    tolerances: &CertificateTolerances,
+) -> ArcSamples {
+    let (lo, hi) = flow.bounds[k];
+    let scale = switching_scale(max_nu, flow.lambda0, 0.5 * (hi - lo), tolerances.singular);
+    ArcSamples {
+        control: k,
+        name: flow.control_names[k].clone(),
+        bounds: flow.bounds[k],
+        scale,
+        scale_words: match scale == max_nu {
+            true => "relative to max|ν|",
+            false => "relative to |λ0|/half range: ν vanishes on the whole horizon",
+        },
+        span: format!(
+            "[{start_fixed}, {end_fixed}]",
+            start_fixed = crate::numbers::Fixed(start, 6),
+            end_fixed = crate::numbers::Fixed(end, 6)
+        ),
+        inside: inside(sequence, samples, k, mode, (start, end), 1e-6),
+        closed: inside(sequence, samples, k, mode, (start, end), -1e-12),
+    }
 }
 
 /// The norm group of shot control `k`, if any.

@@ -11,7 +11,7 @@
 //! leaves a collapsed phase, and a switching function of the wrong sign (an arc is born) fails
 //! the certificate, so either way the caller learns that the structure has changed.
 
-use super::attempt::{attempt_from, condition_scale, shot_boundary};
+use super::attempt::{attempt_from, condition_scale, shot_boundary, Totals};
 use super::equations::ShootingProblem;
 use super::flow::ControlMode;
 use super::functions::ShotVariables;
@@ -224,15 +224,16 @@ pub fn continue_extremal(
         w0,
     );
     drop(shooting);
-    let (iterations, statistics) = (attempt.iterations, attempt.statistics);
+    let totals = Totals {
+        iterations: attempt.iterations,
+        statistics: attempt.statistics,
+    };
     let solution = finish(
-        problem,
+        (problem, settings),
         &mut flow,
         attempt,
         Vec::new(),
-        iterations,
-        statistics,
-        settings,
+        &totals,
         started,
     )?;
     Ok(Continued::Converged(Box::new(solution)))

@@ -25,6 +25,7 @@
 use super::dop853::{integrate, DenseOutput, Settings, Statistics};
 use super::error::ShootingError;
 use super::flow::{ControlMode, Flow, Function, PhaseField};
+use super::target::EndValues;
 use nalgebra::DMatrix;
 
 /// One condition of the shooting problem.
@@ -365,15 +366,11 @@ impl<'a> ShootingProblem<'a> {
         jacobian: bool,
     ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), ShootingError> {
         let sweep = self.sweep(w, jacobian, false)?;
-        let n = self.initial_state.len();
-        let d = 2 * n;
-        let p = self.phases.len();
         let rows = self.conditions.len();
         let cols = self.unknowns();
-        let tau0 = self.duration_offset();
         let mut r = vec![0.0; rows];
         let mut jac = jacobian.then(|| DMatrix::<f64>::zeros(rows, cols));
-        let last = p - 1;
+        let last = self.phases.len() - 1;
         // g and its normals at x(T), once per evaluation for every terminal and
         // transversality row.
         let manifold = self.flow.target.as_mut().map(|t| {
@@ -381,87 +378,11 @@ impl<'a> ShootingProblem<'a> {
             (t.constraints(end), t.normals(end))
         });
         for (row, condition) in self.conditions.clone().iter().enumerate() {
-            match *condition {
-                Condition::Continuity { phase, component } => {
-                    r[row] = sweep.starts[phase][component] - sweep.ends[phase - 1][component];
-                    if let Some(jm) = jac.as_mut() {
-                        let e = unit(d, component);
-                        self.point_row(jm, row, &sweep, (phase, Side::Start), &e, 1.0, tau0);
-                        self.point_row(jm, row, &sweep, (phase - 1, Side::End), &e, -1.0, tau0);
-                    }
-                }
-                Condition::FinalState(i) | Condition::Transversality(i) => {
-                    let (component, target) = match *condition {
-                        Condition::FinalState(_) => (i, self.final_state[i].unwrap_or(0.0)),
-                        _ => (n + i, 0.0),
-                    };
-                    r[row] = sweep.ends[last][component] - target;
-                    if let Some(jm) = jac.as_mut() {
-                        let e = unit(d, component);
-                        self.point_row(jm, row, &sweep, (last, Side::End), &e, 1.0, tau0);
-                    }
-                    if matches!(condition, Condition::Transversality(_)) {
-                        r[row] -= self.manifold_normal(
-                            w,
-                            &sweep,
-                            i,
-                            manifold.as_ref().map(|m| &m.1),
-                            jac.as_mut().map(|j| (j, row)),
-                        );
-                    }
-                }
-                Condition::Terminal(j) => {
-                    let Some((g, _)) = manifold.as_ref() else {
-                        continue;
-                    };
-                    r[row] = g.values[j];
-                    if let Some(jm) = jac.as_mut() {
-                        let grad = &g.gradient[j * d..(j + 1) * d];
-                        self.point_row(jm, row, &sweep, (last, Side::End), grad, 1.0, tau0);
-                    }
-                }
-                Condition::Hamiltonian => {
-                    let modes = self.phases[last].clone();
-                    let (v, g) =
-                        self.flow
-                            .function(Function::Hamiltonian, &sweep.ends[last], &modes)?;
-                    r[row] = v[0];
-                    if let Some(jm) = jac.as_mut() {
-                        self.point_row(jm, row, &sweep, (last, Side::End), &g, 1.0, tau0);
-                    }
-                }
-                Condition::Switch { control, phase } => {
-                    // Evaluated with the bang value on the bang side of the junction.
-                    let mut modes = self.phases[phase].clone();
-                    if modes[control] == ControlMode::Interior {
-                        modes[control] = self.phases[phase - 1][control];
-                    }
-                    let (v, g) =
-                        self.flow
-                            .function(Function::Switching, &sweep.starts[phase], &modes)?;
-                    r[row] = v[control];
-                    if let Some(jm) = jac.as_mut() {
-                        let grad = &g[control * d..(control + 1) * d];
-                        self.point_row(jm, row, &sweep, (phase, Side::Start), grad, 1.0, tau0);
-                    }
-                }
-                Condition::SingularEntry {
-                    control,
-                    phase,
-                    derivative,
-                } => {
-                    let modes = self.phases[phase].clone();
-                    let (v, g) = self.flow.function(
-                        Function::Entry(control),
-                        &sweep.starts[phase],
-                        &modes,
-                    )?;
-                    r[row] = v[derivative];
-                    if let Some(jm) = jac.as_mut() {
-                        let grad = &g[derivative * d..(derivative + 1) * d];
-                        self.point_row(jm, row, &sweep, (phase, Side::Start), grad, 1.0, tau0);
-                    }
-                }
+            let jacobian_row = jac.as_mut().map(|j| (j, row));
+            if let Some(v) =
+                self.condition_row(condition, w, &sweep, manifold.as_ref(), jacobian_row)?
+            {
+                r[row] = v;
             }
         }
         for (i, s) in self.row_scale.iter().enumerate() {
@@ -473,10 +394,129 @@ impl<'a> ShootingProblem<'a> {
         Ok((r, jac))
     }
 
+    /// The unscaled residual of `condition` (`None`: a terminal row without a target
+    /// manifold) and, with `jacobian = (J, row)`, its gradient in the unknowns added to that
+    /// row of `J`: continuity `z_j(t_j) - z_{j-1}(t_j)`, final state, transversality
+    /// `λ(T) - Σ μ ∇g`, terminal constraint `g(x(T))`, `H(T)`, a switching function `νᵏ` at
+    /// a junction, or a derivative of `νᵏ` at the entry of a singular arc.
+    fn condition_row(
+        &mut self,
+        condition: &Condition,
+        w: &[f64],
+        sweep: &PhaseSweep,
+        manifold: Option<&(EndValues, EndValues)>,
+        mut jacobian: Option<(&mut DMatrix<f64>, usize)>,
+    ) -> Result<Option<f64>, ShootingError> {
+        let n = self.initial_state.len();
+        let d = 2 * n;
+        let last = self.phases.len() - 1;
+        let value = match *condition {
+            Condition::Continuity { phase, component } => {
+                self.continuity_row((phase, component), sweep, &mut jacobian)
+            }
+            Condition::FinalState(i) | Condition::Transversality(i) => {
+                let (component, target) = match *condition {
+                    Condition::FinalState(_) => (i, self.final_state[i].unwrap_or(0.0)),
+                    _ => (n + i, 0.0),
+                };
+                let mut value = sweep.ends[last][component] - target;
+                if let Some((jm, row)) = jacobian.as_mut() {
+                    let e = unit(d, component);
+                    self.point_row(jm, *row, sweep, (last, Side::End), &e, 1.0);
+                }
+                if matches!(condition, Condition::Transversality(_)) {
+                    value -= self.manifold_normal(
+                        w,
+                        sweep,
+                        i,
+                        manifold.map(|m| &m.1),
+                        jacobian.as_mut().map(|(j, row)| (&mut **j, *row)),
+                    );
+                }
+                value
+            }
+            Condition::Terminal(j) => {
+                let Some((g, _)) = manifold else {
+                    return Ok(None);
+                };
+                if let Some((jm, row)) = jacobian.as_mut() {
+                    let grad = &g.gradient[j * d..(j + 1) * d];
+                    self.point_row(jm, *row, sweep, (last, Side::End), grad, 1.0);
+                }
+                g.values[j]
+            }
+            Condition::Hamiltonian => {
+                let modes = self.phases[last].clone();
+                let (v, g) =
+                    (self.flow).function(Function::Hamiltonian, &sweep.ends[last], &modes)?;
+                if let Some((jm, row)) = jacobian.as_mut() {
+                    self.point_row(jm, *row, sweep, (last, Side::End), &g, 1.0);
+                }
+                v[0]
+            }
+            Condition::Switch { control, phase } => {
+                // Evaluated with the bang value on the bang side of the junction.
+                let mut modes = self.phases[phase].clone();
+                if modes[control] == ControlMode::Interior {
+                    modes[control] = self.phases[phase - 1][control];
+                }
+                let at = (phase, &modes[..]);
+                self.junction_value(Function::Switching, at, control, sweep, &mut jacobian)?
+            }
+            Condition::SingularEntry {
+                control,
+                phase,
+                derivative,
+            } => {
+                let modes = self.phases[phase].clone();
+                let at = (phase, &modes[..]);
+                let entry = Function::Entry(control);
+                self.junction_value(entry, at, derivative, sweep, &mut jacobian)?
+            }
+        };
+        Ok(Some(value))
+    }
+
+    /// The jump `z_j(t_j) - z_{j-1}(t_j)` of `component` at the start of phase `j`; with
+    /// `jacobian`, its gradient added to that row.
+    fn continuity_row(
+        &self,
+        (j, component): (usize, usize),
+        sweep: &PhaseSweep,
+        jacobian: &mut Option<(&mut DMatrix<f64>, usize)>,
+    ) -> f64 {
+        let value = sweep.starts[j][component] - sweep.ends[j - 1][component];
+        if let Some((jm, row)) = jacobian.as_mut() {
+            let e = unit(2 * self.initial_state.len(), component);
+            self.point_row(jm, *row, sweep, (j, Side::Start), &e, 1.0);
+            self.point_row(jm, *row, sweep, (j - 1, Side::End), &e, -1.0);
+        }
+        value
+    }
+
+    /// Component `index` of `function` (a switching function νᵏ, or `dʲνᵏ/dtʲ` at a singular
+    /// arc's entry) at the start of phase `j` with `modes`; with `jacobian`, its gradient added
+    /// to that row.
+    fn junction_value(
+        &mut self,
+        function: Function,
+        (j, modes): (usize, &[ControlMode]),
+        index: usize,
+        sweep: &PhaseSweep,
+        jacobian: &mut Option<(&mut DMatrix<f64>, usize)>,
+    ) -> Result<f64, ShootingError> {
+        let d = 2 * self.initial_state.len();
+        let (v, g) = self.flow.function(function, &sweep.starts[j], modes)?;
+        if let Some((jm, row)) = jacobian.as_mut() {
+            let grad = &g[index * d..(index + 1) * d];
+            self.point_row(jm, *row, sweep, (j, Side::Start), grad, 1.0);
+        }
+        Ok(v[index])
+    }
+
     /// Adds `sign · ∇φ · ∂z/∂(unknowns)` to row `row`, for a function φ with gradient `grad`
     /// of `z` at `side` of phase `j`: the identity on that phase's unknowns where `z` is one of
     /// them, else `Φⱼ` and the duration's rate.
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn point_row(
         &self,
         jm: &mut DMatrix<f64>,
@@ -485,8 +525,8 @@ impl<'a> ShootingProblem<'a> {
         (j, side): (usize, Side),
         grad: &[f64],
         sign: f64,
-        tau0: usize,
     ) {
+        let tau0 = self.duration_offset();
         let n = self.initial_state.len();
         let d = 2 * n;
         let column = unknown_column(n);

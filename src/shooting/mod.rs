@@ -40,7 +40,7 @@ pub use newton::LmStop;
 use crate::pmp::PontryaginSystem;
 use crate::problem::Problem;
 use crate::structure::{ArcKind, StructureAnalysis};
-use attempt::{add, names, shoot, shot_boundary, Attempt};
+use attempt::{add, names, shot_boundary, Attempt, Shot, Totals};
 use certificate::{certify, CertificateCheck, PhaseSamples};
 use dop853::Statistics;
 use equations::{Condition, ShootingProblem};
@@ -206,7 +206,7 @@ pub fn polish(
         states: critical.0,
         controls: critical.1,
     };
-    let mut flow = shot_flow(problem, system, &shot)?;
+    let flow = shot_flow(problem, system, &shot)?;
     let structures: Vec<_> = shot
         .controls
         .iter()
@@ -215,28 +215,21 @@ pub fn polish(
     let final_time = guess.trajectory.final_time;
     let sequence =
         PhaseSequence::from_structure(&structures, final_time, settings.collapse * final_time)?;
-    let first = shoot(problem, &mut flow, &sequence, guess, settings, observer)?;
-    let mut totals = repair::Totals {
-        iterations: first.iterations,
-        statistics: first.statistics,
-    };
-    let (attempt, repairs) = repair::repair(
-        problem,
-        &mut flow,
-        first,
-        guess,
-        settings,
-        observer,
-        &mut totals,
-    )?;
-    let (iterations, statistics) = (totals.iterations, totals.statistics);
+    let mut context = Shot::new(problem, flow, guess, settings, observer);
+    let first = context.solve(&sequence)?;
+    let (attempt, repairs) = repair::repair(&mut context, first)?;
     let reference_structure = if settings.check_reference {
-        reference::check_reference_structure(problem, &mut flow, guess, settings)
+        reference::check_reference_structure(&mut context)
     } else {
         None
     };
     let mut solution = finish(
-        problem, &mut flow, attempt, repairs, iterations, statistics, settings, started,
+        (problem, settings),
+        &mut context.flow,
+        attempt,
+        repairs,
+        &context.totals,
+        started,
     )?;
     solution.reference_structure = reference_structure;
     solution.wall_time = started.elapsed().as_secs_f64();
@@ -263,17 +256,18 @@ fn shot_flow(
     Flow::new(system, shot.clone(), names, bounds)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The polished solution of the last `attempt`: its conditions' residuals, the dense grid
+/// with controls, switching functions and H on it, and (when converged) the certificate.
+/// `totals` are the iterations and integrator statistics of every solve that led to it.
 fn finish(
-    problem: &Problem,
+    (problem, settings): (&Problem, &ShootingSettings),
     flow: &mut Flow,
     attempt: Attempt,
     repairs: Vec<repair::Repair>,
-    iterations: usize,
-    mut statistics: Statistics,
-    settings: &ShootingSettings,
+    totals: &Totals,
     started: Instant,
 ) -> Result<IndirectSolution, ShootingError> {
+    let mut statistics = totals.statistics;
     let shot = flow.variables.clone();
     let (x0, xf) = shot_boundary(problem, &shot);
     let free: Vec<usize> = (0..xf.len()).filter(|&i| xf[i].is_none()).collect();
@@ -285,33 +279,8 @@ fn finish(
     shooting.warm_starts = attempt.warm_starts.clone();
     let sweep = shooting.sweep(&attempt.unknowns, false, true)?;
     add(&mut statistics, &shooting.statistics);
-    let (state_names, costate_names) = names(problem, &shot);
-    let mut conditions: Vec<ConditionResidual> = attempt
-        .residuals
-        .iter()
-        .enumerate()
-        .map(|(i, &r)| ConditionResidual {
-            condition: shooting.describe(i, &state_names, &costate_names, &attempt.sequence.starts),
-            residual: r,
-        })
-        .collect();
-    let boundary = shooting
-        .conditions
-        .iter()
-        .zip(&attempt.residuals)
-        .filter(|(c, _)| {
-            matches!(
-                c,
-                Condition::FinalState(_) | Condition::Transversality(_) | Condition::Terminal(_)
-            )
-        })
-        .fold(0.0f64, |m, (_, r)| m.max(r.abs()));
-    let continuity = shooting
-        .conditions
-        .iter()
-        .zip(&attempt.residuals)
-        .filter(|(c, _)| matches!(c, Condition::Continuity { .. }))
-        .fold(0.0f64, |m, (_, r)| m.max(r.abs()));
+    let mut conditions = condition_residuals(problem, &shooting, &attempt);
+    let residual_bounds = boundary_and_continuity(&shooting, &attempt.residuals);
     let size = (shooting.unknowns(), shooting.conditions.len());
     let terminal_multipliers = shooting.multipliers(&attempt.unknowns);
     drop(shooting);
@@ -323,26 +292,7 @@ fn finish(
         .iter()
         .map(|dense| PhaseSamples::uniform(dense, settings.grid_points, t_final, 8))
         .collect();
-    // Interior controls are followed by continuation along the grid, from the direct
-    // solution's value at each phase start.
-    let mut sample_controls = Vec::new();
-    let mut sample_switching = Vec::new();
-    let mut sample_hamiltonian = Vec::new();
-    for (j, phase) in samples.iter().enumerate() {
-        let modes = &attempt.sequence.phases[j];
-        if let Some(u) = attempt.warm_starts.get(j) {
-            flow.set_warm_start(u);
-        }
-        let (mut us, mut nus, mut hs) = (Vec::new(), Vec::new(), Vec::new());
-        for z in &phase.values {
-            us.push(flow.controls(z, modes)?);
-            nus.push(flow.function(flow::Function::Switching, z, modes)?.0);
-            hs.push(flow.function(flow::Function::Hamiltonian, z, modes)?.0[0]);
-        }
-        sample_controls.push(us);
-        sample_switching.push(nus);
-        sample_hamiltonian.push(hs);
-    }
+    let on_grid = grid_functions(flow, &attempt, &samples)?;
     let certificate = if attempt.converged {
         certify(
             flow,
@@ -350,8 +300,7 @@ fn finish(
             &samples,
             &attempt.warm_starts,
             &free,
-            boundary,
-            continuity,
+            residual_bounds,
             &settings.tolerances,
         )?
     } else {
@@ -367,20 +316,105 @@ fn finish(
         residual: attempt.residual,
         conditions,
         size,
-        newton_iterations: iterations,
+        newton_iterations: totals.iterations,
         records: attempt.records,
         integrator: statistics,
         repairs,
         certificate,
         samples,
         dense: sweep.dense,
-        sample_controls,
-        sample_switching,
-        sample_hamiltonian,
+        sample_controls: on_grid.controls,
+        sample_switching: on_grid.switching,
+        sample_hamiltonian: on_grid.hamiltonian,
         reference_structure: None,
         component_scale: attempt.component_scale,
         warm_starts: attempt.warm_starts,
         terminal_multipliers,
         wall_time: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Every condition of `shooting` with its residual in `attempt`, described in words.
+fn condition_residuals(
+    problem: &Problem,
+    shooting: &ShootingProblem,
+    attempt: &Attempt,
+) -> Vec<ConditionResidual> {
+    let (state_names, costate_names) = names(problem, &shooting.flow.variables);
+    attempt
+        .residuals
+        .iter()
+        .enumerate()
+        .map(|(i, &r)| ConditionResidual {
+            condition: shooting.describe(i, &state_names, &costate_names, &attempt.sequence.starts),
+            residual: r,
+        })
+        .collect()
+}
+
+/// The largest `|residual|` of the final conditions (final state, transversality, terminal
+/// constraints) and of the continuity conditions.
+fn boundary_and_continuity(shooting: &ShootingProblem, residuals: &[f64]) -> (f64, f64) {
+    let boundary = largest_residual(shooting, residuals, |c| {
+        matches!(
+            c,
+            Condition::FinalState(_) | Condition::Transversality(_) | Condition::Terminal(_)
+        )
+    });
+    let continuity = largest_residual(shooting, residuals, |c| {
+        matches!(c, Condition::Continuity { .. })
+    });
+    (boundary, continuity)
+}
+
+/// The largest `|residual|` of the conditions of `shooting` that `which` selects.
+fn largest_residual(
+    shooting: &ShootingProblem,
+    residuals: &[f64],
+    which: impl Fn(&Condition) -> bool,
+) -> f64 {
+    shooting
+        .conditions
+        .iter()
+        .zip(residuals)
+        .filter(|(c, _)| which(c))
+        .fold(0.0f64, |m, (_, r)| m.max(r.abs()))
+}
+
+/// Controls, switching functions and H at the grid samples, per phase and sample.
+struct GridFunctions {
+    controls: Vec<Vec<Vec<f64>>>,
+    switching: Vec<Vec<Vec<f64>>>,
+    hamiltonian: Vec<Vec<f64>>,
+}
+
+/// The controls `u(z)`, switching functions `ν = ∂H/∂u` and H at every grid sample; interior
+/// controls are followed by continuation along the grid from the direct solution's value at
+/// each phase start.
+fn grid_functions(
+    flow: &mut Flow,
+    attempt: &Attempt,
+    samples: &[PhaseSamples],
+) -> Result<GridFunctions, ShootingError> {
+    let mut out = GridFunctions {
+        controls: Vec::new(),
+        switching: Vec::new(),
+        hamiltonian: Vec::new(),
+    };
+    for (j, phase) in samples.iter().enumerate() {
+        let modes = &attempt.sequence.phases[j];
+        if let Some(u) = attempt.warm_starts.get(j) {
+            flow.set_warm_start(u);
+        }
+        let (mut us, mut nus, mut hs) = (Vec::new(), Vec::new(), Vec::new());
+        for z in &phase.values {
+            us.push(flow.controls(z, modes)?);
+            nus.push(flow.function(flow::Function::Switching, z, modes)?.0);
+            hs.push(flow.function(flow::Function::Hamiltonian, z, modes)?.0[0]);
+        }
+        out.controls.push(us);
+        out.switching.push(nus);
+        out.hamiltonian.push(hs);
+    }
+    Ok(out)
 }

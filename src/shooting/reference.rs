@@ -10,7 +10,7 @@
 //! condition then takes says by how much the structure misses it, and the solution is what the
 //! published structure really implies (its exact T and switching times).
 
-use super::attempt::{shoot_with, DirectGuess, ShootOptions, ShootingSettings};
+use super::attempt::{names, shot_boundary, Attempt, ShootOptions, Shot};
 use super::equations::{Condition, ShootingProblem};
 use super::error::{SetupError, ShootingError};
 use super::flow::Flow;
@@ -130,59 +130,36 @@ fn reference_sequence(
     PhaseSequence::from_structure(&refs, final_time, collapse * final_time)
 }
 
-/// Shoots the published structure of the shot controls; `None` when the file has none.
-pub fn check_reference_structure(
-    problem: &Problem,
-    flow: &mut Flow,
-    guess: &DirectGuess,
-    settings: &ShootingSettings,
+/// Shoots the published structure of the shot controls, quietly and outside the totals;
+/// `None` when the file has none.
+pub(super) fn check_reference_structure(
+    shot: &mut Shot,
 ) -> Option<Result<ReferenceStructureCheck, ShootingError>> {
-    let r = problem.reference.as_ref()?;
+    let r = shot.problem.reference.as_ref()?;
     if r.structure.is_empty() {
         return None;
     }
-    Some(run(problem, flow, guess, settings))
+    Some(shot.quietly(run))
 }
 
-fn run(
-    problem: &Problem,
-    flow: &mut Flow,
-    guess: &DirectGuess,
-    settings: &ShootingSettings,
-) -> Result<ReferenceStructureCheck, ShootingError> {
-    let sequence = reference_sequence(problem, flow, settings.collapse)?;
+/// The published structure shot as it stands; when it is no extremal, each condition but
+/// continuity left out in turn.
+fn run(shot: &mut Shot) -> Result<ReferenceStructureCheck, ShootingError> {
+    let problem = shot.problem;
+    let sequence = reference_sequence(problem, &shot.flow, shot.settings.collapse)?;
     let r = problem
         .reference
         .as_ref()
         .ok_or(SetupError::NoReferenceTime)?;
-    let structure: IndexMap<String, Vec<String>> = flow
-        .variables
-        .controls
-        .iter()
+    let structure: IndexMap<String, Vec<String>> = (shot.flow.variables.controls.iter())
         .map(|&k| {
             let name = problem.controls[k].name.clone();
             let arcs = r.structure[&name].iter().map(describe_arc).collect();
             (name, arcs)
         })
         .collect();
-    let mut quiet = |_: &super::newton::NewtonRecord| {};
-    let attempt = shoot_with(
-        problem,
-        flow,
-        &sequence,
-        guess,
-        settings,
-        &mut quiet,
-        ShootOptions::default(),
-    )?;
-    let (x0, xf) = super::attempt::shot_boundary(problem, &flow.variables);
-    let shooting = ShootingProblem::new(
-        flow,
-        sequence.phases.clone(),
-        x0.clone(),
-        xf.clone(),
-        settings.integrator.clone(),
-    );
+    let attempt = shot.attempt(&sequence, ShootOptions::default())?;
+    let shooting = full_problem(shot, &sequence);
     let conditions = shooting.conditions.clone();
     let unknowns = shooting.unknowns();
     drop(shooting);
@@ -201,61 +178,76 @@ fn run(
     if attempt.converged {
         return Ok(check);
     }
-    let names = super::attempt::names(problem, &flow.variables);
     for (i, condition) in conditions.iter().enumerate() {
         if matches!(condition, Condition::Continuity { .. }) {
             continue;
         }
-        let options = ShootOptions {
-            start: Some(&attempt.unknowns),
-            skip: Some(i),
-        };
-        let reduced = shoot_with(
-            problem, flow, &sequence, guess, settings, &mut quiet, options,
-        )?;
-        let mut full = ShootingProblem::new(
-            flow,
-            sequence.phases.clone(),
-            x0.clone(),
-            xf.clone(),
-            settings.integrator.clone(),
-        );
-        let description = full.describe(i, &names.0, &names.1, &reduced.sequence.starts);
-        full.warm_starts = reduced.warm_starts.clone();
-        let missed_by = full
-            .evaluate(&reduced.unknowns, false)
-            .map(|(res, _)| res[i])
-            .unwrap_or(f64::NAN);
-        let switching_times = flow
-            .variables
-            .controls
-            .iter()
-            .enumerate()
-            .map(|(local, &k)| {
-                let arcs = reduced.sequence.control_arcs(local);
-                (
-                    problem.controls[k].name.clone(),
-                    arcs.iter().skip(1).map(|a| a.1).collect(),
-                )
-            })
-            .collect();
-        let kind = match condition {
-            Condition::FinalState(_) => "final_state",
-            Condition::Transversality(_) => "transversality",
-            Condition::Terminal(_) => "terminal",
-            Condition::Hamiltonian => "hamiltonian",
-            Condition::Switch { .. } => "switch",
-            Condition::SingularEntry { .. } => "singular_entry",
-            Condition::Continuity { .. } => "continuity",
-        };
-        check.dropped.push(DroppedCondition {
-            condition: description,
-            kind: kind.into(),
-            converged: reduced.converged,
-            missed_by,
-            final_time: reduced.sequence.final_time,
-            switching_times,
-        });
+        let dropped = leave_out(shot, &sequence, &attempt, i, condition)?;
+        check.dropped.push(dropped);
     }
     Ok(check)
+}
+
+/// The shooting problem of `sequence` with every condition, unscaled.
+fn full_problem<'s>(shot: &'s mut Shot, sequence: &PhaseSequence) -> ShootingProblem<'s> {
+    let (x0, xf) = shot_boundary(shot.problem, &shot.flow.variables);
+    let integrator = shot.settings.integrator.clone();
+    ShootingProblem::new(&mut shot.flow, sequence.phases.clone(), x0, xf, integrator)
+}
+
+/// Condition `i` left out: the others solved from the least-squares point of `attempt`, and
+/// the value condition `i` then takes (how much the published structure misses it).
+fn leave_out(
+    shot: &mut Shot,
+    sequence: &PhaseSequence,
+    attempt: &Attempt,
+    i: usize,
+    condition: &Condition,
+) -> Result<DroppedCondition, ShootingError> {
+    let problem = shot.problem;
+    let options = ShootOptions {
+        start: Some(&attempt.unknowns),
+        skip: Some(i),
+    };
+    let reduced = shot.attempt(sequence, options)?;
+    let (state_names, costate_names) = names(problem, &shot.flow.variables);
+    let mut full = full_problem(shot, sequence);
+    let description = full.describe(i, &state_names, &costate_names, &reduced.sequence.starts);
+    full.warm_starts = reduced.warm_starts.clone();
+    let missed_by = full
+        .evaluate(&reduced.unknowns, false)
+        .map(|(res, _)| res[i])
+        .unwrap_or(f64::NAN);
+    drop(full);
+    let switching_times = (shot.flow.variables.controls.iter())
+        .enumerate()
+        .map(|(local, &k)| {
+            let arcs = reduced.sequence.control_arcs(local);
+            (
+                problem.controls[k].name.clone(),
+                arcs.iter().skip(1).map(|a| a.1).collect(),
+            )
+        })
+        .collect();
+    Ok(DroppedCondition {
+        condition: description,
+        kind: condition_kind(condition).into(),
+        converged: reduced.converged,
+        missed_by,
+        final_time: reduced.sequence.final_time,
+        switching_times,
+    })
+}
+
+/// The kind of a condition as `DroppedCondition::kind` names it.
+fn condition_kind(condition: &Condition) -> &'static str {
+    match condition {
+        Condition::FinalState(_) => "final_state",
+        Condition::Transversality(_) => "transversality",
+        Condition::Terminal(_) => "terminal",
+        Condition::Hamiltonian => "hamiltonian",
+        Condition::Switch { .. } => "switch",
+        Condition::SingularEntry { .. } => "singular_entry",
+        Condition::Continuity { .. } => "continuity",
+    }
 }

@@ -15,23 +15,13 @@
 //! Every change is kept only if the new structure solves (or, unsolved, halves the residual),
 //! and each is reported in words.
 
-use super::attempt::{add, shoot, shot_boundary, Attempt, DirectGuess, ShootingSettings};
+use super::attempt::{shot_boundary, Attempt, Shot};
 use super::certificate::PhaseSamples;
 use super::equations::ShootingProblem;
 use super::error::ShootingError;
-use super::flow::{ControlMode, Flow, Function};
-use super::newton::NewtonRecord;
+use super::flow::{ControlMode, Function};
 use super::sequence::PhaseSequence;
-use crate::problem::Problem;
-use crate::shooting::dop853::Statistics;
 use serde::{Deserialize, Serialize};
-
-/// Iterations and integrator statistics over every solve of the repair.
-#[derive(Default)]
-pub(super) struct Totals {
-    pub iterations: usize,
-    pub statistics: Statistics,
-}
 
 /// A place where the structure is wrong and the arc that should be there.
 struct Violation {
@@ -162,167 +152,189 @@ impl std::fmt::Display for Repair {
     }
 }
 
-/// Runs the repair rounds from `attempt`.
+/// Runs the repair rounds from `attempt`, every solve counted in the context's totals.
 pub(super) fn repair(
-    problem: &Problem,
-    flow: &mut Flow,
+    shot: &mut Shot,
     mut attempt: Attempt,
-    guess: &DirectGuess,
-    settings: &ShootingSettings,
-    observer: &mut dyn FnMut(&NewtonRecord),
-    totals: &mut Totals,
 ) -> Result<(Attempt, Vec<Repair>), ShootingError> {
     let mut repairs = Vec::new();
-    let mut solve = |flow: &mut Flow,
-                     sequence: &PhaseSequence,
-                     totals: &mut Totals|
-     -> Result<Attempt, ShootingError> {
-        let next = shoot(problem, flow, sequence, guess, settings, observer)?;
-        totals.iterations += next.iterations;
-        add(&mut totals.statistics, &next.statistics);
-        Ok(next)
-    };
-    // Inserts the arc of the largest violation; the change is kept when the new structure
-    // solves, or, from an unsolved one, halves the residual.
-    let try_violation = |flow: &mut Flow,
-                         attempt: &Attempt,
-                         solve: &mut dyn FnMut(
-        &mut Flow,
-        &PhaseSequence,
-        &mut Totals,
-    ) -> Result<Attempt, ShootingError>,
-                         totals: &mut Totals|
-     -> Result<Option<(Attempt, Repair)>, ShootingError> {
-        // A least-squares point can be far from anything (T drifts); an unsolved structure
-        // is judged on its starting point instead, the direct solution integrated phase by
-        // phase, whose switching functions carry the direct costates.
-        let (sequence, unknowns) = if attempt.converged {
-            (&attempt.sequence, &attempt.unknowns)
-        } else {
-            (&attempt.given, &attempt.initial_unknowns)
+    for _ in 0..shot.settings.repair_rounds {
+        let Some((next, change)) = repair_round(shot, &attempt)? else {
+            break;
         };
-        let Some(v) = violation(
-            problem,
-            flow,
-            sequence,
-            unknowns,
-            &attempt.warm_starts,
-            settings,
-        )?
-        else {
-            return Ok(None);
-        };
-        let candidate = sequence.with_arc(v.control, v.mode, v.start, v.end);
-        // A candidate whose shooting cannot even be evaluated (an integration that fails from
-        // its first guess) is a rejected candidate, not the end of the polish.
-        let Ok(next) = solve(flow, &candidate, totals) else {
-            return Ok(None);
-        };
-        if !(next.converged || (!attempt.converged && next.residual < 0.5 * attempt.residual)) {
-            return Ok(None);
-        }
-        let repair = Repair::InsertedArc {
-            arc: v.mode.describe(),
-            control: flow.control_names[v.control].clone(),
-            start: v.start,
-            end: v.end,
-            violation: v.what,
-            size: v.size,
-            solved: next.converged.then_some(next.sequence.final_time),
-            residual: next.residual,
-        };
-        Ok(Some((next, repair)))
-    };
-    for _ in 0..settings.repair_rounds {
-        let t_final = attempt.sequence.final_time;
-        if attempt.converged {
-            let durations = attempt.sequence.durations();
-            if let Some(j) = durations
-                .iter()
-                .position(|&d| d < settings.collapse * t_final)
-                .filter(|_| durations.len() > 1)
-            {
-                let shorter = attempt.sequence.without_phase(j);
-                let Some(next) = solve(flow, &shorter, totals).ok().filter(|n| n.converged) else {
-                    break;
-                };
-                repairs.push(Repair::RemovedPhase {
-                    phase: j + 1,
-                    duration: durations[j],
-                });
-                attempt = next;
-                continue;
-            }
-        }
-        // An unsolved structure with a singular arc from t = 0: a short bang arc first.
-        let singular_at_start: Vec<usize> = (0..flow.variables.m())
-            .filter(|_| !attempt.converged)
-            .filter(|&k| attempt.sequence.phases[0][k] == ControlMode::Singular)
-            .collect();
-        let mut best: Option<(Attempt, usize, f64)> = None;
-        for &k in &singular_at_start {
-            let (lo, hi) = flow.bounds[k];
-            // Each bound, from each first length: the arc can be below the mesh's resolution
-            // (then the shortest start is right) or a few intervals long, which a start
-            // 1e-4 T long does not reach.
-            let lengths = settings.inserted_arc_lengths.iter();
-            for (bound, &length) in [lo, hi]
-                .into_iter()
-                .flat_map(|b| lengths.clone().map(move |l| (b, l)))
-            {
-                let tau = length * t_final;
-                // From the structure as the direct solution gave it: an unsolved least-squares
-                // point can have drifted far (T and the junctions), where the singular law need
-                // not even integrate.
-                let candidate = attempt.given.with_initial_bang(k, bound, tau);
-                let Ok(next) = solve(flow, &candidate, totals) else {
-                    continue;
-                };
-                let first = next.sequence.durations()[0];
-                let keeps = first > settings.collapse * next.sequence.final_time;
-                if next.converged
-                    && keeps
-                    && best
-                        .as_ref()
-                        .is_none_or(|b| next.sequence.final_time < b.0.sequence.final_time)
-                {
-                    best = Some((next, k, bound));
-                }
-            }
-        }
-        let Some((next, k, bound)) = best else {
-            // Otherwise the largest sign or bound violation.
-            match try_violation(flow, &attempt, &mut solve, totals)? {
-                Some((next, repair)) => {
-                    repairs.push(repair);
-                    attempt = next;
-                    continue;
-                }
-                None => break,
-            }
-        };
-        repairs.push(Repair::InitialBang {
-            control: flow.control_names[k].clone(),
-            bound,
-            duration: next.sequence.durations()[0],
-            missed_by: attempt.residual.is_finite().then_some(attempt.residual),
-        });
+        repairs.push(change);
         attempt = next;
     }
     Ok((attempt, repairs))
 }
 
+/// One round: a collapsed phase removed, else an initial bang arc before a singular arc from
+/// t = 0, else an arc inserted at the largest violation; `None` when nothing is changed.
+fn repair_round(
+    shot: &mut Shot,
+    attempt: &Attempt,
+) -> Result<Option<(Attempt, Repair)>, ShootingError> {
+    if attempt.converged {
+        let durations = attempt.sequence.durations();
+        if let Some(j) = durations
+            .iter()
+            .position(|&d| d < shot.settings.collapse * attempt.sequence.final_time)
+            .filter(|_| durations.len() > 1)
+        {
+            return Ok(remove_phase(shot, attempt, j, durations[j]));
+        }
+    }
+    if let Some(change) = initial_bang(shot, attempt) {
+        return Ok(Some(change));
+    }
+    // Otherwise the largest sign or bound violation.
+    inserted_arc(shot, attempt)
+}
+
+/// The converged `attempt` without its collapsed phase `j`, if that still converges.
+fn remove_phase(
+    shot: &mut Shot,
+    attempt: &Attempt,
+    j: usize,
+    duration: f64,
+) -> Option<(Attempt, Repair)> {
+    let shorter = attempt.sequence.without_phase(j);
+    let next = shot.solve(&shorter).ok().filter(|n| n.converged)?;
+    let change = Repair::RemovedPhase {
+        phase: j + 1,
+        duration,
+    };
+    Some((next, change))
+}
+
+/// An unsolved structure with a singular arc from t = 0: a short bang arc first, at either
+/// bound and from each first length; of the candidates that converge with a first phase longer
+/// than the collapse tolerance, the one with the smallest T.
+fn initial_bang(shot: &mut Shot, attempt: &Attempt) -> Option<(Attempt, Repair)> {
+    let settings = shot.settings;
+    let t_final = attempt.sequence.final_time;
+    let singular_at_start: Vec<usize> = (0..shot.flow.variables.m())
+        .filter(|_| !attempt.converged)
+        .filter(|&k| attempt.sequence.phases[0][k] == ControlMode::Singular)
+        .collect();
+    let mut best: Option<(Attempt, usize, f64)> = None;
+    for &k in &singular_at_start {
+        let (lo, hi) = shot.flow.bounds[k];
+        // Each bound, from each first length: the arc can be below the mesh's resolution
+        // (then the shortest start is right) or a few intervals long, which a start
+        // 1e-4 T long does not reach.
+        let lengths = settings.inserted_arc_lengths.iter();
+        for (bound, &length) in [lo, hi]
+            .into_iter()
+            .flat_map(|b| lengths.clone().map(move |l| (b, l)))
+        {
+            let tau = length * t_final;
+            // From the structure as the direct solution gave it: an unsolved least-squares
+            // point can have drifted far (T and the junctions), where the singular law need
+            // not even integrate.
+            let candidate = attempt.given.with_initial_bang(k, bound, tau);
+            let Ok(next) = shot.solve(&candidate) else {
+                continue;
+            };
+            let first = next.sequence.durations()[0];
+            let keeps = first > settings.collapse * next.sequence.final_time;
+            if next.converged
+                && keeps
+                && best
+                    .as_ref()
+                    .is_none_or(|b| next.sequence.final_time < b.0.sequence.final_time)
+            {
+                best = Some((next, k, bound));
+            }
+        }
+    }
+    let (next, k, bound) = best?;
+    let change = Repair::InitialBang {
+        control: shot.flow.control_names[k].clone(),
+        bound,
+        duration: next.sequence.durations()[0],
+        missed_by: attempt.residual.is_finite().then_some(attempt.residual),
+    };
+    Some((next, change))
+}
+
+/// Inserts the arc of the largest violation; the change is kept when the new structure
+/// solves, or, from an unsolved one, halves the residual.
+fn inserted_arc(
+    shot: &mut Shot,
+    attempt: &Attempt,
+) -> Result<Option<(Attempt, Repair)>, ShootingError> {
+    // A least-squares point can be far from anything (T drifts); an unsolved structure
+    // is judged on its starting point instead, the direct solution integrated phase by
+    // phase, whose switching functions carry the direct costates.
+    let (sequence, unknowns) = if attempt.converged {
+        (&attempt.sequence, &attempt.unknowns)
+    } else {
+        (&attempt.given, &attempt.initial_unknowns)
+    };
+    let Some(v) = violation(shot, sequence, unknowns, &attempt.warm_starts)? else {
+        return Ok(None);
+    };
+    let candidate = sequence.with_arc(v.control, v.mode, v.start, v.end);
+    // A candidate whose shooting cannot even be evaluated (an integration that fails from
+    // its first guess) is a rejected candidate, not the end of the polish.
+    let Ok(next) = shot.solve(&candidate) else {
+        return Ok(None);
+    };
+    if !(next.converged || (!attempt.converged && next.residual < 0.5 * attempt.residual)) {
+        return Ok(None);
+    }
+    let change = Repair::InsertedArc {
+        arc: v.mode.describe(),
+        control: shot.flow.control_names[v.control].clone(),
+        start: v.start,
+        end: v.end,
+        violation: v.what,
+        size: v.size,
+        solved: next.converged.then_some(next.sequence.final_time),
+        residual: next.residual,
+    };
+    Ok(Some((next, change)))
+}
+
+/// One grid sample of the repair: time, phase, switching functions `ν` and controls `u`.
+type Sample = (f64, usize, Vec<f64>, Vec<f64>);
+
 /// The largest wrong-sign run of a switching function inside a bang arc, or excursion of a
 /// singular control beyond its bounds, on a dense sampling of `attempt`.
 fn violation(
-    problem: &Problem,
-    flow: &mut Flow,
+    shot: &mut Shot,
     sequence: &PhaseSequence,
     unknowns: &[f64],
     warm_starts: &[Vec<f64>],
-    settings: &ShootingSettings,
 ) -> Result<Option<Violation>, ShootingError> {
-    let (x0, xf) = shot_boundary(problem, &flow.variables);
+    let Some(samples) = repair_samples(shot, sequence, unknowns, warm_starts)? else {
+        return Ok(None);
+    };
+    let t_final = sequence.final_time.max(1e-300);
+    let mut worst: Option<Violation> = None;
+    for k in 0..shot.flow.variables.m() {
+        let run = worst_run(&samples, &sequence.phases, k, shot.flow.bounds[k], t_final);
+        if let Some(run) = run {
+            if worst.as_ref().is_none_or(|w| run.size > w.size) {
+                worst = Some(run);
+            }
+        }
+    }
+    Ok(worst)
+}
+
+/// `(t, phase, ν, u)` in time order on the repair grid of `sequence` at `unknowns` (`None`
+/// when its sweep cannot be integrated).
+fn repair_samples(
+    shot: &mut Shot,
+    sequence: &PhaseSequence,
+    unknowns: &[f64],
+    warm_starts: &[Vec<f64>],
+) -> Result<Option<Vec<Sample>>, ShootingError> {
+    let settings = shot.settings;
+    let flow = &mut shot.flow;
+    let (x0, xf) = shot_boundary(shot.problem, &flow.variables);
     let phases = sequence.phases.clone();
     let mut shooting =
         ShootingProblem::new(flow, phases.clone(), x0, xf, settings.integrator.clone());
@@ -331,9 +343,7 @@ fn violation(
         return Ok(None);
     };
     let t_final = sequence.final_time.max(1e-300);
-    let m = flow.variables.m();
-    // (time, phase, ν, u) in time order.
-    let mut samples: Vec<(f64, usize, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut samples: Vec<Sample> = Vec::new();
     for (j, dense) in sweep.dense.iter().enumerate() {
         if let Some(u) = warm_starts.get(j) {
             flow.set_warm_start(u);
@@ -345,86 +355,103 @@ fn violation(
             samples.push((t, j, nu, u));
         }
     }
-    let mut worst: Option<Violation> = None;
-    for k in 0..m {
-        let (lo, hi) = flow.bounds[k];
-        let scale = samples
-            .iter()
-            .fold(0.0f64, |s, x| s.max(x.2[k].abs()))
-            .max(1e-300);
-        // Per sample: the violation's size and the arc that should be there.
-        let judge =
-            |x: &(f64, usize, Vec<f64>, Vec<f64>)| -> Option<(f64, ControlMode, ViolationKind)> {
-                match phases[x.1][k] {
-                    ControlMode::Fixed(b) => {
-                        let upper = crate::problem::at_upper_bound(b, (lo, hi));
-                        let wrong = if upper { -x.2[k] } else { x.2[k] } / scale;
-                        (wrong > 1e-6).then(|| {
-                            let other = if upper { lo } else { hi };
-                            (wrong, ControlMode::Fixed(other), ViolationKind::WrongSign)
-                        })
-                    }
-                    ControlMode::Singular => {
-                        let u = x.3[k];
-                        if u > hi + 1e-9 * (hi - lo) {
-                            Some((
-                                u - hi,
-                                ControlMode::Fixed(hi),
-                                ViolationKind::AboveUpperBound,
-                            ))
-                        } else if u < lo - 1e-9 * (hi - lo) {
-                            Some((
-                                lo - u,
-                                ControlMode::Fixed(lo),
-                                ViolationKind::BelowLowerBound,
-                            ))
-                        } else {
-                            None
-                        }
-                    }
-                    ControlMode::Interior | ControlMode::Saturated => None,
-                }
-            };
-        let mut i = 0;
-        while i < samples.len() {
-            let Some((size, mode, what)) = judge(&samples[i]) else {
-                i += 1;
-                continue;
-            };
-            let first = i;
-            let mut largest = size;
-            while i + 1 < samples.len() {
-                match judge(&samples[i + 1]) {
-                    Some((s, m2, _)) if m2 == mode && samples[i + 1].1 == samples[first].1 => {
-                        largest = largest.max(s);
-                        i += 1;
-                    }
-                    _ => break,
-                }
-            }
-            // The run reaches halfway to the neighbouring good samples.
-            let start = if first == 0 {
-                0.0
-            } else {
-                0.5 * (samples[first - 1].0 + samples[first].0)
-            };
-            let end = if i + 1 >= samples.len() {
-                t_final
-            } else {
-                0.5 * (samples[i].0 + samples[i + 1].0)
-            };
-            if worst.as_ref().is_none_or(|w| largest > w.size) {
-                worst = Some(Violation {
-                    control: k,
-                    mode,
-                    start,
-                    end,
-                    size: largest,
-                    what,
-                });
-            }
-            i += 1;
+    Ok(Some(samples))
+}
+
+/// The violation of the maximum principle at one sample for control `k`: its size and the
+/// arc that should be there. On a bang arc `u = u_max` needs `νᵏ > 0` (relative to `scale`);
+/// a singular control must stay in `[lo, hi]`.
+fn judge(
+    x: &Sample,
+    mode: ControlMode,
+    k: usize,
+    (lo, hi): (f64, f64),
+    scale: f64,
+) -> Option<(f64, ControlMode, ViolationKind)> {
+    match mode {
+        ControlMode::Fixed(b) => {
+            let upper = crate::problem::at_upper_bound(b, (lo, hi));
+            let wrong = if upper { -x.2[k] } else { x.2[k] } / scale;
+            (wrong > 1e-6).then(|| {
+                let other = if upper { lo } else { hi };
+                (wrong, ControlMode::Fixed(other), ViolationKind::WrongSign)
+            })
         }
+        ControlMode::Singular => {
+            let u = x.3[k];
+            if u > hi + 1e-9 * (hi - lo) {
+                Some((
+                    u - hi,
+                    ControlMode::Fixed(hi),
+                    ViolationKind::AboveUpperBound,
+                ))
+            } else if u < lo - 1e-9 * (hi - lo) {
+                Some((
+                    lo - u,
+                    ControlMode::Fixed(lo),
+                    ViolationKind::BelowLowerBound,
+                ))
+            } else {
+                None
+            }
+        }
+        ControlMode::Interior | ControlMode::Saturated => None,
     }
-    Ok(worst)
+}
+
+/// The largest run of violating samples of control `k` within one phase, reaching halfway to
+/// the neighbouring good samples.
+fn worst_run(
+    samples: &[Sample],
+    phases: &[Vec<ControlMode>],
+    k: usize,
+    bounds: (f64, f64),
+    t_final: f64,
+) -> Option<Violation> {
+    let scale = samples
+        .iter()
+        .fold(0.0f64, |s, x| s.max(x.2[k].abs()))
+        .max(1e-300);
+    let judged = |x: &Sample| judge(x, phases[x.1][k], k, bounds, scale);
+    let mut worst: Option<Violation> = None;
+    let mut i = 0;
+    while i < samples.len() {
+        let Some((size, mode, what)) = judged(&samples[i]) else {
+            i += 1;
+            continue;
+        };
+        let first = i;
+        let mut largest = size;
+        while i + 1 < samples.len() {
+            match judged(&samples[i + 1]) {
+                Some((s, m2, _)) if m2 == mode && samples[i + 1].1 == samples[first].1 => {
+                    largest = largest.max(s);
+                    i += 1;
+                }
+                _ => break,
+            }
+        }
+        let start = if first == 0 {
+            0.0
+        } else {
+            0.5 * (samples[first - 1].0 + samples[first].0)
+        };
+        let end = if i + 1 >= samples.len() {
+            t_final
+        } else {
+            0.5 * (samples[i].0 + samples[i + 1].0)
+        };
+        if worst.as_ref().is_none_or(|w| largest > w.size) {
+            worst = Some(Violation {
+                control: k,
+                mode,
+                start,
+                end,
+                size: largest,
+                what,
+            });
+        }
+        i += 1;
+    }
+    worst
 }

@@ -160,11 +160,7 @@ impl ShootingProblem<'_> {
         jacobian: Option<(&mut DMatrix<f64>, usize)>,
     ) -> f64 {
         let n = self.initial_state.len();
-        let (mu, offset, tau0) = (
-            self.multipliers(w),
-            self.multiplier_offset(),
-            self.duration_offset(),
-        );
+        let (mu, offset) = (self.multipliers(w), self.multiplier_offset());
         let Some(normals) = normals else {
             return 0.0;
         };
@@ -182,7 +178,7 @@ impl ShootingProblem<'_> {
                 }
             }
             let last = (self.phases.len() - 1, Side::End);
-            self.point_row(jm, row, sweep, last, &grad, -1.0, tau0);
+            self.point_row(jm, row, sweep, last, &grad, -1.0);
         }
         value
     }
