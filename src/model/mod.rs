@@ -65,30 +65,63 @@ pub struct ModelWorkspace {
     rhs_work: Vec<f64>,
 }
 
+/// The right-hand side `ẋ = f(x, u)`: the canonical equations of the Lagrangian for a
+/// mechanical system, the given dynamics otherwise.
+fn canonical_rhs(ctx: &mut Context, problem: &Problem) -> Vec<ExprId> {
+    match &problem.form {
+        Form::Mechanics(m) => {
+            let coordinates: Vec<SymbolId> = problem
+                .states
+                .iter()
+                .filter(|s| s.kind == StateKind::Coordinate)
+                .map(|s| s.symbol)
+                .collect();
+            let momenta: Vec<SymbolId> = problem
+                .states
+                .iter()
+                .filter(|s| s.kind == StateKind::Momentum)
+                .map(|s| s.symbol)
+                .collect();
+            mechanics::canonical_equations(ctx, m, &coordinates, &momenta)
+        }
+        Form::General { rhs } => rhs.clone(),
+    }
+}
+
+/// The nonzero second derivatives `∂²fᵢ/∂v_a∂v_b` (a ≤ b) of the right-hand side in the
+/// variables `v = (x, u)`, and their expressions.
+fn second_derivatives(
+    ctx: &mut Context,
+    rhs: &[ExprId],
+    variables: &[SymbolId],
+) -> (Vec<SecondDerivative>, Vec<ExprId>) {
+    let mut second_derivatives = Vec::new();
+    let mut second_exprs = Vec::new();
+    for (i, &f) in rhs.iter().enumerate() {
+        for a in 0..variables.len() {
+            let da = ctx.derivative(f, variables[a]);
+            if ctx.is_zero(da) {
+                continue;
+            }
+            for b in a..variables.len() {
+                let dab = ctx.derivative(da, variables[b]);
+                if !ctx.is_zero(dab) {
+                    second_derivatives.push(SecondDerivative { state: i, a, b });
+                    second_exprs.push(dab);
+                }
+            }
+        }
+    }
+    (second_derivatives, second_exprs)
+}
+
 impl Model {
     /// Expands the problem's dynamics and compiles `f`, `∂f/∂x`, `∂f/∂u`.
     pub fn new(problem: &Problem) -> Model {
         let mut ctx = problem.context.clone();
         let states: Vec<SymbolId> = problem.states.iter().map(|s| s.symbol).collect();
         let controls: Vec<SymbolId> = problem.controls.iter().map(|c| c.symbol).collect();
-        let rhs = match &problem.form {
-            Form::Mechanics(m) => {
-                let coordinates: Vec<SymbolId> = problem
-                    .states
-                    .iter()
-                    .filter(|s| s.kind == StateKind::Coordinate)
-                    .map(|s| s.symbol)
-                    .collect();
-                let momenta: Vec<SymbolId> = problem
-                    .states
-                    .iter()
-                    .filter(|s| s.kind == StateKind::Momentum)
-                    .map(|s| s.symbol)
-                    .collect();
-                mechanics::canonical_equations(&mut ctx, m, &coordinates, &momenta)
-            }
-            Form::General { rhs } => rhs.clone(),
-        };
+        let rhs = canonical_rhs(&mut ctx, problem);
         let jacobian_states = ctx.jacobian(&rhs, &states);
         let jacobian_controls = ctx.jacobian(&rhs, &controls);
         let parameters: Vec<(SymbolId, f64)> = problem
@@ -108,23 +141,7 @@ impl Model {
             .compile(&rhs, n_inputs, &|s| bindings.get(&s).copied())
             .expect("validation admits only declared symbols");
         let variables: Vec<SymbolId> = states.iter().chain(&controls).copied().collect();
-        let mut second_derivatives = Vec::new();
-        let mut second_exprs = Vec::new();
-        for (i, &f) in rhs.iter().enumerate() {
-            for a in 0..variables.len() {
-                let da = ctx.derivative(f, variables[a]);
-                if ctx.is_zero(da) {
-                    continue;
-                }
-                for b in a..variables.len() {
-                    let dab = ctx.derivative(da, variables[b]);
-                    if !ctx.is_zero(dab) {
-                        second_derivatives.push(SecondDerivative { state: i, a, b });
-                        second_exprs.push(dab);
-                    }
-                }
-            }
-        }
+        let (second_derivatives, second_exprs) = second_derivatives(&mut ctx, &rhs, &variables);
         let second_tape = ctx
             .compile(&second_exprs, n_inputs, &|s| bindings.get(&s).copied())
             .expect("validation admits only declared symbols");

@@ -160,13 +160,72 @@ fn sample_box(problem: &Problem, end: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Pontryagin's function (eq. 4) `H = λ0 + Σᵢ λᵢ fᵢ(x, u)`.
+fn pontryagin_function(
+    ctx: &mut Context,
+    lambda0: ExprId,
+    costates: &[SymbolId],
+    rhs: &[ExprId],
+) -> ExprId {
+    let mut terms = vec![(lambda0, 1.0)];
+    for (&l, &f) in costates.iter().zip(rhs) {
+        let le = ctx.symbol_expr(l);
+        terms.push((ctx.mul(le, f), 1.0));
+    }
+    ctx.linear_combination(0.0, &terms)
+}
+
+/// How each control enters H: affine when `νᵏ = ∂H/∂uₖ` does not depend on `uₖ`, else
+/// nonlinear; and the curvature `∂νᵏ/∂uₖ`.
+fn control_entries(
+    ctx: &mut Context,
+    controls: &[SymbolId],
+    switching_functions: &[ExprId],
+) -> (Vec<ControlEntry>, Vec<ExprId>) {
+    let mut control_entry = Vec::new();
+    let mut control_curvature = Vec::new();
+    for (&u, &nu) in controls.iter().zip(switching_functions) {
+        let curvature = ctx.derivative(nu, u);
+        control_entry.push(if ctx.depends_on(nu, u) {
+            ControlEntry::Nonlinear
+        } else {
+            ControlEntry::Affine
+        });
+        control_curvature.push(curvature);
+    }
+    (control_entry, control_curvature)
+}
+
+/// The multipliers `μ₁ … μ_count` of the terminal constraints, as fresh symbols `mu_j` (with
+/// `_` appended while a name is taken).
+fn declare_multipliers(ctx: &mut Context, count: usize) -> Vec<SymbolId> {
+    (1..=count)
+        .map(|j| {
+            let mut name = format!("mu_{j}");
+            while ctx.symbol_id(&name).is_some() {
+                name.push('_');
+            }
+            let e = ctx.symbol(&name);
+            ctx.as_symbol(e).expect("a symbol node")
+        })
+        .collect()
+}
+
+/// Per control, where the singular analysis samples it: its bounds less 5% of the range.
+fn control_box(problem: &Problem) -> Vec<(f64, f64)> {
+    (problem.controls.iter())
+        .map(|c| {
+            let pad = 0.05 * (c.max - c.min);
+            (c.min + pad, c.max - pad)
+        })
+        .collect()
+}
+
 impl PontryaginSystem {
     /// Derives the whole system from a problem and its model.
     pub fn derive(problem: &Problem, model: &Model) -> PontryaginSystem {
         let mut ctx = model.context.clone();
-        let costates: Vec<SymbolId> = problem
-            .states
-            .iter()
+        let costates: Vec<SymbolId> = (problem.states.iter())
             .map(|s| {
                 let e = ctx.symbol(&costate_name(&s.name, s.kind));
                 ctx.as_symbol(e).expect("a symbol node")
@@ -174,13 +233,7 @@ impl PontryaginSystem {
             .collect();
         let lambda0_expr = ctx.symbol("lambda0");
         let lambda0 = ctx.as_symbol(lambda0_expr).expect("a symbol node");
-
-        let mut terms = vec![(lambda0_expr, 1.0)];
-        for (&l, &f) in costates.iter().zip(&model.rhs) {
-            let le = ctx.symbol_expr(l);
-            terms.push((ctx.mul(le, f), 1.0));
-        }
-        let hamiltonian = ctx.linear_combination(0.0, &terms);
+        let hamiltonian = pontryagin_function(&mut ctx, lambda0_expr, &costates, &model.rhs);
 
         let costate_equations: Vec<ExprId> = model
             .states
@@ -195,29 +248,11 @@ impl PontryaginSystem {
             .iter()
             .map(|&u| ctx.derivative(hamiltonian, u))
             .collect();
-        let mut control_entry = Vec::new();
-        let mut control_curvature = Vec::new();
-        for (&u, &nu) in model.controls.iter().zip(&switching_functions) {
-            let curvature = ctx.derivative(nu, u);
-            control_entry.push(if ctx.depends_on(nu, u) {
-                ControlEntry::Nonlinear
-            } else {
-                ControlEntry::Affine
-            });
-            control_curvature.push(curvature);
-        }
+        let (control_entry, control_curvature) =
+            control_entries(&mut ctx, &model.controls, &switching_functions);
 
         let terminal: Vec<ExprId> = model.target.constraints.clone();
-        let terminal_multipliers: Vec<SymbolId> = (1..=terminal.len())
-            .map(|j| {
-                let mut name = format!("mu_{j}");
-                while ctx.symbol_id(&name).is_some() {
-                    name.push('_');
-                }
-                let e = ctx.symbol(&name);
-                ctx.as_symbol(e).expect("a symbol node")
-            })
-            .collect();
+        let terminal_multipliers = declare_multipliers(&mut ctx, terminal.len());
         let transversality = transversality_conditions(
             &mut ctx,
             problem,
@@ -250,14 +285,7 @@ impl PontryaginSystem {
             group_singular: Vec::new(),
             subsystems: Vec::new(),
             sample_box: sample_box(problem, &model.target_point(problem)),
-            control_box: problem
-                .controls
-                .iter()
-                .map(|c| {
-                    let pad = 0.05 * (c.max - c.min);
-                    (c.min + pad, c.max - pad)
-                })
-                .collect(),
+            control_box: control_box(problem),
         };
         system.singular = (0..system.controls.len())
             .map(|k| singular::analyse(&mut system, k))

@@ -440,6 +440,35 @@ pub(super) fn reference(
         Some(t) => Some(t.get_ref().0),
         None => None,
     };
+    let switching_times = switching_times(v, r, final_time)?;
+    let mut subsystems = Vec::new();
+    for (k, s) in r.subsystems.iter().enumerate() {
+        subsystems.push(subsystem(v, k, s.get_ref(), final_time)?);
+    }
+    let table = match &r.table {
+        Some(t) => Some(super::reference::table(v, t, states)?),
+        None => None,
+    };
+    let structure =
+        super::reference::structure(v, &r.structure, (controls, grouped), &switching_times)?;
+    Ok(Reference {
+        source: r.source.clone(),
+        final_time,
+        tolerance,
+        switching_times,
+        structure,
+        subsystems,
+        note: r.note.clone(),
+        table,
+    })
+}
+
+/// `reference.switching_times`: per control, times strictly increasing inside (0, T).
+fn switching_times(
+    v: &mut Validator,
+    r: &RawReference,
+    final_time: Option<f64>,
+) -> Result<IndexMap<String, Vec<f64>>, ProblemError> {
     let mut switching_times = IndexMap::new();
     for (name, times) in &r.switching_times {
         if v.role_of(name.get_ref()) != Some(Role::Control) {
@@ -475,26 +504,7 @@ pub(super) fn reference(
         }
         switching_times.insert(name.get_ref().clone(), list);
     }
-    let mut subsystems = Vec::new();
-    for (k, s) in r.subsystems.iter().enumerate() {
-        subsystems.push(subsystem(v, k, s.get_ref(), final_time)?);
-    }
-    let table = match &r.table {
-        Some(t) => Some(super::reference::table(v, t, states)?),
-        None => None,
-    };
-    let structure =
-        super::reference::structure(v, &r.structure, (controls, grouped), &switching_times)?;
-    Ok(Reference {
-        source: r.source.clone(),
-        final_time,
-        tolerance,
-        switching_times,
-        structure,
-        subsystems,
-        note: r.note.clone(),
-        table,
-    })
+    Ok(switching_times)
 }
 
 /// Entry `k` of `[[reference.subsystems]]`: a non-empty list of distinct states and a positive

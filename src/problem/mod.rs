@@ -17,6 +17,7 @@ mod reference;
 mod schema;
 mod toml_errors;
 mod validate;
+mod validate_sections;
 
 pub use error::{ProblemError, SourceFile};
 pub use reference::{parse_normalization, NormalizationError};

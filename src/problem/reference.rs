@@ -196,6 +196,24 @@ pub(super) fn table(
         ));
     }
 
+    let names = table_columns(v, r, states)?;
+    let rows = table_rows(src, r, &names)?;
+    Ok(ReferenceTable {
+        source: r.source.clone(),
+        normalize,
+        decimals: decimals as u32,
+        columns: names,
+        rows,
+    })
+}
+
+/// The columns of `[reference.table]`: `t` first, then distinct states or costates.
+fn table_columns(
+    v: &Validator,
+    r: &RawReferenceTable,
+    states: &[State],
+) -> Result<Vec<String>, ProblemError> {
+    let src = v.src;
     let columns = r.columns.get_ref();
     let Some(first) = columns.first() else {
         return Err(src.error(
@@ -238,7 +256,16 @@ pub(super) fn table(
         }
         names.push(name.clone());
     }
+    Ok(names)
+}
 
+/// The rows of `[reference.table]`: one finite entry per column, the times `t ≥ 0` strictly
+/// increasing.
+fn table_rows(
+    src: &SourceFile,
+    r: &RawReferenceTable,
+    names: &[String],
+) -> Result<Vec<Vec<f64>>, ProblemError> {
     let raw_rows = r.rows.get_ref();
     if raw_rows.is_empty() {
         return Err(src.error(
@@ -298,13 +325,7 @@ pub(super) fn table(
         }
         rows.push(entries.iter().map(|e| e.get_ref().0).collect());
     }
-    Ok(ReferenceTable {
-        source: r.source.clone(),
-        normalize,
-        decimals: decimals as u32,
-        columns: names,
-        rows,
-    })
+    Ok(rows)
 }
 
 /// `[reference] structure = { u1 = ["bang(-1)", "bang(1)"], u2 = ["singular", ...] }`: per
@@ -335,55 +356,7 @@ pub(super) fn structure(
         let control = &controls[index];
         let mut list = Vec::new();
         for arc in arcs.get_ref() {
-            let text = arc.get_ref().trim();
-            let parsed = match text {
-                "singular" => ReferenceArc::Singular,
-                "interior" => ReferenceArc::Interior,
-                "free" => ReferenceArc::Free,
-                "saturated" | "coast" if !grouped[index] => {
-                    return Err(v.src.error(
-                        arc.span(),
-                        format!("reference.structure.{}: `{text}` is an arc of a norm-bounded group, and {} is in none", control.name, control.name),
-                    ))
-                }
-                "saturated" => ReferenceArc::Saturated,
-                "coast" => ReferenceArc::Coast,
-                _ => {
-                    let inner = text
-                        .strip_prefix("bang(")
-                        .and_then(|t| t.strip_suffix(')'))
-                        .ok_or_else(|| {
-                            v.src.error(
-                                arc.span(),
-                                format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior`, `saturated`, `coast` or `free`", control.name),
-                            )
-                        })?;
-                    let bound = v.constant(
-                        &Spanned::new(arc.span(), Scalar::Expression(inner.to_string())),
-                        &format!(
-                            "the bound of `{text}` in reference.structure.{}",
-                            control.name
-                        ),
-                    )?;
-                    let tolerance = 1e-12 * (1.0 + control.max.abs() + control.min.abs());
-                    if (bound - control.min).abs() > tolerance
-                        && (bound - control.max).abs() > tolerance
-                    {
-                        return Err(v.src.error(
-                            arc.span(),
-                            format!(
-                                "reference.structure.{}: `{text}` is not at a bound of {} (min {}, max {})",
-                                control.name,
-                                control.name,
-                                shown(control.min),
-                                shown(control.max)
-                            ),
-                        ));
-                    }
-                    ReferenceArc::Bang(bound)
-                }
-            };
-            list.push(parsed);
+            list.push(reference_arc(v, arc, control, grouped[index])?);
         }
         if list.is_empty() {
             return Err(v.src.error(
@@ -408,4 +381,63 @@ pub(super) fn structure(
         out.insert(control.name.clone(), list);
     }
     Ok(out)
+}
+
+/// One arc of `[reference] structure` for `control`: `singular`, `interior`, `free`,
+/// `saturated` or `coast` (only in a norm group), or `bang(<bound>)` at its min or max.
+fn reference_arc(
+    v: &mut Validator,
+    arc: &Spanned<String>,
+    control: &Control,
+    grouped: bool,
+) -> Result<ReferenceArc, ProblemError> {
+    let text = arc.get_ref().trim();
+    let parsed = match text {
+        "singular" => ReferenceArc::Singular,
+        "interior" => ReferenceArc::Interior,
+        "free" => ReferenceArc::Free,
+        "saturated" | "coast" if !grouped => {
+            return Err(v.src.error(
+                arc.span(),
+                format!("reference.structure.{}: `{text}` is an arc of a norm-bounded group, and {} is in none", control.name, control.name),
+            ))
+        }
+        "saturated" => ReferenceArc::Saturated,
+        "coast" => ReferenceArc::Coast,
+        _ => {
+            let inner = text
+                .strip_prefix("bang(")
+                .and_then(|t| t.strip_suffix(')'))
+                .ok_or_else(|| {
+                    v.src.error(
+                        arc.span(),
+                        format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior`, `saturated`, `coast` or `free`", control.name),
+                    )
+                })?;
+            let bound = v.constant(
+                &Spanned::new(arc.span(), Scalar::Expression(inner.to_string())),
+                &format!(
+                    "the bound of `{text}` in reference.structure.{}",
+                    control.name
+                ),
+            )?;
+            let tolerance = 1e-12 * (1.0 + control.max.abs() + control.min.abs());
+            if (bound - control.min).abs() > tolerance
+                && (bound - control.max).abs() > tolerance
+            {
+                return Err(v.src.error(
+                    arc.span(),
+                    format!(
+                        "reference.structure.{}: `{text}` is not at a bound of {} (min {}, max {})",
+                        control.name,
+                        control.name,
+                        shown(control.min),
+                        shown(control.max)
+                    ),
+                ));
+            }
+            ReferenceArc::Bang(bound)
+        }
+    };
+    Ok(parsed)
 }

@@ -13,6 +13,10 @@ use super::error::shown;
 use super::inverse::symbolic_inverse;
 use super::schema::{RawBound, RawMatrix, RawMechanics, RawProblem, Scalar};
 use super::toml_errors::toml_error;
+use super::validate_sections::{
+    declare_parameters, positive_final_time_guess, solver_table, system_form,
+    transcription_intervals,
+};
 use super::*;
 use crate::expr::{parse, ExprError, Func, NonFinite};
 use std::collections::{HashMap, HashSet};
@@ -324,40 +328,12 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
         return Err(src.error(raw.name.span(), "`name` must not be empty"));
     }
 
-    let mut parameters = Vec::new();
-    for (name, value) in &raw.parameters {
-        v.defining = Some(name.get_ref().clone());
-        let val = v.constant(value, &format!("parameter `{}`", name.get_ref()))?;
-        v.defining = None;
-        let symbol = v.declare(name, Role::Parameter)?;
-        v.pending_parameters.remove(name.get_ref());
-        v.values.insert(symbol, val);
-        parameters.push(Parameter {
-            name: name.get_ref().clone(),
-            symbol,
-            value: val,
-        });
-    }
+    let parameters = declare_parameters(&mut v, &raw)?;
 
     let states = declare_states(&mut v, &raw)?;
     let (controls, norm_groups, control_names) = super::controls::declare(&mut v, &raw.controls)?;
 
-    let form = match (&raw.mechanics, &raw.dynamics) {
-        (Some(m), None) => Form::Mechanics(mechanics_form(&mut v, m)?),
-        (None, Some(d)) => {
-            let mut rhs = Vec::new();
-            for (name, value) in d.get_ref() {
-                let what = format!("dynamics[{}]", name.get_ref());
-                rhs.push(v.expression(
-                    value,
-                    &what,
-                    &[Role::State, Role::Control, Role::Parameter],
-                )?);
-            }
-            Form::General { rhs }
-        }
-        _ => unreachable!("declare_states checked that exactly one form is given"),
-    };
+    let form = system_form(&mut v, &raw)?;
     check_controls_used(&mut v, &control_names, &form, &controls)?;
     super::controls::check_norm_groups_affine(
         &mut v,
@@ -372,30 +348,9 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     let state_bounds = state_bounds(&mut v, &raw.state_bounds, &states)?;
     check_boundary_within_bounds(src, &raw, &states, &state_bounds, &initial, &final_state)?;
 
-    let guess_final_time = match &raw.guess.final_time {
-        None => None,
-        Some(value) => {
-            let t = v.constant(value, "guess.final_time")?;
-            if t <= 0.0 {
-                return Err(src.error(
-                    value.span(),
-                    format!("guess.final_time must be positive, found {}", shown(t)),
-                ));
-            }
-            Some(t)
-        }
-    };
+    let guess_final_time = positive_final_time_guess(&mut v, &raw)?;
     let guess_controls = super::boundary::guess_controls(&mut v, &raw.guess.controls, &controls)?;
-    let intervals = match &raw.transcription.intervals {
-        None => None,
-        Some(n) => {
-            let count = n.get_ref().0;
-            if !(1..=10_000_000).contains(&count) {
-                return Err(src.error(n.span(), format!("transcription.intervals must be an integer from 1 to 10000000, found {count}")));
-            }
-            Some(count as usize)
-        }
-    };
+    let intervals = transcription_intervals(src, &raw)?;
     let reference = match &raw.reference {
         None => None,
         Some(r) => {
@@ -405,14 +360,7 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
             Some(reference(&mut v, r, &states, (&controls, &grouped))?)
         }
     };
-    let solver = raw.solver.as_ref().map(|t| {
-        let (line, column) = src.line_column(t.span().start);
-        super::SolverTable {
-            table: t.get_ref().clone(),
-            line,
-            column,
-        }
-    });
+    let solver = solver_table(src, &raw);
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;
     check_derivatives(&mut v, &states, &controls, &initial)?;
@@ -533,7 +481,10 @@ pub(super) fn bound_pair(
     Ok((min, max))
 }
 
-fn mechanics_form(v: &mut Validator, m: &Spanned<RawMechanics>) -> Result<Mechanics, ProblemError> {
+pub(super) fn mechanics_form(
+    v: &mut Validator,
+    m: &Spanned<RawMechanics>,
+) -> Result<Mechanics, ProblemError> {
     let mech = m.get_ref();
     let n = mech.coordinates.len();
     let src = v.src;

@@ -1,7 +1,9 @@
 //! The analysis report (`rigid-tmin analyze`): the Pontryagin system as Markdown and JSON.
 //! Expression strings use `^` for powers and parse back with the tool's own parser.
 
-use super::analysis_groups::group_singular_report;
+use super::analysis_sections::{
+    final_conditions, kinetic_energy, norm_group_note, norm_group_reports, singular_entry,
+};
 use crate::pmp::{ControlEntry, PontryaginSystem, SingularAnalysis};
 use crate::problem::{Form, Problem};
 use indexmap::IndexMap;
@@ -223,16 +225,23 @@ impl Printer {
     }
 }
 
-fn too_large_note(name: &str, m: usize, limit: usize) -> String {
-    format!("d^{m} nu/dt^{m} of {name} (or the singular law it gives) grows past {limit} nodes: the expressions of a long product or a deep composition swell with every derivative, so the singular analysis stops there, undecided; a singular arc of {name} cannot be analysed or shot, bang arcs can")
+/// The problem's form: `mechanics` or `general`.
+fn form_name(problem: &Problem) -> &'static str {
+    match problem.form {
+        Form::Mechanics(_) => "mechanics",
+        Form::General { .. } => "general",
+    }
 }
 
-fn junction_text(order: usize) -> String {
-    if order % 2 == 1 {
-        format!("order {order} is odd: the singular arc can join bang arcs with a jump of the control where L < 0 (eq. 10); Kelley requires L <= 0 on the arc")
-    } else {
-        format!("order {order} is even: the singular arc cannot join bang arcs with a jump; junctions need chattering controls (infinitely many switches)")
-    }
+/// Each name with its expression printed, in order.
+fn shown(
+    names: &[String],
+    exprs: &[crate::expr::ExprId],
+    printer: &mut Printer,
+) -> IndexMap<String, String> {
+    (names.iter().cloned())
+        .zip(exprs.iter().map(|&e| printer.show(e)))
+        .collect()
 }
 
 impl AnalysisReport {
@@ -252,47 +261,10 @@ impl AnalysisReport {
         let mut notes = IndexMap::new();
         let mut statuses = IndexMap::new();
         for (k, name) in control_names.iter().enumerate() {
-            let (status, entry, note) = match &system.singular[k] {
-                SingularAnalysis::NotAffine => ("not_affine", None, format!("{name} enters H non-affinely: no bang-singular structure; interior arcs are regular, where dH/d{name} = 0")),
-                SingularAnalysis::Arc(arc) => {
-                    let (status, note) = match (arc.possible, arc.coefficient_vanishes_on_surface) {
-                        (Some(false), _) => ("impossible", format!("{name} has a formal singular law of order {}, but on its singular surface H = 0 forces lambda0 = 0 at generic points: a singular arc is impossible (paper §2); {name} is bang-bang", arc.order)),
-                        (_, Some(true)) => ("degenerate", format!("{name} first appears in d^{0} nu/dt^{0} (formal order {1}), but its coefficient L vanishes at generic points of the singular surface: the law below is 0/0 there, and a singular arc of {name} can only lie on a thinner set where a finer analysis is needed", 2 * arc.order, arc.order)),
-                        (None, _) => ("unknown", format!("{name} has a formal singular law of order {}; whether its singular surface admits lambda0 < 0 could not be decided (no sample point near the problem's data could be evaluated)", arc.order)),
-                        _ => ("singular", format!("{name} can be singular, of order {}: on the arc d^j nu/dt^j = 0 for j < {} and {name} follows the law below", arc.order, 2 * arc.order)),
-                    };
-                    let report = (status != "impossible").then(|| SingularReport {
-                        status: status.to_string(),
-                        order: arc.order,
-                        law: printer.show(arc.law),
-                        kelley: printer.show(arc.kelley),
-                        derivatives: arc.derivatives.iter().map(|&d| printer.show(d)).collect(),
-                        other_controls: arc.other_controls.iter().map(|&s| system.name(s).to_string()).collect(),
-                        possible: arc.possible,
-                        coefficient_vanishes_on_surface: arc.coefficient_vanishes_on_surface,
-                        junction: junction_text(arc.order),
-                    });
-                    (status, report, note)
-                }
-                SingularAnalysis::Vanishes { derivatives, possible } => {
-                    let m = derivatives.len();
-                    match possible {
-                        Some(true) => ("undetermined", None, format!("d^{m} nu/dt^{m} of {name} vanishes identically before {name} appears: on a singular arc {name} is not determined by the maximum principle (any admissible value; typical of a non-critical independent subsystem)")),
-                        Some(false) => ("impossible", None, format!("d^{m} nu/dt^{m} of {name} vanishes identically, and the conditions d^j nu/dt^j = 0 (j < {m}) with H = 0 force lambda0 = 0: no singular arc; {name} is bang-bang")),
-                        None => ("unknown", None, format!("d^{m} nu/dt^{m} of {name} vanishes identically before {name} appears; whether a singular arc is possible could not be decided")),
-                    }
-                }
-                SingularAnalysis::OddDerivative { derivatives } => ("odd_derivative", None, format!("{name} first appears in the odd derivative d^{0} nu/dt^{0}: not a classical singular arc", derivatives.len() - 1)),
-                SingularAnalysis::NotFound { derivatives } => ("not_found", None, format!("{name} does not appear up to d^{0} nu/dt^{0}: singular order above {1} (not searched)", derivatives.len() - 1, crate::pmp::singular::MAX_ORDER)),
-                SingularAnalysis::TooLarge { derivatives, limit } => ("too_large", None, too_large_note(name, derivatives.len(), *limit)),
-            };
+            let (status, entry, note) =
+                singular_entry(system, &mut printer, name, &system.singular[k]);
             singular.insert(name.clone(), entry);
-            // A component of a norm group is singular only with the whole group (ν_g ≡ 0).
-            let note = match problem.norm_groups.iter().find(|g| g.controls.contains(&k)) {
-                Some(g) => format!("{name} is a component of the norm group {}: a singular arc is one of the whole group, where all of its switching functions vanish (see \"Singular arcs of {}\" above); the analysis of {name} alone below holds the other components fixed. {note}", g.name, g.name),
-                None => note,
-            };
-            notes.insert(name.clone(), note);
+            notes.insert(name.clone(), norm_group_note(problem, k, name, note));
             statuses.insert(name.clone(), status.to_string());
         }
         let names_of = |idx: &[usize], names: &[String]| {
@@ -300,10 +272,7 @@ impl AnalysisReport {
         };
         AnalysisReport {
             problem: problem.name.clone(),
-            form: match problem.form {
-                Form::Mechanics(_) => "mechanics".into(),
-                Form::General { .. } => "general".into(),
-            },
+            form: form_name(problem).into(),
             states: state_names.clone(),
             controls: control_names.clone(),
             control_bounds: problem
@@ -317,80 +286,19 @@ impl AnalysisReport {
                 .iter()
                 .map(|p| (p.name.clone(), p.value))
                 .collect(),
-            kinetic_energy: match &problem.form {
-                Form::Mechanics(m) => Some(KineticEnergy {
-                    given: m.given.key().to_string(),
-                    inverse_mass: m
-                        .inverse_mass
-                        .iter()
-                        .map(|row| row.iter().map(|&e| problem.context.display(e)).collect())
-                        .collect(),
-                }),
-                Form::General { .. } => None,
-            },
-            final_conditions: FinalConditions {
-                fixed: state_names
-                    .iter()
-                    .zip(&problem.final_state)
-                    .filter_map(|(n, x)| x.map(|x| (n.clone(), x)))
-                    .collect(),
-                constraints: problem.terminal.iter().map(|c| c.text.clone()).collect(),
-                multipliers: system
-                    .terminal_multipliers
-                    .iter()
-                    .map(|&m| system.name(m).to_string())
-                    .collect(),
-                transversality: costate_names
-                    .iter()
-                    .zip(&system.transversality)
-                    .filter_map(|(l, e)| e.map(|e| (l.clone(), printer.show(e))))
-                    .collect(),
-            },
-            norm_groups: (problem.norm_groups.iter().enumerate())
-                .map(|(gi, g)| {
-                    let names: Vec<&str> = g
-                        .controls
-                        .iter()
-                        .map(|&k| control_names[k].as_str())
-                        .collect();
-                    let nus: Vec<String> = g
-                        .controls
-                        .iter()
-                        .map(|&k| printer.show(system.switching_functions[k]))
-                        .collect();
-                    NormGroupReport {
-                        name: g.name.clone(),
-                        components: names.iter().map(|n| n.to_string()).collect(),
-                        max: g.max,
-                        law: format!(
-                            "({}) = {} * nu/|nu| with nu = ({}) wherever nu != 0 (saturated); singular where nu = 0 identically",
-                            names.join(", "),
-                            g.max,
-                            nus.join(", ")
-                        ),
-                        singular: system.group_singular[gi]
-                            .arc()
-                            .map(|arc| group_singular_report(arc, &names, &mut printer)),
-                        singular_note: system.group_singular[gi].describe(),
-                    }
-                })
-                .collect(),
-            dynamics: state_names
-                .iter()
-                .cloned()
-                .zip(system.dynamics.iter().map(|&f| printer.show(f)))
-                .collect(),
+            kinetic_energy: kinetic_energy(problem),
+            final_conditions: final_conditions(
+                problem,
+                system,
+                &state_names,
+                &costate_names,
+                &mut printer,
+            ),
+            norm_groups: norm_group_reports(problem, system, &control_names, &mut printer),
+            dynamics: shown(&state_names, &system.dynamics, &mut printer),
             hamiltonian: printer.show(system.hamiltonian),
-            costate_equations: costate_names
-                .iter()
-                .cloned()
-                .zip(system.costate_equations.iter().map(|&e| printer.show(e)))
-                .collect(),
-            switching_functions: control_names
-                .iter()
-                .cloned()
-                .zip(system.switching_functions.iter().map(|&e| printer.show(e)))
-                .collect(),
+            costate_equations: shown(&costate_names, &system.costate_equations, &mut printer),
+            switching_functions: shown(&control_names, &system.switching_functions, &mut printer),
             control_entry: control_names
                 .iter()
                 .cloned()
@@ -399,11 +307,7 @@ impl AnalysisReport {
                     ControlEntry::Nonlinear => "nonlinear".to_string(),
                 }))
                 .collect(),
-            control_curvature: control_names
-                .iter()
-                .cloned()
-                .zip(system.control_curvature.iter().map(|&e| printer.show(e)))
-                .collect(),
+            control_curvature: shown(&control_names, &system.control_curvature, &mut printer),
             singular,
             singular_status: statuses,
             singular_notes: notes,
@@ -440,6 +344,18 @@ impl AnalysisReport {
     /// The report as Markdown with the equations in plain ASCII math.
     pub fn to_markdown(&self) -> String {
         let mut md = String::new();
+        self.header_markdown(&mut md);
+        self.kinetic_energy_markdown(&mut md);
+        self.canonical_markdown(&mut md);
+        self.final_conditions_markdown(&mut md);
+        self.norm_groups_markdown(&mut md);
+        self.singular_arcs_markdown(&mut md);
+        self.subsystems_markdown(&mut md);
+        md
+    }
+
+    /// The title, the variables, the parameters and the control bounds.
+    fn header_markdown(&self, md: &mut String) {
         let _ = writeln!(md, "# Pontryagin analysis: {}\n", self.problem);
         let _ = writeln!(
             md,
@@ -463,6 +379,10 @@ impl AnalysisReport {
             .map(|(k, [lo, hi])| format!("{lo} <= {k} <= {hi}"))
             .collect();
         let _ = writeln!(md, "Control bounds: {}\n", bounds.join(", "));
+    }
+
+    /// The kinetic energy `½ pᵀ a(q) p` with `a = M⁻¹`, for a mechanical system.
+    fn kinetic_energy_markdown(&self, md: &mut String) {
         if let Some(k) = &self.kinetic_energy {
             let origin = if k.given == "mass" {
                 "the inverse of the given mass matrix M(q), by its adjugate"
@@ -478,6 +398,10 @@ impl AnalysisReport {
             }
             let _ = writeln!(md, "```\n");
         }
+    }
+
+    /// The canonical equations (eq. 1), Pontryagin's function H (eq. 4), the costate system `λ̇ = -∂H/∂x` (eq. 5) and the switching functions `νᵏ = ∂H/∂uₖ` (eq. 8).
+    fn canonical_markdown(&self, md: &mut String) {
         let _ = writeln!(md, "## Dynamics (canonical equations, eq. 1)\n\n```");
         for (x, f) in &self.dynamics {
             let _ = writeln!(md, "d{x}/dt = {f}");
@@ -502,7 +426,10 @@ impl AnalysisReport {
         if self.control_entry.values().any(|e| e == "affine") {
             let _ = writeln!(md, "On bang arcs of the affine controls (eq. 7): u_k = max where nu^k > 0, u_k = min where nu^k < 0.\n");
         }
-        self.final_conditions_markdown(&mut md);
+    }
+
+    /// The norm-bounded groups: the maximum of H over the ball and their singular arcs.
+    fn norm_groups_markdown(&self, md: &mut String) {
         if !self.norm_groups.is_empty() {
             let _ = writeln!(
                 md,
@@ -520,9 +447,13 @@ impl AnalysisReport {
             }
             let _ = writeln!(md, "```\n");
             for g in &self.norm_groups {
-                g.singular_markdown(&mut md);
+                g.singular_markdown(md);
             }
         }
+    }
+
+    /// Per control: its singular arc's derivatives `dʲν/dtʲ`, law, Kelley's L (eqs. 9, 10) and junction.
+    fn singular_arcs_markdown(&self, md: &mut String) {
         let _ = writeln!(md, "## Singular arcs (eqs. 9, 10)\n");
         for (u, entry) in &self.singular {
             let _ = writeln!(md, "### {u}\n\n{}\n", self.singular_notes[u]);
@@ -544,6 +475,10 @@ impl AnalysisReport {
                 let _ = writeln!(md, "Junction: {}.\n", s.junction);
             }
         }
+    }
+
+    /// The independent subsystems (paper §3 a, §4) and what their minimum times mean.
+    fn subsystems_markdown(&self, md: &mut String) {
         let _ = writeln!(md, "## Independent subsystems (paper §3 a, §4)\n");
         for (i, (states, controls)) in self
             .subsystems
@@ -562,6 +497,5 @@ impl AnalysisReport {
         if self.subsystems.len() > 1 {
             let _ = writeln!(md, "\nThe minimum time is the largest of the subsystems' own minimum times; the controls of the other subsystems are not unique.");
         }
-        md
     }
 }

@@ -20,6 +20,21 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".to_string(), |x| format!("{x:.digits$e}"))
 }
 
+/// A log-log panel against N.
+fn log_panel(title: &str, y: &str, series: Vec<Series>) -> Panel {
+    Panel {
+        title: Some(title.into()),
+        x_label: "N (intervals)".into(),
+        y_label: y.into(),
+        x_scale: Scale::Log10,
+        y_scale: Scale::Log10,
+        series,
+        bands: Vec::new(),
+        horizontal_lines: Vec::new(),
+        vertical_lines: Vec::new(),
+    }
+}
+
 impl BenchReport {
     /// Markdown for `bench.md` and standard output.
     pub fn to_markdown(&self) -> String {
@@ -29,6 +44,23 @@ impl BenchReport {
             "# Benchmark: {}\n\nDirect (trapezoidal collocation: SCP on Clarabel, interior point and crossover to the discrete optimum) against the indirect polish; medians of {} run(s); {} logical CPUs.\n",
             self.problem, self.repeat, self.cpus
         );
+        self.meshes_markdown(&mut s);
+        let o = &self.orders;
+        let _ = writeln!(
+            s,
+            "\nObserved order of T(N) − T*: {}; of the switching times: {}; wall time ∝ N^{}.",
+            o.final_time.map_or("—".into(), |p| format!("{p:.2}")),
+            o.switching_times.map_or("—".into(), |p| format!("{p:.2}")),
+            o.wall_time.map_or("—".into(), |p| format!("{p:.2}"))
+        );
+        self.polish_markdown(&mut s);
+        self.headline_markdown(&mut s);
+        s
+    }
+
+    /// One row per mesh: T(N), its errors, iterations, wall time and memory; then the
+    /// structure read from each mesh.
+    fn meshes_markdown(&self, s: &mut String) {
         s.push_str("| N | T(N) | T(N) − T* | switching error | SCP | Newton | interior-point | wall (s) | memory peak (MiB) |\n|---|---|---|---|---|---|---|---|---|\n");
         for m in &self.meshes {
             let _ = writeln!(
@@ -55,14 +87,10 @@ impl BenchReport {
                 }
             }
         }
-        let o = &self.orders;
-        let _ = writeln!(
-            s,
-            "\nObserved order of T(N) − T*: {}; of the switching times: {}; wall time ∝ N^{}.",
-            o.final_time.map_or("—".into(), |p| format!("{p:.2}")),
-            o.switching_times.map_or("—".into(), |p| format!("{p:.2}")),
-            o.wall_time.map_or("—".into(), |p| format!("{p:.2}"))
-        );
+    }
+
+    /// The indirect polish, its repairs, its cross-check from the finest mesh, or why it failed.
+    fn polish_markdown(&self, s: &mut String) {
         if let Some(p) = &self.polish {
             let _ = writeln!(
                 s,
@@ -94,39 +122,66 @@ impl BenchReport {
                 let _ = writeln!(s, "\nNo indirect polish: {why}.");
             }
         }
-        if let Some(h) = &self.headline {
-            let _ = writeln!(s, "\n## Accuracy per second\n");
-            match (h.smallest_intervals, h.direct_time_s) {
-                (Some(n), Some(t)) => {
-                    let _ = writeln!(
-                        s,
-                        "- direct: the smallest N with |T(N) − T*| ≤ {:.0e} is N = {n}, {t:.4} s;",
-                        h.tolerance
-                    );
-                }
-                _ => {
-                    let _ = writeln!(
-                        s,
-                        "- direct: no N in the list reaches |T(N) − T*| ≤ {:.0e};",
-                        h.tolerance
-                    );
-                }
+    }
+
+    /// Accuracy per second: the smallest N the direct method needs against the pipeline.
+    fn headline_markdown(&self, s: &mut String) {
+        let Some(h) = &self.headline else {
+            return;
+        };
+        let _ = writeln!(s, "\n## Accuracy per second\n");
+        match (h.smallest_intervals, h.direct_time_s) {
+            (Some(n), Some(t)) => {
+                let _ = writeln!(
+                    s,
+                    "- direct: the smallest N with |T(N) − T*| ≤ {:.0e} is N = {n}, {t:.4} s;",
+                    h.tolerance
+                );
             }
-            let _ = writeln!(
-                s,
-                "- pipeline (coarse direct + indirect polish): {:.4} s to {}.",
-                h.pipeline_time_s,
-                h.pipeline_accuracy.map_or(
-                    "T*, not cross-checked (the polish from the finest mesh failed)".to_string(),
-                    |a| format!("T determined within {a:.1e}")
-                )
-            );
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "- direct: no N in the list reaches |T(N) − T*| ≤ {:.0e};",
+                    h.tolerance
+                );
+            }
         }
-        s
+        let _ = writeln!(
+            s,
+            "- pipeline (coarse direct + indirect polish): {:.4} s to {}.",
+            h.pipeline_time_s,
+            h.pipeline_accuracy.map_or(
+                "T*, not cross-checked (the polish from the finest mesh failed)".to_string(),
+                |a| format!("T determined within {a:.1e}")
+            )
+        );
     }
 
     /// The log-log figure: errors against N, wall time against N, direct and indirect.
     pub fn to_svg(&self) -> String {
+        let (errors, times) = self.series();
+        Figure {
+            title: format!(
+                "{}: direct against indirect{}",
+                self.problem,
+                self.polish.as_ref().map_or(String::new(), |p| format!(
+                    ", T* = {}",
+                    crate::numbers::fixed(p.final_time, 10)
+                ))
+            ),
+            width: 800.0,
+            height: 800.0,
+            panels: vec![
+                log_panel("error against the polished extremal", "error", errors),
+                log_panel("cost", "wall time (s)", times),
+            ],
+        }
+        .to_svg()
+    }
+
+    /// The figure's series against N: the direct errors and wall times, and the polish's
+    /// accuracy and time at its mesh.
+    fn series(&self) -> (Vec<Series>, Vec<Series>) {
         let ns: Vec<f64> = self.meshes.iter().map(|m| m.intervals as f64).collect();
         let points = |f: &dyn Fn(&MeshRun) -> Option<f64>| -> Vec<(f64, f64)> {
             self.meshes
@@ -180,34 +235,7 @@ impl BenchReport {
                 color: palette(3),
             });
         }
-        let panel = |title: &str, y: &str, series: Vec<Series>| Panel {
-            title: Some(title.into()),
-            x_label: "N (intervals)".into(),
-            y_label: y.into(),
-            x_scale: Scale::Log10,
-            y_scale: Scale::Log10,
-            series,
-            bands: Vec::new(),
-            horizontal_lines: Vec::new(),
-            vertical_lines: Vec::new(),
-        };
-        Figure {
-            title: format!(
-                "{}: direct against indirect{}",
-                self.problem,
-                self.polish.as_ref().map_or(String::new(), |p| format!(
-                    ", T* = {}",
-                    crate::numbers::fixed(p.final_time, 10)
-                ))
-            ),
-            width: 800.0,
-            height: 800.0,
-            panels: vec![
-                panel("error against the polished extremal", "error", errors),
-                panel("cost", "wall time (s)", times),
-            ],
-        }
-        .to_svg()
+        (errors, times)
     }
 }
 

@@ -127,42 +127,57 @@ pub struct IndirectReport {
     pub readings: Vec<crate::pipeline::ReadingOutcome>,
 }
 
+/// Per control its switching times and arcs, and the controls left free.
+type ControlArcs = (
+    IndexMap<String, Vec<f64>>,
+    IndexMap<String, Vec<IndirectArc>>,
+    Vec<String>,
+);
+
+/// The switching times and arcs of every control; a control that is not shot is free over
+/// `[0, T]` (a non-critical subsystem), and listed as such.
+fn shot_arcs(problem: &Problem, solution: &IndirectSolution) -> ControlArcs {
+    let t_final = solution.final_time;
+    let mut switching_times = IndexMap::new();
+    let mut arcs = IndexMap::new();
+    let mut free_controls = Vec::new();
+    for (k, control) in problem.controls.iter().enumerate() {
+        match solution.shot.controls.iter().position(|&c| c == k) {
+            Some(local) => {
+                switching_times.insert(control.name.clone(), solution.switching_times(local));
+                let list = (solution.arcs(problem, local).into_iter())
+                    .map(|(kind, bound, start, end)| IndirectArc {
+                        kind,
+                        bound,
+                        start,
+                        end,
+                    })
+                    .collect();
+                arcs.insert(control.name.clone(), list);
+            }
+            None => {
+                free_controls.push(control.name.clone());
+                switching_times.insert(control.name.clone(), Vec::new());
+                arcs.insert(
+                    control.name.clone(),
+                    vec![IndirectArc {
+                        kind: ArcKind::Free,
+                        bound: None,
+                        start: 0.0,
+                        end: t_final,
+                    }],
+                );
+            }
+        }
+    }
+    (switching_times, arcs, free_controls)
+}
+
 impl IndirectReport {
     /// From the solution.
     pub fn new(problem: &Problem, solution: &IndirectSolution, rtol: f64) -> IndirectReport {
         let t_final = solution.final_time;
-        let mut switching_times = IndexMap::new();
-        let mut arcs = IndexMap::new();
-        let mut free_controls = Vec::new();
-        for (k, control) in problem.controls.iter().enumerate() {
-            match solution.shot.controls.iter().position(|&c| c == k) {
-                Some(local) => {
-                    switching_times.insert(control.name.clone(), solution.switching_times(local));
-                    let list = (solution.arcs(problem, local).into_iter())
-                        .map(|(kind, bound, start, end)| IndirectArc {
-                            kind,
-                            bound,
-                            start,
-                            end,
-                        })
-                        .collect();
-                    arcs.insert(control.name.clone(), list);
-                }
-                None => {
-                    free_controls.push(control.name.clone());
-                    switching_times.insert(control.name.clone(), Vec::new());
-                    arcs.insert(
-                        control.name.clone(),
-                        vec![IndirectArc {
-                            kind: ArcKind::Free,
-                            bound: None,
-                            start: 0.0,
-                            end: t_final,
-                        }],
-                    );
-                }
-            }
-        }
+        let (switching_times, arcs, free_controls) = shot_arcs(problem, solution);
         IndirectReport {
             converged: solution.converged,
             reason: solution.reason.to_string(),
@@ -270,16 +285,10 @@ pub fn certificate_table(certificate: &[CertificateCheck]) -> String {
     s
 }
 
-/// `certificate.md`.
-pub fn to_markdown(
-    problem: &Problem,
-    report: &IndirectReport,
-    certificate: &[CertificateCheck],
-) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "# Indirect polish and certificate: {}\n", problem.name);
+/// The verdict in words: not converged (why), converged but failing checks, or certified.
+fn verdict(report: &IndirectReport, certificate: &[CertificateCheck]) -> String {
     let failed = certificate.iter().filter(|c| !c.passed).count();
-    let verdict = if !report.converged {
+    if !report.converged {
         format!(
             "NOT CONVERGED ({}); largest residual {:.3e}",
             report.reason, report.residual
@@ -294,8 +303,12 @@ pub fn to_markdown(
             "converged and certified ({} checks pass)",
             certificate.len()
         )
-    };
-    let _ = writeln!(s, "**{verdict}**\n");
+    }
+}
+
+/// T, the shooting problem's size and solve, the integrator's work, the shot states and the
+/// free controls.
+fn facts_markdown(s: &mut String, report: &IndirectReport) {
     let _ = writeln!(
         s,
         "- final time T = {}",
@@ -322,6 +335,10 @@ pub fn to_markdown(
             report.free_controls.join(", ")
         );
     }
+}
+
+/// The arcs of each control with their junction (switching) times.
+fn arcs_markdown(s: &mut String, report: &IndirectReport) {
     s.push_str("\n## Arcs\n\n| control | arcs | switching times |\n|---|---|---|\n");
     for (name, arcs) in &report.arcs {
         let text: Vec<String> = arcs
@@ -346,6 +363,20 @@ pub fn to_markdown(
             times.join(", ")
         );
     }
+}
+
+/// `certificate.md`.
+pub fn to_markdown(
+    problem: &Problem,
+    report: &IndirectReport,
+    certificate: &[CertificateCheck],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Indirect polish and certificate: {}\n", problem.name);
+    let verdict = verdict(report, certificate);
+    let _ = writeln!(s, "**{verdict}**\n");
+    facts_markdown(&mut s, report);
+    arcs_markdown(&mut s, report);
     if !report.repairs.is_empty() {
         s.push_str("\n## Structure repair\n\n");
         for r in &report.repairs {
@@ -492,6 +523,13 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
     for r in &report.repairs {
         let _ = writeln!(s, "  repair: {r}");
     }
+    readings_summary(&mut s, report);
+    certificate_summary(&mut s, certificate);
+    s
+}
+
+/// The readings of the structure tried, unless only the classification's own was.
+fn readings_summary(s: &mut String, report: &IndirectReport) {
     // The classification's reading alone needs no list.
     let alternative =
         |r: &crate::pipeline::ReadingOutcome| r.reading != crate::structure::Reading::AsClassified;
@@ -511,38 +549,42 @@ fn summary(report: &IndirectReport, certificate: &[CertificateCheck]) -> String 
             );
         }
     }
-    if !certificate.is_empty() {
-        let failed: Vec<&CertificateCheck> = certificate.iter().filter(|c| !c.passed).collect();
-        let undetermined = certificate.iter().filter(|c| c.undetermined).count();
+}
+
+/// The certificate: how many checks pass, the undetermined and the failed ones, and max |H|.
+fn certificate_summary(s: &mut String, certificate: &[CertificateCheck]) {
+    if certificate.is_empty() {
+        return;
+    }
+    let failed: Vec<&CertificateCheck> = certificate.iter().filter(|c| !c.passed).collect();
+    let undetermined = certificate.iter().filter(|c| c.undetermined).count();
+    let _ = writeln!(
+        s,
+        "  certificate {} of {} checks pass{}{}",
+        certificate.len() - failed.len(),
+        certificate.len(),
+        match undetermined {
+            0 => String::new(),
+            n => format!(" ({n} undetermined: the quantity it tests vanishes)"),
+        },
+        if failed.is_empty() { "" } else { "; FAILED:" }
+    );
+    for c in certificate.iter().filter(|c| c.undetermined) {
+        let _ = writeln!(s, "    {}: {}", c.check, c.note);
+    }
+    for c in failed {
         let _ = writeln!(
             s,
-            "  certificate {} of {} checks pass{}{}",
-            certificate.len() - failed.len(),
-            certificate.len(),
-            match undetermined {
-                0 => String::new(),
-                n => format!(" ({n} undetermined: the quantity it tests vanishes)"),
-            },
-            if failed.is_empty() { "" } else { "; FAILED:" }
+            "    {}: {} (tolerance {:.1e})",
+            c.check,
+            super::finite_or(c.value, "not defined", |v| format!("{v:.3e}")),
+            c.tolerance
         );
-        for c in certificate.iter().filter(|c| c.undetermined) {
-            let _ = writeln!(s, "    {}: {}", c.check, c.note);
-        }
-        for c in failed {
-            let _ = writeln!(
-                s,
-                "    {}: {} (tolerance {:.1e})",
-                c.check,
-                super::finite_or(c.value, "not defined", |v| format!("{v:.3e}")),
-                c.tolerance
-            );
-        }
-        let h = certificate
-            .iter()
-            .find(|c| c.kind == crate::structure::CheckKind::Hamiltonian);
-        if let Some(h) = h {
-            let _ = writeln!(s, "  max |H| on the grid {:.2e}", h.value);
-        }
     }
-    s
+    let h = certificate
+        .iter()
+        .find(|c| c.kind == crate::structure::CheckKind::Hamiltonian);
+    if let Some(h) = h {
+        let _ = writeln!(s, "  max |H| on the grid {:.2e}", h.value);
+    }
 }

@@ -3,6 +3,7 @@
 
 pub mod analysis;
 mod analysis_groups;
+mod analysis_sections;
 pub mod bench;
 pub mod direct;
 pub mod figures;

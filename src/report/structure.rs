@@ -109,6 +109,84 @@ fn to_value<T: Serialize>(v: &T) -> Value {
     serde_json::to_value(v).unwrap_or(Value::Null)
 }
 
+/// The thresholds of the reading, by name.
+fn thresholds(settings: &StructureSettings) -> IndexMap<String, f64> {
+    let mut thresholds = IndexMap::new();
+    thresholds.insert("bound_tolerance".into(), settings.arcs.bound_tolerance);
+    thresholds.insert(
+        "singular_min_intervals".into(),
+        settings.arcs.singular_min_intervals as f64,
+    );
+    thresholds.insert(
+        "transition_fraction".into(),
+        settings.arcs.transition_fraction,
+    );
+    thresholds.insert(
+        "junction_fit_points".into(),
+        settings.arcs.junction_fit_points as f64,
+    );
+    thresholds.insert(
+        "junction_guard_intervals".into(),
+        settings.arcs.junction_guard_intervals as f64,
+    );
+    thresholds.insert("switching_tolerance".into(), settings.switching_tolerance);
+    thresholds.insert(
+        "hamiltonian_tolerance".into(),
+        settings.hamiltonian_tolerance,
+    );
+    thresholds
+}
+
+/// The arcs of each control: kind, bound, start and end.
+fn control_arcs(analysis: &StructureAnalysis) -> IndexMap<String, Vec<ArcReport>> {
+    analysis
+        .controls
+        .iter()
+        .map(|c| {
+            let arcs = c
+                .arcs
+                .iter()
+                .map(|a| ArcReport {
+                    kind: a.kind,
+                    bound: a.bound,
+                    start: a.start,
+                    end: a.end,
+                })
+                .collect();
+            (c.name.clone(), arcs)
+        })
+        .collect()
+}
+
+/// Each independent subsystem: its states and controls by name, own minimum time and solve.
+fn subsystem_reports(problem: &Problem, analysis: &StructureAnalysis) -> Vec<SubsystemReport> {
+    let names = |idx: &[usize], controls: bool| -> Vec<String> {
+        idx.iter()
+            .map(|&i| {
+                if controls {
+                    problem.controls[i].name.clone()
+                } else {
+                    problem.states[i].name.clone()
+                }
+            })
+            .collect()
+    };
+    analysis
+        .subsystems
+        .iter()
+        .map(|s| SubsystemReport {
+            states: names(&s.states, false),
+            controls: names(&s.controls, true),
+            final_time: s.final_time,
+            critical: s.critical,
+            status: s.status.clone(),
+            scp_iterations: s.iterations.0,
+            newton_iterations: s.iterations.1,
+            wall_time_s: s.wall_time,
+        })
+        .collect()
+}
+
 impl StructureReport {
     /// The report of an analysis.
     pub fn new(
@@ -119,77 +197,14 @@ impl StructureReport {
         reference: Option<&ReferenceComparison>,
         mesh: JunctionMesh,
     ) -> StructureReport {
-        let names = |idx: &[usize], controls: bool| -> Vec<String> {
-            idx.iter()
-                .map(|&i| {
-                    if controls {
-                        problem.controls[i].name.clone()
-                    } else {
-                        problem.states[i].name.clone()
-                    }
-                })
-                .collect()
-        };
-        let mut thresholds = IndexMap::new();
-        thresholds.insert("bound_tolerance".into(), settings.arcs.bound_tolerance);
-        thresholds.insert(
-            "singular_min_intervals".into(),
-            settings.arcs.singular_min_intervals as f64,
-        );
-        thresholds.insert(
-            "transition_fraction".into(),
-            settings.arcs.transition_fraction,
-        );
-        thresholds.insert(
-            "junction_fit_points".into(),
-            settings.arcs.junction_fit_points as f64,
-        );
-        thresholds.insert(
-            "junction_guard_intervals".into(),
-            settings.arcs.junction_guard_intervals as f64,
-        );
-        thresholds.insert("switching_tolerance".into(), settings.switching_tolerance);
-        thresholds.insert(
-            "hamiltonian_tolerance".into(),
-            settings.hamiltonian_tolerance,
-        );
         StructureReport {
-            controls: analysis
-                .controls
-                .iter()
-                .map(|c| {
-                    let arcs = c
-                        .arcs
-                        .iter()
-                        .map(|a| ArcReport {
-                            kind: a.kind,
-                            bound: a.bound,
-                            start: a.start,
-                            end: a.end,
-                        })
-                        .collect();
-                    (c.name.clone(), arcs)
-                })
-                .collect(),
+            controls: control_arcs(analysis),
             switching_times: analysis
                 .controls
                 .iter()
                 .map(|c| (c.name.clone(), c.switching_times.clone()))
                 .collect(),
-            subsystems: analysis
-                .subsystems
-                .iter()
-                .map(|s| SubsystemReport {
-                    states: names(&s.states, false),
-                    controls: names(&s.controls, true),
-                    final_time: s.final_time,
-                    critical: s.critical,
-                    status: s.status.clone(),
-                    scp_iterations: s.iterations.0,
-                    newton_iterations: s.iterations.1,
-                    wall_time_s: s.wall_time,
-                })
-                .collect(),
+            subsystems: subsystem_reports(problem, analysis),
             checks: analysis.checks.iter().map(to_value).collect(),
             all_checks_passed: analysis.all_passed(),
             max_abs_hamiltonian: analysis.max_abs_hamiltonian,
@@ -201,7 +216,7 @@ impl StructureReport {
             },
             intervals: analysis.costates.node_times.len() - 1,
             mesh,
-            settings: thresholds,
+            settings: thresholds(settings),
             refinement: refinement.map(to_value),
             reference: reference.map(to_value),
             indefinite_metric: None,
@@ -292,6 +307,20 @@ pub fn to_markdown(
             (None, None) => " (uniform)".to_string(),
         }
     );
+    arcs_markdown(&mut s, report);
+    subsystems_markdown(&mut s, report);
+    checks_markdown(&mut s, report, analysis);
+    if let Some(r) = refinement {
+        refinement_markdown(&mut s, r);
+    }
+    if let Some(r) = reference {
+        reference_markdown(&mut s, r);
+    }
+    s
+}
+
+/// The arcs of each control with their switching times.
+fn arcs_markdown(s: &mut String, report: &StructureReport) {
     let _ = writeln!(s, "## Arcs\n");
     let _ = writeln!(s, "| control | arcs | switching times |");
     let _ = writeln!(s, "|---|---|---|");
@@ -318,6 +347,10 @@ pub fn to_markdown(
             times.join(", ")
         );
     }
+}
+
+/// The independent subsystems: their states, controls, own minimum times and which is critical.
+fn subsystems_markdown(s: &mut String, report: &StructureReport) {
     let _ = writeln!(s, "\n## Independent subsystems\n");
     let _ = writeln!(
         s,
@@ -339,6 +372,10 @@ pub fn to_markdown(
             g.status
         );
     }
+}
+
+/// The checks of the reading (H = 0, λ0 < 0, the sign of ν, Kelley's L), failed first.
+fn checks_markdown(s: &mut String, report: &StructureReport, analysis: &StructureAnalysis) {
     let _ = writeln!(
         s,
         "\n## Checks (failed first)\n\nCostates normalised by {}; λ0 = {}; max |H| = {:.3e}; ∫H dt = {:.3e}.\n",
@@ -347,46 +384,44 @@ pub fn to_markdown(
     let _ = writeln!(s, "| result | check | value | tolerance | meaning |");
     let _ = writeln!(s, "|---|---|---|---|---|");
     for c in &analysis.checks {
-        check_line(&mut s, c);
+        check_line(s, c);
     }
-    if let Some(r) = refinement {
+}
+
+/// The structure on N intervals against 2N: same arcs, switches and their shifts.
+fn refinement_markdown(s: &mut String, r: &RefinementCheck) {
+    let _ = writeln!(
+        s,
+        "\n## Refinement: N = {} against 2N = {}\n\nVerdict: **{}**. T = {} → {}.\n",
+        r.intervals.0,
+        r.intervals.1,
+        r.verdict.describe(),
+        crate::numbers::Fixed(r.final_times.0, 9),
+        crate::numbers::Fixed(r.final_times.1, 9)
+    );
+    let _ = writeln!(
+        s,
+        "| control | same arcs | switches N → 2N | switching times on 2N | shifts |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for c in &r.controls {
+        let fmt = |v: &[f64], p: usize| {
+            v.iter()
+                .map(|x| format!("{x:.p$e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let _ = writeln!(
             s,
-            "\n## Refinement: N = {} against 2N = {}\n\nVerdict: **{}**. T = {} → {}.\n",
-            r.intervals.0,
-            r.intervals.1,
-            r.verdict.describe(),
-            crate::numbers::Fixed(r.final_times.0, 9),
-            crate::numbers::Fixed(r.final_times.1, 9)
+            "| {} | {} | {} → {} | {} | {} |",
+            c.name,
+            if c.same_arcs { "yes" } else { "no" },
+            c.switches.0,
+            c.switches.1,
+            fmt(&c.fine_switching_times, 6),
+            fmt(&c.shifts, 2)
         );
-        let _ = writeln!(
-            s,
-            "| control | same arcs | switches N → 2N | switching times on 2N | shifts |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|");
-        for c in &r.controls {
-            let fmt = |v: &[f64], p: usize| {
-                v.iter()
-                    .map(|x| format!("{x:.p$e}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} → {} | {} | {} |",
-                c.name,
-                if c.same_arcs { "yes" } else { "no" },
-                c.switches.0,
-                c.switches.1,
-                fmt(&c.fine_switching_times, 6),
-                fmt(&c.shifts, 2)
-            );
-        }
     }
-    if let Some(r) = reference {
-        reference_markdown(&mut s, r);
-    }
-    s
 }
 
 fn reference_markdown(s: &mut String, r: &ReferenceComparison) {

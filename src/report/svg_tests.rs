@@ -209,89 +209,61 @@ fn log_log_decade_ticks_and_nonpositive_points_skipped() {
     assert_eq!(series_d(&svg, "err with zeros").matches('M').count(), 5);
 }
 
-#[test]
-fn degenerate_inputs_give_valid_finite_svg() {
-    let one = |series: Vec<Series>, bands: Vec<Band>| Figure {
+/// A one-panel figure of `series` and `bands`.
+fn one(series: Vec<Series>, bands: Vec<Band>) -> Figure {
+    Figure {
         panels: vec![Panel {
             series,
             bands,
             ..Panel::new("x", "y")
         }],
         ..Figure::new("degenerate")
-    };
-    let figures = vec![
+    }
+}
+
+/// A one-panel figure of the single series `name`.
+fn single(name: &str, points: Vec<(f64, f64)>, style: Style) -> Figure {
+    one(vec![Series::new(name, points, style, "")], vec![])
+}
+
+/// Figures with nothing, or nothing sensible, to draw: no panels, an empty panel, empty,
+/// constant, single-point, non-finite, huge and tiny series, bands alone, a broken size.
+fn degenerate_figures() -> Vec<Figure> {
+    let (nan, inf) = (f64::NAN, f64::INFINITY);
+    vec![
         Figure::new("no panels"),
         Figure {
             panels: vec![Panel::default()],
             ..Figure::default()
         },
-        one(vec![Series::new("empty", vec![], Style::Line, "")], vec![]),
-        one(
-            vec![Series::new(
-                "const",
-                vec![(0.0, 2.0), (1.0, 2.0), (2.0, 2.0)],
-                Style::Line,
-                "",
-            )],
-            vec![],
+        single("empty", vec![], Style::Line),
+        single(
+            "const",
+            vec![(0.0, 2.0), (1.0, 2.0), (2.0, 2.0)],
+            Style::Line,
         ),
-        one(
-            vec![Series::new(
-                "zeros",
-                vec![(0.0, 0.0), (1.0, 0.0)],
-                Style::LineAndMarkers,
-                "",
-            )],
-            vec![],
-        ),
-        one(
-            vec![Series::new("single", vec![(3.0, -7.0)], Style::Markers, "")],
-            vec![],
-        ),
-        one(
-            vec![Series::new(
-                "single line",
-                vec![(3.0, -7.0)],
-                Style::Line,
-                "",
-            )],
-            vec![],
-        ),
-        one(
-            vec![Series::new(
-                "all non-finite",
-                vec![
-                    (f64::NAN, 1.0),
-                    (1.0, f64::INFINITY),
-                    (f64::NEG_INFINITY, 0.0),
-                ],
-                Style::Line,
-                "",
-            )],
-            vec![],
+        single("zeros", vec![(0.0, 0.0), (1.0, 0.0)], Style::LineAndMarkers),
+        single("single", vec![(3.0, -7.0)], Style::Markers),
+        single("single line", vec![(3.0, -7.0)], Style::Line),
+        single(
+            "all non-finite",
+            vec![(nan, 1.0), (1.0, inf), (-inf, 0.0)],
+            Style::Line,
         ),
         one(vec![], vec![Band::new(0.0, 1.0, "free", "#9467bd")]),
-        one(vec![], vec![Band::new(f64::NAN, 1.0, "broken", "#9467bd")]),
-        one(
-            vec![Series::new(
-                "huge",
-                vec![(-1e308, 1e308), (1e308, -1e308), (f64::MAX, f64::MIN)],
-                Style::Line,
-                "",
-            )],
-            vec![],
+        one(vec![], vec![Band::new(nan, 1.0, "broken", "#9467bd")]),
+        single(
+            "huge",
+            vec![(-1e308, 1e308), (1e308, -1e308), (f64::MAX, f64::MIN)],
+            Style::Line,
         ),
-        one(
-            vec![Series::new(
-                "tiny",
-                vec![(0.0, 1e-310), (1e-300, 2e-310)],
-                Style::LineAndMarkers,
-                "",
-            )],
-            vec![],
+        single(
+            "tiny",
+            vec![(0.0, 1e-310), (1e-300, 2e-310)],
+            Style::LineAndMarkers,
         ),
         Figure {
-            width: f64::NAN,
+            width: nan,
             height: -3.0,
             ..one(vec![], vec![])
         },
@@ -300,13 +272,21 @@ fn degenerate_inputs_give_valid_finite_svg() {
             height: 10.0,
             ..sample_solution()
         },
-    ];
-    for fig in &figures {
+    ]
+}
+
+#[test]
+fn degenerate_inputs_give_valid_finite_svg() {
+    for fig in &degenerate_figures() {
         let svg = fig.to_svg();
         assert_valid(&svg);
         let expected: usize = fig.panels.iter().map(|p| p.series.len()).sum();
         assert_eq!(series_count(&svg), expected);
     }
+}
+
+#[test]
+fn log_axes_with_nothing_plottable_give_valid_svg() {
     // Log axes with nothing plottable, a single point, and a constant decade.
     for pts in [
         vec![],
@@ -329,6 +309,11 @@ fn degenerate_inputs_give_valid_finite_svg() {
         assert_valid(&svg);
         assert_eq!(series_count(&svg), 1);
     }
+}
+
+#[test]
+fn an_empty_series_keeps_its_legend_entry_and_nothing_has_no_legend() {
+    let figures = degenerate_figures();
     // An empty series keeps its legend entry and an empty path.
     let svg = figures[2].to_svg();
     assert!(svg.contains(r#"data-name="empty" d="""#));

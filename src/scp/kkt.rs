@@ -519,6 +519,21 @@ mod tests {
     /// The assembled matrix, multiplied out, equals the dense KKT matrix built directly from
     /// the Hessian, the Jacobian, the diagonal and the identity rows of the fixed unknowns;
     /// and a solve inverts it.
+    /// `K x` through the storage of the assembled matrix, in the stage order (`x`: the
+    /// unknowns, then the rows).
+    fn multiply_staged(kkt: &Kkt, x: &[f64], nv: usize) -> Vec<f64> {
+        let mut staged = vec![0.0; x.len()];
+        for v in 0..nv {
+            staged[kkt.pos_var(v)] = x[v];
+        }
+        for r in 0..x.len() - nv {
+            staged[kkt.pos_row(r)] = x[nv + r];
+        }
+        let mut got = vec![0.0; x.len()];
+        kkt.system.multiply(&kkt.values, &staged, &mut got);
+        got
+    }
+
     #[test]
     fn the_stage_ordered_matrix_is_the_kkt_matrix() {
         let problem = Problem::parse("manipulator3.toml", SEED).unwrap();
@@ -560,16 +575,7 @@ mod tests {
         let want: Vec<f64> = (0..dim)
             .map(|i| (0..dim).map(|j| dense[i][j] * x[j]).sum())
             .collect();
-        // Multiply in the stage order through the storage.
-        let mut staged = vec![0.0; dim];
-        for v in 0..nv {
-            staged[kkt.pos_var(v)] = x[v];
-        }
-        for r in 0..nc {
-            staged[kkt.pos_row(r)] = x[nv + r];
-        }
-        let mut got = vec![0.0; dim];
-        kkt.system.multiply(&kkt.values, &staged, &mut got);
+        let got = multiply_staged(&kkt, &x, nv);
         for v in 0..nv {
             assert!(
                 (got[kkt.pos_var(v)] - want[v]).abs() < 1e-12,

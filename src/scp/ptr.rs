@@ -149,20 +149,14 @@ fn adapt_weights(
     }
 }
 
-/// Step 6: convergence, handover, a collapsing T, or a stall with defects the linearisation
-/// cannot close (the iterates settle at a minimiser of the penalised merit that is not
-/// feasible: raise `w_vc` ×10 up to `unreachable_virtual_weight` before calling the target
-/// unreachable).
-#[allow(clippy::too_many_arguments)]
-fn stop_test(
-    tr: &Transcription,
+/// A stall with defects the linearisation cannot close (steps at most `stall_step` with the
+/// virtual control open, or no progress of the least defect over `infeasibility_window`):
+/// `w_vc` ×10 up to `unreachable_virtual_weight`, then the target is unreachable.
+fn infeasible_stall(
     settings: &ScpSettings,
     w: &mut Weights,
-    y: &[f64],
     step: &SubproblemStep,
-    accepted: bool,
-    (step_norm, max_defect, solved): (f64, f64, bool),
-    handover: Option<f64>,
+    (step_norm, max_defect): (f64, f64),
 ) -> Option<MeshStop> {
     let open = step.virtual_control > settings.stall_virtual_control;
     if step_norm <= settings.stall_step && open {
@@ -185,6 +179,27 @@ fn stop_test(
         } else {
             return Some(MeshStop::Infeasible(step.virtual_control));
         }
+    }
+    None
+}
+
+/// Step 6: convergence, handover, a collapsing T, or a stall with defects the linearisation
+/// cannot close (the iterates settle at a minimiser of the penalised merit that is not
+/// feasible: raise `w_vc` ×10 up to `unreachable_virtual_weight` before calling the target
+/// unreachable).
+#[allow(clippy::too_many_arguments)]
+fn stop_test(
+    tr: &Transcription,
+    settings: &ScpSettings,
+    w: &mut Weights,
+    y: &[f64],
+    step: &SubproblemStep,
+    accepted: bool,
+    (step_norm, max_defect, solved): (f64, f64, bool),
+    handover: Option<f64>,
+) -> Option<MeshStop> {
+    if let Some(stop) = infeasible_stall(settings, w, step, (step_norm, max_defect)) {
+        return Some(stop);
     }
     if !accepted {
         return None;

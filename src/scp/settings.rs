@@ -220,6 +220,36 @@ impl ScpSettings {
 
     /// Checks the settings; the error names the field.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
+        self.validate_positive()?;
+        self.validate_trust_region()?;
+        at_least_one("stall_iterations", self.stall_iterations)?;
+        at_least_one("cone_settled_iterations", self.cone_settled_iterations)?;
+        at_least_one("collapse_iterations", self.collapse_iterations)?;
+        self.validate_regularisation()?;
+        self.validate_trust_weights()?;
+        at_least_one("max_iterations", self.max_iterations)?;
+        if self.mesh_growth < 2 {
+            return Err(InvalidSetting {
+                name: "mesh_growth".into(),
+                value: self.mesh_growth.shown(),
+                requirement: "at least 2".into(),
+            });
+        }
+        if !self.conic_backend.available() {
+            return Err(InvalidSetting {
+                name: "conic_backend".into(),
+                value: "faer".into(),
+                requirement:
+                    "a backend of this build (`faer` needs the crate feature clarabel-faer)".into(),
+            });
+        }
+        self.validate_limits()?;
+        self.interior.validate()?;
+        self.restoration.validate()
+    }
+
+    /// The tolerances, weights and ratios that must be positive numbers.
+    fn validate_positive(&self) -> Result<(), InvalidSetting> {
         for (name, v) in [
             ("step_tolerance", self.step_tolerance),
             ("defect_tolerance", self.defect_tolerance),
@@ -251,6 +281,11 @@ impl ScpSettings {
         ] {
             positive(name, v)?;
         }
+        Ok(())
+    }
+
+    /// The trust region: reject and poor factors above 1, the good factor in (0, 1), poor ratio ≤ good ratio.
+    fn validate_trust_region(&self) -> Result<(), InvalidSetting> {
         let above_one = |name: &'static str, v: f64| {
             if v.is_finite() && v > 1.0 {
                 Ok(())
@@ -272,9 +307,11 @@ impl ScpSettings {
                 requirement: "at most trust_good_ratio".into(),
             });
         }
-        at_least_one("stall_iterations", self.stall_iterations)?;
-        at_least_one("cone_settled_iterations", self.cone_settled_iterations)?;
-        at_least_one("collapse_iterations", self.collapse_iterations)?;
+        Ok(())
+    }
+
+    /// The control-variation weight γ ≥ 0, the saddle regularisation > 0, the perturbations in [0, 1).
+    fn validate_regularisation(&self) -> Result<(), InvalidSetting> {
         let gamma = self.control_variation_weight;
         if !(gamma.is_finite() && gamma >= 0.0) {
             return Err(InvalidSetting {
@@ -300,6 +337,11 @@ impl ScpSettings {
                 requirement: "a number in [0, 1)".into(),
             });
         }
+        Ok(())
+    }
+
+    /// The smallest trust weights at most `trust_weight_max`.
+    fn validate_trust_weights(&self) -> Result<(), InvalidSetting> {
         for (name, v) in [
             ("trust_weight_min", self.trust_weight_min),
             ("cone_trust_weight_min", self.cone_trust_weight_min),
@@ -313,25 +355,7 @@ impl ScpSettings {
                 });
             }
         }
-        at_least_one("max_iterations", self.max_iterations)?;
-        if self.mesh_growth < 2 {
-            return Err(InvalidSetting {
-                name: "mesh_growth".into(),
-                value: self.mesh_growth.shown(),
-                requirement: "at least 2".into(),
-            });
-        }
-        if !self.conic_backend.available() {
-            return Err(InvalidSetting {
-                name: "conic_backend".into(),
-                value: "faer".into(),
-                requirement:
-                    "a backend of this build (`faer` needs the crate feature clarabel-faer)".into(),
-            });
-        }
-        self.validate_limits()?;
-        self.interior.validate()?;
-        self.restoration.validate()
+        Ok(())
     }
 
     /// The upper ends of the ranges: a tolerance above which a converged direct solution no

@@ -215,6 +215,32 @@ impl Subproblem {
         trust_weight: f64,
         virtual_weight: f64,
     ) {
+        let values = self.hessian_values(tr, hessian, trust_weight);
+        self.qp.p_pattern.scatter(&values, &mut self.qp.p_values);
+
+        self.qp.q.iter_mut().for_each(|v| *v = 0.0);
+        tr.add_objective_gradient(y, &mut self.qp.q[..self.steps]);
+        for v in &mut self.qp.q[self.steps..] {
+            *v = virtual_weight;
+        }
+
+        self.a_triplet_values[..self.jacobian_triplets].copy_from_slice(&eval.jacobian);
+        self.qp
+            .a_pattern
+            .scatter(&self.a_triplet_values, &mut self.qp.a_values);
+
+        self.update_right_hand_side(tr, y, eval);
+    }
+
+    /// The entries of P: per node the Lagrangian Hessian's block with its T column,
+    /// projected onto the positive semidefinite cone, plus the trust weight on the diagonal;
+    /// then T's diagonal and the objective's Hessian.
+    fn hessian_values(
+        &self,
+        tr: &Transcription,
+        hessian: &LagrangianHessian,
+        trust_weight: f64,
+    ) -> Vec<f64> {
         let l = tr.layout;
         let p = l.per_node();
         let mut values = Vec::with_capacity(self.p_triplets);
@@ -245,19 +271,12 @@ impl Subproblem {
         }
         values.push(time_diagonal);
         values.extend(&self.objective_hessian);
-        self.qp.p_pattern.scatter(&values, &mut self.qp.p_values);
+        values
+    }
 
-        self.qp.q.iter_mut().for_each(|v| *v = 0.0);
-        tr.add_objective_gradient(y, &mut self.qp.q[..self.steps]);
-        for v in &mut self.qp.q[self.steps..] {
-            *v = virtual_weight;
-        }
-
-        self.a_triplet_values[..self.jacobian_triplets].copy_from_slice(&eval.jacobian);
-        self.qp
-            .a_pattern
-            .scatter(&self.a_triplet_values, &mut self.qp.a_values);
-
+    /// The constraints' right-hand side b at `y`: the negated defects, the distances to the
+    /// fixed values and bounds, T's step limits, zeros, and the norm-group cones `(1, u_g/F)`.
+    fn update_right_hand_side(&mut self, tr: &Transcription, y: &[f64], eval: &Evaluation) {
         let b = &mut self.qp.b;
         for (r, &z) in eval.defects.iter().enumerate() {
             b[r] = -z;

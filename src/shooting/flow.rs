@@ -183,6 +183,61 @@ impl SingularTapes {
     }
 }
 
+/// H of the shot subsystem alone, `λ0 + Σ_{i in S} λᵢ fᵢ` (the other groups' terms involve
+/// symbols of other subsystems).
+fn subsystem_hamiltonian(
+    context: &mut Context,
+    system: &PontryaginSystem,
+    variables: &ShotVariables,
+) -> ExprId {
+    let mut terms = vec![context.symbol_expr(system.lambda0)];
+    for &i in &variables.states {
+        let lam = context.symbol_expr(system.costates[i]);
+        terms.push(context.mul(lam, system.dynamics[i]));
+    }
+    context.sum(&terms)
+}
+
+/// The canonical equations of the shot subsystem: `ẋᵢ = fᵢ`, then `λ̇ᵢ = -∂H/∂xᵢ`.
+fn canonical_field(system: &PontryaginSystem, variables: &ShotVariables) -> Vec<ExprId> {
+    let mut field_exprs: Vec<ExprId> = (variables.states.iter())
+        .map(|&i| system.dynamics[i])
+        .collect();
+    field_exprs.extend((variables.states.iter()).map(|&i| system.costate_equations[i]));
+    field_exprs
+}
+
+/// The norm groups whose components are shot: the group's index in the system, its
+/// components in shot-control indices, and its bound.
+fn shot_norm_groups(
+    system: &PontryaginSystem,
+    variables: &ShotVariables,
+) -> Vec<(usize, Vec<usize>, f64)> {
+    (system.norm_groups.iter().enumerate())
+        .filter_map(|(g, (components, bound))| {
+            let shot: Vec<usize> = components
+                .iter()
+                .filter_map(|k| variables.controls.iter().position(|c| c == k))
+                .collect();
+            (!shot.is_empty()).then_some((g, shot, *bound))
+        })
+        .collect()
+}
+
+/// Each shot group's name, its components' names: `(ux, uy)`.
+fn group_names(norm_groups: &[(Vec<usize>, f64)], control_names: &[String]) -> Vec<String> {
+    norm_groups
+        .iter()
+        .map(|(components, _)| {
+            let names: Vec<&str> = components
+                .iter()
+                .map(|&k| control_names[k].as_str())
+                .collect();
+            format!("({})", names.join(", "))
+        })
+        .collect()
+}
+
 impl Flow {
     /// Compiles the functions of the subsystem `variables` of `system`; `control_names` and
     /// `bounds` are those of the shot controls.
@@ -194,70 +249,25 @@ impl Flow {
     ) -> Result<Flow, SetupError> {
         let mut context = system.context.clone();
         let n = variables.n();
-        // H of the subsystem alone: λ0 + Σ_{i in S} λᵢ fᵢ (the other groups' terms involve
-        // symbols of other subsystems).
-        let mut terms = vec![context.symbol_expr(system.lambda0)];
-        for &i in &variables.states {
-            let lam = context.symbol_expr(system.costates[i]);
-            terms.push(context.mul(lam, system.dynamics[i]));
-        }
-        let h = context.sum(&terms);
-        let mut field_exprs: Vec<ExprId> = variables
-            .states
-            .iter()
-            .map(|&i| system.dynamics[i])
-            .collect();
-        field_exprs.extend(
-            variables
-                .states
-                .iter()
-                .map(|&i| system.costate_equations[i]),
-        );
+        let h = subsystem_hamiltonian(&mut context, system, &variables);
+        let field_exprs = canonical_field(system, &variables);
         let switching_exprs: Vec<ExprId> = variables
             .controls
             .iter()
             .map(|&k| system.switching_functions[k])
             .collect();
-        let field = GradientTape::new(
-            &mut context,
-            system,
-            &variables,
-            &field_exprs,
-            TapeRole::CanonicalEquations,
-        )?;
-        let switching = GradientTape::new(
-            &mut context,
-            system,
-            &variables,
-            &switching_exprs,
-            TapeRole::SwitchingFunctions,
-        )?;
-        let hamiltonian = GradientTape::new(
-            &mut context,
-            system,
-            &variables,
-            &[h],
-            TapeRole::Hamiltonian,
-        )?;
+        let tape = |context: &mut Context, exprs: &[ExprId], role| {
+            GradientTape::new(context, system, &variables, exprs, role)
+        };
+        let field = tape(&mut context, &field_exprs, TapeRole::CanonicalEquations)?;
+        let switching = tape(&mut context, &switching_exprs, TapeRole::SwitchingFunctions)?;
+        let hamiltonian = tape(&mut context, &[h], TapeRole::Hamiltonian)?;
         let mut singular = SingularTapes::default();
         for (&k, name) in variables.controls.iter().zip(&control_names) {
             singular.push(&mut context, system, &variables, k, name)?;
         }
         let target = super::target::TargetTapes::new(&mut context, system, &variables)?;
-        // The groups whose components are shot, in shot-control indices, with the index of
-        // the group in the system.
-        let shot_groups: Vec<(usize, Vec<usize>, f64)> = system
-            .norm_groups
-            .iter()
-            .enumerate()
-            .filter_map(|(g, (components, bound))| {
-                let shot: Vec<usize> = components
-                    .iter()
-                    .filter_map(|k| variables.controls.iter().position(|c| c == k))
-                    .collect();
-                (!shot.is_empty()).then_some((g, shot, *bound))
-            })
-            .collect();
+        let shot_groups = shot_norm_groups(system, &variables);
         let groups = saturated::GroupTapes::new(
             &mut context,
             system,
@@ -270,16 +280,7 @@ impl Flow {
             .into_iter()
             .map(|(_, shot, bound)| (shot, bound))
             .collect();
-        let norm_group_names = norm_groups
-            .iter()
-            .map(|(components, _)| {
-                let names: Vec<&str> = components
-                    .iter()
-                    .map(|&k| control_names[k].as_str())
-                    .collect();
-                format!("({})", names.join(", "))
-            })
-            .collect();
+        let norm_group_names = group_names(&norm_groups, &control_names);
         let m = variables.m();
         Ok(Flow {
             warm: bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect(),
@@ -338,8 +339,6 @@ impl Flow {
     fn resolve(&mut self, z: &[f64], modes: &[ControlMode]) -> Result<(), FlowError> {
         self.check_norm_modes(modes)?;
         let m = self.variables.m();
-        let dz = self.dimension();
-        let width = self.variables.width();
         self.du.iter_mut().for_each(|v| *v = 0.0);
         for (k, mode) in modes.iter().enumerate() {
             self.u[k] = match *mode {
@@ -351,89 +350,107 @@ impl Flow {
             .filter(|&k| modes[k] == ControlMode::Interior)
             .collect();
         if !interior.is_empty() {
-            let (nu, grad) = (&mut self.scratch_nu, &mut self.scratch_grad);
-            let r = interior.len();
-            let mut converged = false;
-            for _ in 0..50 {
-                self.switching
-                    .evaluate_with_gradient(z, &self.u, self.lambda0, nu, grad);
-                let jac = nalgebra::DMatrix::from_fn(r, r, |a, b| {
-                    grad[interior[a] * width + dz + interior[b]]
-                });
-                let rhs = nalgebra::DVector::from_fn(r, |a, _| nu[interior[a]]);
-                let step = jac.lu().solve(&rhs).ok_or(FlowError::SingularCurvature)?;
-                let mut largest = 0.0f64;
-                for (a, &k) in interior.iter().enumerate() {
-                    self.u[k] -= step[a];
-                    largest = largest.max(step[a].abs() / (1.0 + self.u[k].abs()));
-                }
-                if !largest.is_finite() {
-                    break;
-                }
-                if largest < 1e-15 {
-                    converged = true;
-                    break;
-                }
-            }
-            if !converged {
-                let names: Vec<&str> = interior
-                    .iter()
-                    .map(|&k| self.control_names[k].as_str())
-                    .collect();
-                return Err(FlowError::NoInteriorRoot {
-                    controls: names.join(", "),
-                });
-            }
-            // ∂u_I/∂z = -H_{u_I u_I}⁻¹ H_{u_I z} at the root.
-            self.switching
-                .evaluate_with_gradient(z, &self.u, self.lambda0, nu, grad);
-            let juu = nalgebra::DMatrix::from_fn(r, r, |a, b| {
-                grad[interior[a] * width + dz + interior[b]]
-            });
-            let juz = nalgebra::DMatrix::from_fn(r, dz, |a, c| grad[interior[a] * width + c]);
-            let sensitivity = juu.lu().solve(&juz).ok_or(FlowError::SingularCurvature)?;
-            for (a, &k) in interior.iter().enumerate() {
-                self.warm[k] = self.u[k];
-                for c in 0..dz {
-                    self.du[k * dz + c] = -sensitivity[(a, c)];
-                }
-            }
+            self.resolve_interior(z, &interior)?;
         }
         for k in 0..m {
             if modes[k] != ControlMode::Singular || self.groups.group_of[k].is_some() {
                 continue;
             }
-            let control = || self.control_names[k].clone();
-            let tape = match (self.laws[k].as_mut(), self.law_too_large[k]) {
-                (Some(tape), _) => tape,
-                (None, Some(limit)) => {
-                    return Err(FlowError::SingularLawTooLarge {
-                        control: control(),
-                        limit,
-                    })
-                }
-                (None, None) => return Err(FlowError::NoSingularLaw { control: control() }),
-            };
-            let mut value = [0.0];
-            let grad = &mut self.scratch_grad[..width];
-            tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut value, grad);
-            if !value[0].is_finite() {
-                return Err(FlowError::SingularLawNotFinite {
-                    control: self.control_names[k].clone(),
-                });
-            }
-            self.u[k] = value[0];
-            for c in 0..dz {
-                let mut d = grad[c];
-                for j in 0..m {
-                    if j != k {
-                        d += grad[dz + j] * self.du[j * dz + c];
-                    }
-                }
-                self.du[k * dz + c] = d;
-            }
+            self.resolve_singular(z, k)?;
         }
         self.resolve_saturated(z, modes)
+    }
+
+    /// The interior controls `u_I` at `z`: Newton on `ν_I(z, u) = 0` from the warm start,
+    /// and their sensitivity `∂u_I/∂z = -H_{u_I u_I}⁻¹ H_{u_I z}` at the root.
+    fn resolve_interior(&mut self, z: &[f64], interior: &[usize]) -> Result<(), FlowError> {
+        let dz = self.dimension();
+        let width = self.variables.width();
+        let (nu, grad) = (&mut self.scratch_nu, &mut self.scratch_grad);
+        let r = interior.len();
+        let mut converged = false;
+        for _ in 0..50 {
+            self.switching
+                .evaluate_with_gradient(z, &self.u, self.lambda0, nu, grad);
+            let jac = nalgebra::DMatrix::from_fn(r, r, |a, b| {
+                grad[interior[a] * width + dz + interior[b]]
+            });
+            let rhs = nalgebra::DVector::from_fn(r, |a, _| nu[interior[a]]);
+            let step = jac.lu().solve(&rhs).ok_or(FlowError::SingularCurvature)?;
+            let mut largest = 0.0f64;
+            for (a, &k) in interior.iter().enumerate() {
+                self.u[k] -= step[a];
+                largest = largest.max(step[a].abs() / (1.0 + self.u[k].abs()));
+            }
+            if !largest.is_finite() {
+                break;
+            }
+            if largest < 1e-15 {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            let names: Vec<&str> = interior
+                .iter()
+                .map(|&k| self.control_names[k].as_str())
+                .collect();
+            return Err(FlowError::NoInteriorRoot {
+                controls: names.join(", "),
+            });
+        }
+        // ∂u_I/∂z = -H_{u_I u_I}⁻¹ H_{u_I z} at the root.
+        self.switching
+            .evaluate_with_gradient(z, &self.u, self.lambda0, nu, grad);
+        let juu =
+            nalgebra::DMatrix::from_fn(r, r, |a, b| grad[interior[a] * width + dz + interior[b]]);
+        let juz = nalgebra::DMatrix::from_fn(r, dz, |a, c| grad[interior[a] * width + c]);
+        let sensitivity = juu.lu().solve(&juz).ok_or(FlowError::SingularCurvature)?;
+        for (a, &k) in interior.iter().enumerate() {
+            self.warm[k] = self.u[k];
+            for c in 0..dz {
+                self.du[k * dz + c] = -sensitivity[(a, c)];
+            }
+        }
+        Ok(())
+    }
+
+    /// Singular control `k` at `z` from its feedback law, and its total derivative in `z`
+    /// through the other controls.
+    fn resolve_singular(&mut self, z: &[f64], k: usize) -> Result<(), FlowError> {
+        let m = self.variables.m();
+        let dz = self.dimension();
+        let width = self.variables.width();
+        let control = || self.control_names[k].clone();
+        let tape = match (self.laws[k].as_mut(), self.law_too_large[k]) {
+            (Some(tape), _) => tape,
+            (None, Some(limit)) => {
+                return Err(FlowError::SingularLawTooLarge {
+                    control: control(),
+                    limit,
+                })
+            }
+            (None, None) => return Err(FlowError::NoSingularLaw { control: control() }),
+        };
+        let mut value = [0.0];
+        let grad = &mut self.scratch_grad[..width];
+        tape.evaluate_with_gradient(z, &self.u, self.lambda0, &mut value, grad);
+        if !value[0].is_finite() {
+            return Err(FlowError::SingularLawNotFinite {
+                control: self.control_names[k].clone(),
+            });
+        }
+        self.u[k] = value[0];
+        for c in 0..dz {
+            let mut d = grad[c];
+            for j in 0..m {
+                if j != k {
+                    d += grad[dz + j] * self.du[j * dz + c];
+                }
+            }
+            self.du[k * dz + c] = d;
+        }
+        Ok(())
     }
 
     /// The controls at `z` on a phase.

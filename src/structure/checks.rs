@@ -6,7 +6,7 @@
 //! The interval next to each end of an arc is left out: a junction falls inside it, and the
 //! direct solution resolves it only to O(h).
 
-use super::{ArcKind, StructureAnalysis, StructureSettings};
+use super::{ArcKind, ControlStructure, StructureAnalysis, StructureSettings};
 use crate::problem::Problem;
 use crate::scp::DirectSolution;
 use serde::{Deserialize, Serialize};
@@ -147,46 +147,17 @@ fn inner(intervals: (usize, usize)) -> std::ops::Range<usize> {
     }
 }
 
+/// Every check of the direct solution's reading, failed first: H = 0 and its integral,
+/// λ0 < 0, and per control the sign of ν on bang arcs, ν = 0 and Kelley's L ≤ 0 on singular
+/// arcs.
 pub(super) fn run(
     problem: &Problem,
     solution: &DirectSolution,
     a: &StructureAnalysis,
     settings: &StructureSettings,
 ) -> Vec<Check> {
-    let mut checks = Vec::new();
-    let lambda0 = a.costates.lambda0;
-    let scale = lambda0.abs().max(f64::MIN_POSITIVE);
-    checks.push(
-        Check::at_most(
-            CheckKind::Hamiltonian,
-            "max |H| / |λ0|".into(),
-            a.max_abs_hamiltonian / scale,
-            settings.hamiltonian_tolerance,
-        )
-        .noted("H = 0 along a minimum-time extremal; the direct estimate is O(h²) accurate"),
-    );
-    let t_final = solution.trajectory.final_time;
-    let integral = (a.hamiltonian_integral / (scale * t_final)).abs();
-    checks.push(
-        Check::at_most(
-            CheckKind::HamiltonianIntegral,
-            "|∫H dt| / (|λ0| T)".into(),
-            integral,
-            1e-8,
-        )
-        .noted("the discrete stationarity in T; nonzero means the costates were misread"),
-    );
-    checks.push(Check {
-        undetermined: false,
-        kind: CheckKind::Lambda0,
-        check: "λ0 < 0".into(),
-        value: lambda0,
-        tolerance: 0.0,
-        passed: lambda0 < 0.0,
-        note: "normal extremal; -1 by the default normalisation".into(),
-    });
+    let mut checks = hamiltonian_checks(solution, a, settings);
     for (j, control) in a.controls.iter().enumerate() {
-        let name = &control.name;
         let c = &problem.controls[j];
         let sigma = &a.midpoint_switching[j];
         let largest = sigma.iter().fold(0.0f64, |m, s| m.max(s.abs()));
@@ -195,92 +166,150 @@ pub(super) fn run(
             Some(g) => g.max,
             None => 0.5 * (c.max - c.min),
         };
+        let lambda0 = a.costates.lambda0;
         let size =
             crate::pmp::switching_scale(largest, lambda0, half_range, settings.switching_tolerance);
-        let normalised = |k: usize| sigma[k] / size;
-        let bangs: Vec<_> = control
-            .arcs
-            .iter()
-            .filter(|arc| arc.kind == ArcKind::Bang)
-            .collect();
-        if !bangs.is_empty() {
-            let mut worst = 0.0f64;
-            for arc in &bangs {
-                let upper = arc
-                    .bound
-                    .is_some_and(|b| crate::problem::at_upper_bound(b, (c.min, c.max)));
-                let side = if upper { 1.0 } else { -1.0 };
-                for k in inner(arc.intervals) {
-                    worst = worst.max(-side * normalised(k));
-                }
-            }
-            checks.push(Check {
-                undetermined: false,
-                kind: CheckKind::BangSign {
-                    control: name.clone(),
-                },
-                check: format!("sign of ν({name}) matches {name} on bang arcs"),
-                value: worst,
-                tolerance: settings.switching_tolerance,
-                passed: worst <= settings.switching_tolerance,
-                note: "largest wrong-sign |ν|/max|ν| inside a bang arc (u = u_max needs ν > 0)"
-                    .into(),
-            });
-        }
-        let singular: Vec<_> = control
-            .arcs
-            .iter()
-            .filter(|arc| arc.kind == ArcKind::Singular)
-            .collect();
-        if singular.is_empty() {
-            continue;
-        }
-        let mut nu = 0.0f64;
-        let mut kelley = f64::NEG_INFINITY;
-        for arc in &singular {
-            for k in inner(arc.intervals) {
-                nu = nu.max(normalised(k).abs());
-                kelley = kelley.max(a.midpoint_kelley[j][k] / scale);
-            }
-        }
-        checks.push(Check {
-            undetermined: false,
-            kind: CheckKind::SingularSwitching {
-                control: name.clone(),
-            },
-            check: format!("|ν({name})| on singular arcs"),
-            value: nu,
-            tolerance: settings.switching_tolerance,
-            passed: nu <= settings.switching_tolerance,
-            note: "largest |ν|/max|ν| inside a singular arc".into(),
-        });
-        if kelley.is_nan() || kelley == f64::NEG_INFINITY {
-            checks.push(Check {
-                undetermined: false,
-                kind: CheckKind::Kelley {
-                    control: name.clone(),
-                },
-                check: format!("Kelley's L ≤ 0 on singular arcs of {name} (eq. 10)"),
-                value: f64::NAN,
-                tolerance: 0.0,
-                passed: false,
-                note: "no singular arc of finite order in the analysis: L is not defined".into(),
-            });
-            continue;
-        }
-        checks.push(Check {
-            undetermined: false,
-            kind: CheckKind::Kelley {
-                control: name.clone(),
-            },
-            check: format!("Kelley's L ≤ 0 on singular arcs of {name} (eq. 10)"),
-            value: kelley,
-            tolerance: 0.0,
-            passed: kelley <= 0.0,
-            note: "largest L/|λ0| inside a singular arc".into(),
-        });
+        let normalised: Vec<f64> = sigma.iter().map(|s| s / size).collect();
+        checks.extend(bang_sign_check(
+            control,
+            (c.min, c.max),
+            &normalised,
+            settings,
+        ));
+        checks.extend(singular_checks(a, j, &normalised, settings));
     }
     // Failed first, otherwise in the order above.
     checks.sort_by_key(|c| c.passed);
     checks
+}
+
+/// `max |H| / |λ0|`, `|∫H dt| / (|λ0| T)` (both zero along a minimum-time extremal) and λ0 < 0.
+fn hamiltonian_checks(
+    solution: &DirectSolution,
+    a: &StructureAnalysis,
+    settings: &StructureSettings,
+) -> Vec<Check> {
+    let lambda0 = a.costates.lambda0;
+    let scale = lambda0.abs().max(f64::MIN_POSITIVE);
+    let t_final = solution.trajectory.final_time;
+    let integral = (a.hamiltonian_integral / (scale * t_final)).abs();
+    vec![
+        Check::at_most(
+            CheckKind::Hamiltonian,
+            "max |H| / |λ0|".into(),
+            a.max_abs_hamiltonian / scale,
+            settings.hamiltonian_tolerance,
+        )
+        .noted("H = 0 along a minimum-time extremal; the direct estimate is O(h²) accurate"),
+        Check::at_most(
+            CheckKind::HamiltonianIntegral,
+            "|∫H dt| / (|λ0| T)".into(),
+            integral,
+            1e-8,
+        )
+        .noted("the discrete stationarity in T; nonzero means the costates were misread"),
+        Check {
+            undetermined: false,
+            kind: CheckKind::Lambda0,
+            check: "λ0 < 0".into(),
+            value: lambda0,
+            tolerance: 0.0,
+            passed: lambda0 < 0.0,
+            note: "normal extremal; -1 by the default normalisation".into(),
+        },
+    ]
+}
+
+/// On the bang arcs of `control`: the largest wrong-sign `|ν|/max|ν|` (`u = u_max` needs
+/// `ν > 0`) at the inner midpoints, from the `normalised` switching function; `None` without
+/// bang arcs.
+fn bang_sign_check(
+    control: &ControlStructure,
+    bounds: (f64, f64),
+    normalised: &[f64],
+    settings: &StructureSettings,
+) -> Option<Check> {
+    let name = &control.name;
+    let bangs: Vec<_> = (control.arcs.iter())
+        .filter(|arc| arc.kind == ArcKind::Bang)
+        .collect();
+    if bangs.is_empty() {
+        return None;
+    }
+    let mut worst = 0.0f64;
+    for arc in &bangs {
+        let upper = arc
+            .bound
+            .is_some_and(|b| crate::problem::at_upper_bound(b, bounds));
+        let side = if upper { 1.0 } else { -1.0 };
+        for k in inner(arc.intervals) {
+            worst = worst.max(-side * normalised[k]);
+        }
+    }
+    Some(Check {
+        undetermined: false,
+        kind: CheckKind::BangSign {
+            control: name.clone(),
+        },
+        check: format!("sign of ν({name}) matches {name} on bang arcs"),
+        value: worst,
+        tolerance: settings.switching_tolerance,
+        passed: worst <= settings.switching_tolerance,
+        note: "largest wrong-sign |ν|/max|ν| inside a bang arc (u = u_max needs ν > 0)".into(),
+    })
+}
+
+/// On the singular arcs of control `j`: the largest `|ν|/max|ν|` (zero on the arc) and
+/// Kelley's `L/|λ0| ≤ 0` (eq. 10) at the inner midpoints; empty without singular arcs.
+fn singular_checks(
+    a: &StructureAnalysis,
+    j: usize,
+    normalised: &[f64],
+    settings: &StructureSettings,
+) -> Vec<Check> {
+    let control = &a.controls[j];
+    let name = &control.name;
+    let scale = a.costates.lambda0.abs().max(f64::MIN_POSITIVE);
+    let singular: Vec<_> = (control.arcs.iter())
+        .filter(|arc| arc.kind == ArcKind::Singular)
+        .collect();
+    if singular.is_empty() {
+        return Vec::new();
+    }
+    let mut nu = 0.0f64;
+    let mut kelley = f64::NEG_INFINITY;
+    for arc in &singular {
+        for k in inner(arc.intervals) {
+            nu = nu.max(normalised[k].abs());
+            kelley = kelley.max(a.midpoint_kelley[j][k] / scale);
+        }
+    }
+    let switching = Check {
+        undetermined: false,
+        kind: CheckKind::SingularSwitching {
+            control: name.clone(),
+        },
+        check: format!("|ν({name})| on singular arcs"),
+        value: nu,
+        tolerance: settings.switching_tolerance,
+        passed: nu <= settings.switching_tolerance,
+        note: "largest |ν|/max|ν| inside a singular arc".into(),
+    };
+    let defined = !(kelley.is_nan() || kelley == f64::NEG_INFINITY);
+    let kelley_check = Check {
+        undetermined: false,
+        kind: CheckKind::Kelley {
+            control: name.clone(),
+        },
+        check: format!("Kelley's L ≤ 0 on singular arcs of {name} (eq. 10)"),
+        value: if defined { kelley } else { f64::NAN },
+        tolerance: 0.0,
+        passed: defined && kelley <= 0.0,
+        note: if defined {
+            "largest L/|λ0| inside a singular arc".into()
+        } else {
+            "no singular arc of finite order in the analysis: L is not defined".into()
+        },
+    };
+    vec![switching, kelley_check]
 }

@@ -248,29 +248,7 @@ impl Layout {
         }
         let vb = self.grid.values(b)[last];
         let (lo, hi) = (va[last].min(vb), va[last].max(vb));
-        let inside = |x: f64| lo <= x && x <= hi;
-        let (l, u) = c.bracket;
-        if !(inside(l) && inside(u) && l <= u) {
-            return Err(bad(
-                "bracket",
-                format!("[{l}, {u}] is not inside [{lo}, {hi}]"),
-            ));
-        }
-        if !(l <= c.located && c.located <= u) {
-            return Err(bad(
-                "located",
-                format!("{} is not inside the bracket [{l}, {u}]", c.located),
-            ));
-        }
-        if let Some((p, q)) = c
-            .overlap
-            .filter(|&(p, q)| !(inside(p) && inside(q) && p <= q))
-        {
-            return Err(bad(
-                "overlap",
-                format!("[{p}, {q}] is not inside [{lo}, {hi}]"),
-            ));
-        }
+        bracket_within(c, (lo, hi), &bad)?;
         if c.overlap_time_difference
             .is_some_and(|d| d < 0.0 || d.is_nan())
         {
@@ -298,4 +276,37 @@ impl Layout {
         }
         Ok(chunk)
     }
+}
+
+/// The bracket `[l, u]` of a change, its located point and its overlap all inside `[lo, hi]`
+/// (the two grid values it lies between), in order.
+fn bracket_within(
+    c: &StructureChange,
+    (lo, hi): (f64, f64),
+    bad: &dyn Fn(&'static str, String) -> RecordProblem,
+) -> Result<(), RecordProblem> {
+    let inside = |x: f64| lo <= x && x <= hi;
+    let (l, u) = c.bracket;
+    if !(inside(l) && inside(u) && l <= u) {
+        return Err(bad(
+            "bracket",
+            format!("[{l}, {u}] is not inside [{lo}, {hi}]"),
+        ));
+    }
+    if !(l <= c.located && c.located <= u) {
+        return Err(bad(
+            "located",
+            format!("{} is not inside the bracket [{l}, {u}]", c.located),
+        ));
+    }
+    if let Some((p, q)) = c
+        .overlap
+        .filter(|&(p, q)| !(inside(p) && inside(q) && p <= q))
+    {
+        return Err(bad(
+            "overlap",
+            format!("[{p}, {q}] is not inside [{lo}, {hi}]"),
+        ));
+    }
+    Ok(())
 }
