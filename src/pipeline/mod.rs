@@ -48,7 +48,6 @@
 //! ```
 
 pub mod arcs;
-pub mod limits;
 mod polish;
 mod settings;
 mod structure;

@@ -48,8 +48,8 @@ impl PipelineSettings {
     /// Checks every setting against its range.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         self.direct.validate().map_err(|e| e.within("direct"))?;
-        super::limits::validate_structure(&self.structure)?;
-        super::limits::validate_shooting(&self.shooting)?;
+        self.structure.validate()?;
+        self.shooting.validate()?;
         if self.run_polish && !self.run_structure {
             // The polish starts from the structure the structure stage reads.
             return Err(InvalidSetting {

@@ -51,7 +51,7 @@ pub use guess::{
 pub use rescale::solve_direct;
 pub use restoration::{Restoration, RestorationSettings};
 pub use settings::{
-    at_least_one, count_within, locate_setting, plain, positive, read_toml, setting_at,
+    at_least_one, count_within, fraction, locate_setting, plain, positive, read_toml, setting_at,
     tolerance_at_most, InteriorSettings, InvalidSetting, ScpSettings, SettingsError,
 };
 

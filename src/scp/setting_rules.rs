@@ -130,6 +130,18 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// `v` in the open interval (0, 1), else the error naming the setting.
+pub fn fraction(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
+    if v > 0.0 && v < 1.0 {
+        return Ok(());
+    }
+    Err(InvalidSetting {
+        name: name.into(),
+        value: v.shown(),
+        requirement: "a number between 0 and 1 (exclusive)".into(),
+    })
+}
+
 /// `v` finite and positive, else the error naming the setting.
 pub fn positive(name: &'static str, v: f64) -> Result<(), InvalidSetting> {
     if v.is_finite() && v > 0.0 {

@@ -86,6 +86,9 @@ impl std::fmt::Display for TapeRole {
 /// [`super::newton::LmStop`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ShootingError {
+    /// A setting out of its range (checked before anything is shot).
+    #[error("invalid shooting settings: {0}")]
+    Settings(crate::scp::InvalidSetting),
     /// The integration of one phase stopped before its end (the integrator's own error).
     #[error("phase {phase} (from t = {}): {error}", crate::numbers::fixed(.start, 6))]
     Integration {

@@ -25,6 +25,7 @@ pub mod equations;
 mod error;
 pub mod flow;
 pub mod functions;
+mod limits;
 pub mod newton;
 pub mod reference;
 pub mod repair;
@@ -177,7 +178,9 @@ impl IndirectSolution {
     }
 }
 
-/// Polishes the structure `analysis` of `problem` from the direct `guess`.
+/// Polishes the structure `analysis` of `problem` from the direct `guess`; `settings` are
+/// checked first ([`ShootingSettings::validate`]), so the public entry point takes no setting
+/// out of its range.
 pub fn polish(
     problem: &Problem,
     system: &PontryaginSystem,
@@ -186,6 +189,7 @@ pub fn polish(
     settings: &ShootingSettings,
     observer: &mut dyn FnMut(&NewtonRecord),
 ) -> Result<IndirectSolution, ShootingError> {
+    settings.validate().map_err(ShootingError::Settings)?;
     let started = Instant::now();
     // The union of the critical subsystems (ties are all shot); the whole system when the
     // analysis marked none.

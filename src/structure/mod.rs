@@ -12,6 +12,7 @@ mod arcs;
 mod checks;
 mod costates;
 mod hypotheses;
+mod limits;
 pub mod metric;
 mod norm_arcs;
 mod refinement;
