@@ -5,13 +5,7 @@
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{rigid_tmin, scratch};
-
-fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
-}
+use cli::{rigid_tmin, scratch, write_file as write};
 
 /// The double integrator with a drift `2(1 - p²)` and a start `(p, 1 - p²)`: at p = ±1 it is
 /// the rest-to-rest problem from x = ±1 (T = 2, bang-bang, first arc of opposite signs); at

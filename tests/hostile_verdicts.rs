@@ -7,14 +7,8 @@
 
 #[path = "support/cli.rs"]
 mod cli;
-use cli::{rigid_tmin, scratch};
+use cli::{rigid_tmin, scratch, write_file as write};
 use std::time::Instant;
-
-fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
-}
 
 /// A brake that cannot brake: u ∈ [0, 1] and v must go from 1 to 0.
 const BRAKE: &str = "name = \"brake\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n\

@@ -246,17 +246,17 @@ fn bang_sign_check(
             worst = worst.max(-side * normalised[k]);
         }
     }
-    Some(Check {
-        undetermined: false,
-        kind: CheckKind::BangSign {
-            control: name.clone(),
-        },
-        check: format!("sign of ν({name}) matches {name} on bang arcs"),
-        value: worst,
-        tolerance: settings.switching_tolerance,
-        passed: worst <= settings.switching_tolerance,
-        note: "largest wrong-sign |ν|/max|ν| inside a bang arc (u = u_max needs ν > 0)".into(),
-    })
+    Some(
+        Check::at_most(
+            CheckKind::BangSign {
+                control: name.clone(),
+            },
+            format!("sign of ν({name}) matches {name} on bang arcs"),
+            worst,
+            settings.switching_tolerance,
+        )
+        .noted("largest wrong-sign |ν|/max|ν| inside a bang arc (u = u_max needs ν > 0)"),
+    )
 }
 
 /// On the singular arcs of control `j`: the largest `|ν|/max|ν|` (zero on the arc) and
@@ -284,17 +284,15 @@ fn singular_checks(
             kelley = kelley.max(a.midpoint_kelley[j][k] / scale);
         }
     }
-    let switching = Check {
-        undetermined: false,
-        kind: CheckKind::SingularSwitching {
+    let switching = Check::at_most(
+        CheckKind::SingularSwitching {
             control: name.clone(),
         },
-        check: format!("|ν({name})| on singular arcs"),
-        value: nu,
-        tolerance: settings.switching_tolerance,
-        passed: nu <= settings.switching_tolerance,
-        note: "largest |ν|/max|ν| inside a singular arc".into(),
-    };
+        format!("|ν({name})| on singular arcs"),
+        nu,
+        settings.switching_tolerance,
+    )
+    .noted("largest |ν|/max|ν| inside a singular arc");
     let defined = !(kelley.is_nan() || kelley == f64::NEG_INFINITY);
     let kelley_check = Check {
         undetermined: false,

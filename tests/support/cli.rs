@@ -22,6 +22,13 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Writes `text` to `dir/name`; the path as a string, for an argument.
+pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
 /// `transcribe FILE --json ARGS…`, parsed; panics with the error output when the run does
 /// not print JSON.
 pub fn transcribe_json(file: &str, args: &[&str]) -> serde_json::Value {
