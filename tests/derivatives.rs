@@ -1,7 +1,8 @@
 //! Finite-difference checks of every derivative the direct stage uses, on every catalogue
 //! problem at seeded random points: the assembled defect Jacobian `∂ζ̂/∂ŷ` (in the fixed
 //! pattern the solvers factorise) and the Hessian of the Lagrangian `φ + λᵀζ̂` (node blocks,
-//! their coupling with T̂, and the objective's own Hessian), on a non-uniform mesh.
+//! their coupling with T̂, and the objective's own Hessian), on a non-uniform mesh; with the
+//! path rows of the problems that have path constraints.
 
 // Index loops over unknowns and rows mirror the formulas they check.
 #![allow(clippy::needless_range_loop)]
@@ -19,10 +20,14 @@ fn noise(seed: &mut u64) -> f64 {
     ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
+/// The catalogue and the problems with path constraints (`problems/constrained/`: their rows
+/// `g(X_k)/c + s_k`, Jacobian and curvature are checked alike).
 fn catalogue() -> Vec<(String, Problem)> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/problems");
+    let constrained = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/constrained");
     let mut out: Vec<(String, Problem)> = std::fs::read_dir(dir)
         .unwrap()
+        .chain(std::fs::read_dir(constrained).unwrap())
         .filter_map(|e| {
             let path = e.unwrap().path();
             (path.extension()? == "toml").then(|| {

@@ -1,6 +1,6 @@
 //! `[path] constraints` (issue 28, items 1 and 2): read with located errors, analysed by the
 //! maximum principle for pure state constraints (order, boundary control law, multiplier of a
-//! boundary arc, junction conditions), and refused by the stages that cannot enforce them yet.
+//! boundary arc, junction conditions); their solution is in `tests/path_direct.rs`.
 //! The expected orders and laws are derived by hand in the comments (independent of the tool).
 
 #[path = "support/cli.rs"]
@@ -10,7 +10,6 @@ mod problem_text;
 use cli::{rigid_tmin, scratch, write_file as write};
 use problem_text::rejects;
 use rigid_tmin::model::Model;
-use rigid_tmin::pipeline::{Pipeline, PipelineSettings};
 use rigid_tmin::pmp::{BoundaryLaw, ConstraintOrder, LawBounds, PontryaginSystem};
 use rigid_tmin::problem::Problem;
 
@@ -186,7 +185,7 @@ fn a_law_outside_the_bounds_and_a_joint_speed_limit_in_mechanics_form() {
 }
 
 #[test]
-fn analyze_reports_the_constraints_and_the_solving_stages_refuse_them() {
+fn analyze_reports_the_constraints() {
     let dir = scratch("path-constraints");
     let file = write(
         &dir,
@@ -221,19 +220,6 @@ fn analyze_reports_the_constraints_and_the_solving_stages_refuse_them() {
     let out = rigid_tmin(&["analyze", "problems/double_integrator.toml", "--json"]);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert!(json.get("state_constraints").is_none());
-    // Solving would ignore them: refused, exit 2, nothing solved.
-    let out = rigid_tmin(&["transcribe", &file]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("the direct stage does not enforce path constraints yet"),
-        "{stderr}"
-    );
-    let problem = Problem::load(&file).expect("valid");
-    let error = Pipeline::new(&problem, PipelineSettings::default())
-        .err()
-        .expect("refused");
-    assert!(error.to_string().contains("[path] constraints"), "{error}");
 }
 
 #[test]

@@ -47,7 +47,6 @@ pub use settings::{
 };
 
 use crate::conic::ConicStatus;
-use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 
 /// The parts of the direct solve in order: a part uses only parts before it (and the shared
@@ -161,20 +160,6 @@ pub struct Silent;
 
 impl ScpObserver for Silent {
     fn iteration(&mut self, _: &IterationRecord) {}
-}
-
-/// Refuses a problem with `[path] constraints`: the direct stage does not enforce them yet,
-/// and a solve that ignored them would return a motion that violates them. (`analyze` derives
-/// their order, boundary law, multiplier and junction conditions.)
-pub fn refuse_path_constraints(problem: &Problem) -> Result<(), InvalidSetting> {
-    match problem.path_constraints.len() {
-        0 => Ok(()),
-        n => Err(InvalidSetting {
-            name: "[path] constraints".into(),
-            value: format!("{n} constraint(s)"),
-            requirement: "left out to solve (the direct stage does not enforce path constraints yet; `analyze` derives their order, boundary control law and junction conditions)".into(),
-        }),
-    }
 }
 
 /// Options of one direct solve.
@@ -405,6 +390,13 @@ pub struct DirectSolution {
     pub max_defect: f64,
     /// Largest `|gⱼ(x(T))|` of the terminal constraints (0 without a target manifold).
     pub terminal_violation: f64,
+    /// Multipliers `μ_c(t_k) ≥ 0` of the path constraints per node and constraint, as
+    /// densities in time for the Lagrangian `T + Σ λ_kᵀ ζ_k + ∫ μᵀ g dt` (the discrete
+    /// multiplier of node k divided by its weight `ω_k T`; empty without path constraints).
+    pub path_multipliers: Vec<Vec<f64>>,
+    /// Largest `g_c(X_k)` over the nodes and path constraints, 0 when none is positive (and
+    /// without path constraints).
+    pub path_violation: f64,
     /// Discrete KKT stationarity residual (scaled, ∞-norm) built from the multipliers.
     pub kkt_residual: f64,
     /// The second-order check of the final KKT matrix (inertia), when the crossover ran.

@@ -39,6 +39,9 @@ pub struct Model {
     pub second_derivatives: Vec<SecondDerivative>,
     /// The target manifold of `[final] constraints` (empty when there are none).
     pub target: target::TargetManifold,
+    /// The path constraints `g(x) ≤ 0` of `[path] constraints`, compiled the same way (the
+    /// direct stage imposes them at every node; empty when there are none).
+    pub path: target::TargetManifold,
     tape: Tape,
     rhs_tape: Tape,
     second_tape: Tape,
@@ -152,6 +155,13 @@ impl Model {
             n_inputs,
             &bindings,
         );
+        let path = target::TargetManifold::new(
+            &mut ctx,
+            problem.path_constraints.iter().map(|c| c.expr).collect(),
+            &states,
+            n_inputs,
+            &bindings,
+        );
         Model {
             context: ctx,
             states,
@@ -162,6 +172,7 @@ impl Model {
             jacobian_controls,
             second_derivatives,
             target,
+            path,
             tape,
             rhs_tape,
             second_tape,

@@ -4,6 +4,9 @@
 //! The direct stage appends the `p` equations to the defects (their multipliers `μ`), and the
 //! maximum principle's transversality condition on the manifold reads
 //! `λ(T) = Gᵀ μ` in the components left free by `[final]` (docs/numerics.md §15).
+//!
+//! The same compiled form serves the path constraints `g(x) ≤ 0` of `[path] constraints`
+//! ([`crate::model::Model::path`]), which the direct stage imposes at every node.
 
 use crate::expr::{Context, ExprId, SparseJacobian, SymbolId, Tape, TapeInput};
 use std::collections::HashMap;
@@ -74,12 +77,12 @@ impl TargetManifold {
         let mut outputs = constraints.clone();
         outputs.extend(&jacobian.entries);
         let bind = |s| bindings.get(&s).copied();
-        let tape = ctx
-            .compile(&outputs, n_inputs, &bind)
-            .expect("validation admits only states and parameters in [final] constraints");
-        let curvature_tape = ctx
-            .compile(&second, n_inputs, &bind)
-            .expect("validation admits only states and parameters in [final] constraints");
+        let tape = ctx.compile(&outputs, n_inputs, &bind).expect(
+            "validation admits only states and parameters in [final] and [path] constraints",
+        );
+        let curvature_tape = ctx.compile(&second, n_inputs, &bind).expect(
+            "validation admits only states and parameters in [final] and [path] constraints",
+        );
         TargetManifold {
             constraints,
             jacobian,

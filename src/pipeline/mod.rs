@@ -197,11 +197,9 @@ pub struct Pipeline<'a> {
 }
 
 impl<'a> Pipeline<'a> {
-    /// Validates `settings`, refuses what no stage can solve yet
-    /// ([`crate::direct::refuse_path_constraints`]) and expands the problem's model.
+    /// Validates `settings` and expands the problem's model.
     pub fn new(problem: &'a Problem, settings: PipelineSettings) -> Result<Self, InvalidSetting> {
         settings.validate()?;
-        crate::direct::refuse_path_constraints(problem)?;
         Ok(Pipeline {
             problem,
             model: Model::new(problem),

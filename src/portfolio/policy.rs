@@ -6,7 +6,8 @@
 //! the global 28.6304). Asked for a number of starts, the run solves that many. Otherwise it
 //! solves the start as given and then
 //!
-//! * when that gives no certified extremal, a portfolio of [`PortfolioSettings::starts`];
+//! * when that gives no certified extremal, a portfolio of [`PortfolioSettings::starts`]
+//!   (not when the polish was refused for the problem itself, which no start changes);
 //! * when it does and took less than [`PortfolioSettings::budget_s`], a small portfolio of
 //!   [`PortfolioSettings::default_starts`] (the start as given among them, its solution
 //!   reused): cheap problems are searched for a better extremal by default;
@@ -92,6 +93,9 @@ pub fn solve_run(
     if !(stages.run_structure && stages.run_polish) {
         return Ok((solution, None));
     }
+    if polish_refused_for_every_start(&solution) {
+        return Ok((solution, None));
+    }
     if solution.extremal().is_none() {
         announce(&format!(
             "the start as given gave no certified extremal; trying a portfolio of {} starts",
@@ -116,4 +120,16 @@ pub fn solve_run(
         return run(settings.default_starts, Some(solution), reason);
     }
     Ok((solution, None))
+}
+
+/// Whether the polish was refused for a reason of the problem itself, which no other start
+/// changes (its path constraints' boundary arcs are not shot yet): a portfolio would repeat
+/// the refusal.
+fn polish_refused_for_every_start(solution: &Solution) -> bool {
+    matches!(
+        solution.polish,
+        Some(Err(crate::pipeline::StageError::Polish(
+            crate::shooting::ShootingError::Setup(crate::shooting::SetupError::PathConstraints(_))
+        )))
+    )
 }

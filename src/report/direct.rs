@@ -74,6 +74,21 @@ pub struct DirectSummary {
     /// without one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_manifold: Option<ManifoldSummary>,
+    /// The path constraints at the discrete solution (absent without them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_constraints: Option<PathSummary>,
+}
+
+/// The path constraints `g(x) ≤ 0` at the nodes of the discrete solution.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PathSummary {
+    /// The constraints as written.
+    pub constraints: Vec<String>,
+    /// Largest `g_c(X_k)` over the nodes and constraints, 0 when none is positive.
+    pub max_violation: f64,
+    /// Per constraint, its multiplier density `μ(t_k) ≥ 0` at every node (the Lagrangian
+    /// `T + Σ λᵀζ + ∫ μᵀ g dt`; positive where the constraint is active).
+    pub multipliers: IndexMap<String, Vec<f64>>,
 }
 
 /// The terminal constraints `g(x(T)) = 0` at the discrete solution.
@@ -248,6 +263,20 @@ impl SolutionReport {
                     max_violation: s.terminal_violation,
                     multipliers: s.terminal_multipliers.clone(),
                 }),
+                path_constraints: (!problem.path_constraints.is_empty()).then(|| PathSummary {
+                    constraints: problem
+                        .path_constraints
+                        .iter()
+                        .map(|c| c.text.clone())
+                        .collect(),
+                    max_violation: s.path_violation,
+                    multipliers: problem
+                        .path_constraints
+                        .iter()
+                        .enumerate()
+                        .map(|(c, pc)| (pc.text.clone(), column(&s.path_multipliers, c)))
+                        .collect(),
+                }),
             },
             trajectory: TrajectoryReport {
                 t: traj.s.iter().map(|x| x * traj.final_time).collect(),
@@ -400,6 +429,23 @@ impl SolutionReport {
                 m.max_violation,
                 m.constraints.len()
             );
+        }
+        if let Some(p) = &d.path_constraints {
+            let _ = writeln!(
+                s,
+                "  path constraints  max g(x) {:.3e} over {} constraint(s)",
+                p.max_violation,
+                p.constraints.len()
+            );
+            for (text, mu) in &p.multipliers {
+                let largest = mu.iter().fold(0.0f64, |m, v| m.max(*v));
+                let active = mu.iter().filter(|v| **v > 1e-9 * largest).count();
+                let _ = writeln!(
+                    s,
+                    "    {text} <= 0: multiplier positive at {active} of {} nodes, largest {largest:.6e}",
+                    mu.len()
+                );
+            }
         }
         let _ = writeln!(s, "  KKT residual      {:.3e}", d.kkt_residual);
         if let Some(so) = &d.second_order {

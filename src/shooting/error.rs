@@ -30,6 +30,10 @@ pub enum SetupError {
         /// The switching times they need.
         needed: usize,
     },
+    /// The problem has path constraints, whose boundary arcs the polish does not shoot yet
+    /// (the direct stage imposes them; `analyze` derives their boundary laws).
+    #[error("the problem has {0} path constraint(s): the indirect polish does not shoot boundary arcs or certify path constraints yet (the direct solution above meets them at the nodes)")]
+    PathConstraints(usize),
     /// The gradient of a group of the shot functions grows past the derivation bound.
     #[error("the gradient of {role} grows past {limit} nodes (the expressions of a long product or a deep composition swell with every derivative): the indirect polish cannot compile it")]
     TooLarge {

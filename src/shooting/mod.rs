@@ -190,7 +190,9 @@ pub fn polish(
     observer: &mut dyn NewtonObserver,
 ) -> Result<IndirectSolution, ShootingError> {
     settings.validate().map_err(ShootingError::Settings)?;
-    crate::direct::refuse_path_constraints(problem).map_err(ShootingError::Settings)?;
+    if !problem.path_constraints.is_empty() {
+        return Err(SetupError::PathConstraints(problem.path_constraints.len()).into());
+    }
     let started = Instant::now();
     // The union of the critical subsystems (ties are all shot); the whole system when the
     // analysis marked none.

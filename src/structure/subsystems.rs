@@ -169,7 +169,6 @@ pub fn solve_subsystems(
 ) -> Result<Vec<SubsystemTime>, InvalidSetting> {
     options.validate()?;
     settings.validate()?;
-    crate::direct::refuse_path_constraints(problem)?;
     Ok(subsystem_times(
         problem,
         model,

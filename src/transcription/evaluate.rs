@@ -10,7 +10,9 @@
 //! `ωⱼᵢ = (h_{j-1} y_{j-1,i} + h_j y_{j,i}) / sᵢ` (then scaled by the variable scales). The
 //! defects are linear in T, so `∂²L/∂T̂² = 0`. The terminal constraints `ĝ = g(X_N)/c` of a
 //! target manifold follow the defects as rows `n·N + j`; their multipliers add
-//! `Σⱼ (μⱼ/cⱼ) ∇²gⱼ` to the final node's block.
+//! `Σⱼ (μⱼ/cⱼ) ∇²gⱼ` to the final node's block. The path rows `g_c(X_k)/c_c + ŝ_{k,c}` come
+//! last: their Jacobian is `∇g_c / c_c` on node k's states and 1 on the slack, and their
+//! multipliers `ν` add `Σ_c (ν_{k,c}/c_c) ∇²g_c` to node k's block.
 
 use super::{Layout, Transcription};
 use crate::model::{Model, ModelWorkspace};
@@ -92,6 +94,15 @@ pub(super) fn jacobian_triplets(model: &Model, layout: &Layout) -> Vec<(usize, u
     for (&j, &i) in target.rows.iter().zip(&target.cols) {
         t.push((layout.defects() + j, layout.state(layout.nodes - 1, i)));
     }
+    let path = &model.path.jacobian;
+    for k in 0..layout.nodes {
+        for (&c, &i) in path.rows.iter().zip(&path.cols) {
+            t.push((layout.path_row(k, c), layout.state(k, i)));
+        }
+        for c in 0..layout.path {
+            t.push((layout.path_row(k, c), layout.slack(k, c)));
+        }
+    }
     t
 }
 
@@ -160,6 +171,7 @@ impl Transcription<'_> {
         let (f, defects) = (&out.f, &mut out.defects);
         self.defects_from_rates(y, f, defects);
         self.terminal_into(y, defects)?;
+        self.path_into(y, defects)?;
         self.jacobian_values(y, out);
         if out.jacobian.iter().any(|v| !v.is_finite()) {
             return Err(self.non_finite(y, self.layout.nodes - 1));
@@ -205,7 +217,34 @@ impl Transcription<'_> {
             }
         }
         self.defects_from_rates(y, rates, defects);
-        self.terminal_into(y, defects)
+        self.terminal_into(y, defects)?;
+        self.path_into(y, defects)
+    }
+
+    /// Unscaled states of node k.
+    fn node_states(&self, y: &[f64], k: usize) -> Vec<f64> {
+        (0..self.layout.states)
+            .map(|i| self.state_value(y, k, i))
+            .collect()
+    }
+
+    /// The path rows `ĝ_c(X_k) + ŝ_{k,c}` with `ĝ = g / c_c`; a value that is not finite
+    /// (a state outside a constraint's domain) is reported as its node's.
+    fn path_into(&self, y: &[f64], rows: &mut [f64]) -> Result<(), NonFiniteDynamics> {
+        let l = self.layout;
+        if l.path == 0 {
+            return Ok(());
+        }
+        for k in 0..l.nodes {
+            let (g, _) = self.model.path.evaluate(&self.node_states(y, k));
+            for (c, gc) in g.iter().enumerate() {
+                if !gc.is_finite() {
+                    return Err(self.non_finite(y, k));
+                }
+                rows[l.path_row(k, c)] = gc / self.path_scale[c] + y[l.slack(k, c)];
+            }
+        }
+        Ok(())
     }
 
     /// Unscaled states of the final node.
@@ -295,6 +334,22 @@ impl Transcription<'_> {
                 push(d * sc.state_scale[i] / self.terminal_scale[j]);
             }
         }
+        let path = &model.path;
+        let nodes = if path.is_empty() {
+            0
+        } else {
+            self.layout.nodes
+        };
+        for k in 0..nodes {
+            let (_, entries) = path.evaluate(&self.node_states(y, k));
+            let jac = &path.jacobian;
+            for ((&c, &i), d) in jac.rows.iter().zip(&jac.cols).zip(entries) {
+                push(d * sc.state_scale[i] / self.path_scale[c]);
+            }
+            for _ in 0..path.len() {
+                push(1.0);
+            }
+        }
     }
 
     /// The weights `ωⱼᵢ` of node j for defect multipliers `y_defect`.
@@ -381,6 +436,31 @@ impl Transcription<'_> {
             }
         }
         self.terminal_curvature(y, multipliers, blocks);
+        self.path_curvature(y, multipliers, blocks);
+    }
+
+    /// `Σ_c (ν_{k,c} / c_c) ∇²g_c(X_k)` of the path rows, in scaled states, into every node's
+    /// block.
+    fn path_curvature(&self, y: &[f64], multipliers: &[f64], blocks: &mut [f64]) {
+        let (path, l) = (&self.model.path, self.layout);
+        if path.curvature.is_empty() || multipliers.len() < l.rows() {
+            return;
+        }
+        let p = l.per_node();
+        for k in 0..l.nodes {
+            let block = &mut blocks[k * p * p..(k + 1) * p * p];
+            let values = path.curvature_values(&self.node_states(y, k));
+            for (c, v) in path.curvature.iter().zip(values) {
+                let w = multipliers[l.path_row(k, c.constraint)] / self.path_scale[c.constraint]
+                    * v
+                    * self.scaling.state_scale[c.a]
+                    * self.scaling.state_scale[c.b];
+                block[c.a * p + c.b] += w;
+                if c.a != c.b {
+                    block[c.b * p + c.a] += w;
+                }
+            }
+        }
     }
 
     /// `Σⱼ (μⱼ / cⱼ) ∇²gⱼ` of the terminal rows, in scaled states, into the final node's block.

@@ -11,7 +11,12 @@
 //!
 //! Every unknown is scaled to O(1) from the problem data ([`scaling`]): `x = x_off + x_scale · x̂`,
 //! `u = u_off + u_scale · û`, `T = T_ref · T̂`, and defect row i is divided by the scale of
-//! state i. The variables are laid out node by node, `[x̂₀ û₀ x̂₁ û₁ … x̂_N û_N T̂]`.
+//! state i. The variables are laid out node by node, `[x̂₀ û₀ x̂₁ û₁ … x̂_N û_N ŝ₀ … ŝ_N T̂]`.
+//!
+//! A path constraint `g_c(x) ≤ 0` of `[path] constraints` is imposed at every node as the
+//! equation `g_c(X_k) / c_c + ŝ_{k,c} = 0` with a slack `ŝ_{k,c} ≥ 0` (the slacks of all nodes
+//! follow the node unknowns; none without path constraints), `c_c` its row scale (below). The
+//! rows are the defects, the terminal constraints, then the path rows node by node.
 
 mod evaluate;
 mod objective;
@@ -117,6 +122,10 @@ pub struct Layout {
     pub controls: usize,
     /// Number of nodes N + 1.
     pub nodes: usize,
+    /// Number of terminal constraints (`[final] constraints`).
+    pub targets: usize,
+    /// Number of path constraints P, one row and one slack each per node.
+    pub path: usize,
 }
 
 impl Layout {
@@ -132,9 +141,13 @@ impl Layout {
     pub fn control(&self, k: usize, j: usize) -> usize {
         k * self.per_node() + self.states + j
     }
+    /// Index of the slack of path constraint c at node k.
+    pub fn slack(&self, k: usize, c: usize) -> usize {
+        self.nodes * self.per_node() + k * self.path + c
+    }
     /// Index of T̂.
     pub fn time(&self) -> usize {
-        self.nodes * self.per_node()
+        self.nodes * (self.per_node() + self.path)
     }
     /// Total number of unknowns.
     pub fn len(&self) -> usize {
@@ -151,6 +164,14 @@ impl Layout {
     /// Defect row of state i on interval k.
     pub fn defect(&self, k: usize, i: usize) -> usize {
         k * self.states + i
+    }
+    /// Row of path constraint c at node k (after the defects and the terminal rows).
+    pub fn path_row(&self, k: usize, c: usize) -> usize {
+        self.defects() + self.targets + k * self.path + c
+    }
+    /// Number of constraint rows: defects, terminal constraints, path rows.
+    pub fn rows(&self) -> usize {
+        self.defects() + self.targets + self.nodes * self.path
     }
 }
 
@@ -180,6 +201,9 @@ pub struct Transcription<'m> {
     /// largest `|∂gⱼ/∂xᵢ| · (scale of xᵢ)` at the straight line's end (1 when that is not
     /// positive), so the row changes with the units as little as the defects do.
     pub terminal_scale: Vec<f64>,
+    /// Scale `c_c` of path constraint c, the same measure as `terminal_scale`'s taken at the
+    /// larger of the straight line's two ends.
+    pub path_scale: Vec<f64>,
     /// The norm-bounded groups of controls: component indices and the bound F
     /// (`‖u_{k,g}‖ ≤ F` at every node; the convex subproblem imposes it as a second-order cone).
     pub norm_groups: Vec<(Vec<usize>, f64)>,
@@ -198,6 +222,8 @@ impl<'m> Transcription<'m> {
             states: model.n_states(),
             controls: model.n_controls(),
             nodes: mesh.nodes.len(),
+            targets: model.target.len(),
+            path: model.path.len(),
         };
         let mut lower = vec![f64::NEG_INFINITY; layout.len()];
         let mut upper = vec![f64::INFINITY; layout.len()];
@@ -228,9 +254,18 @@ impl<'m> Transcription<'m> {
             }
         }
         lower[layout.time()] = minimum_time / scaling.time_scale;
-        let terminal_scale = terminal_scales(problem, model, &scaling);
+        let end = model.target_point(problem);
+        let terminal_scale = row_scales(&model.target, &[&end], &scaling);
+        let path_scale = row_scales(&model.path, &[&problem.initial, &end], &scaling);
+        fix_constant_slacks(
+            problem,
+            model,
+            &layout,
+            &path_scale,
+            (&mut lower, &mut fixed),
+        );
         let jacobian = Pattern::new(
-            layout.defects() + model.target.len(),
+            layout.rows(),
             layout.len(),
             &evaluate::jacobian_triplets(model, &layout),
         );
@@ -245,6 +280,7 @@ impl<'m> Transcription<'m> {
             jacobian,
             variation_weight: 0.0,
             terminal_scale,
+            path_scale,
             norm_groups: problem
                 .norm_groups
                 .iter()
@@ -253,9 +289,9 @@ impl<'m> Transcription<'m> {
         }
     }
 
-    /// Number of constraint rows: the defects, then the terminal constraints.
+    /// Number of constraint rows: the defects, the terminal constraints, the path rows.
     pub fn constraints(&self) -> usize {
-        self.layout.defects() + self.model.target.len()
+        self.layout.rows()
     }
 
     /// Unscaled state i at node k of the scaled vector `y`.
@@ -288,29 +324,94 @@ impl<'m> Transcription<'m> {
             }
         }
         y[self.layout.time()] = final_time / self.scaling.time_scale;
+        self.fill_slacks(&mut y);
         y
+    }
+
+    /// Sets every free slack of `y` to `max(−ĝ, 0)` at its node's states (the slack that
+    /// meets the row where the constraint holds, and the bound where it does not).
+    pub fn fill_slacks(&self, y: &mut [f64]) {
+        let l = self.layout;
+        if l.path == 0 {
+            return;
+        }
+        for k in 0..l.nodes {
+            let x: Vec<f64> = (0..l.states).map(|i| self.state_value(y, k, i)).collect();
+            let (g, _) = self.model.path.evaluate(&x);
+            for (c, gc) in g.iter().enumerate() {
+                let v = l.slack(k, c);
+                y[v] = match self.fixed[v] {
+                    Some(s) => s,
+                    None if gc.is_finite() => (-gc / self.path_scale[c]).max(0.0),
+                    None => 0.0,
+                };
+            }
+        }
     }
 }
 
-/// The row scales `cⱼ` of the terminal constraints (see [`Transcription::terminal_scale`]).
-fn terminal_scales(problem: &Problem, model: &Model, scaling: &Scaling) -> Vec<f64> {
-    let end = model.target_point(problem);
-    model
-        .target
-        .gradients(&end)
-        .iter()
-        .map(|row| {
-            let c = row
+/// The row scales of constraints `g`: the largest `|∂gⱼ/∂xᵢ| · (scale of xᵢ)` over the
+/// points `at` (1 when that is not positive and finite).
+fn row_scales(
+    g: &crate::model::target::TargetManifold,
+    at: &[&[f64]],
+    scaling: &Scaling,
+) -> Vec<f64> {
+    let mut scales = vec![0.0f64; g.len()];
+    for x in at {
+        for (c, row) in scales.iter_mut().zip(g.gradients(x)) {
+            let size = row
                 .iter()
                 .zip(&scaling.state_scale)
                 .fold(0.0f64, |m, (d, s)| m.max((d * s).abs()));
-            if c.is_finite() && c > 0.0 {
-                c
-            } else {
-                1.0
+            if size.is_finite() {
+                *c = c.max(size);
             }
-        })
+        }
+    }
+    scales
+        .into_iter()
+        .map(|c| if c > 0.0 { c } else { 1.0 })
         .collect()
+}
+
+/// Fixes at 0 the slack of every path row that is constant and active at its node (all its
+/// states fixed there — the initial node, and the final one where `[final]` fixes them — with
+/// `g = 0`): a free slack forced onto its bound by the row would stall the barrier. Where
+/// the constant row is inactive its free slack is determined by it and stays inside.
+fn fix_constant_slacks(
+    problem: &Problem,
+    model: &Model,
+    layout: &Layout,
+    scale: &[f64],
+    (lower, fixed): (&mut [f64], &mut [Option<f64>]),
+) {
+    let jac = &model.path.jacobian;
+    let last = layout.nodes - 1;
+    for c in 0..layout.path {
+        for k in 0..layout.nodes {
+            lower[layout.slack(k, c)] = 0.0;
+        }
+        let uses = |i: usize| {
+            jac.rows
+                .iter()
+                .zip(&jac.cols)
+                .any(|(&r, &s)| r == c && s == i)
+        };
+        let final_fixed = (0..layout.states).all(|i| !uses(i) || problem.final_state[i].is_some());
+        let ends: &[(usize, &[f64])] = &[(0, &problem.initial)];
+        let end: Vec<f64> = (0..layout.states)
+            .map(|i| problem.final_state[i].unwrap_or(problem.initial[i]))
+            .collect();
+        let with_final = [(0, problem.initial.as_slice()), (last, end.as_slice())];
+        let nodes = if final_fixed { &with_final[..] } else { ends };
+        for &(k, x) in nodes {
+            let (g, _) = model.path.evaluate(x);
+            if g[c].is_finite() && -g[c] / scale[c] <= 0.0 {
+                fixed[layout.slack(k, c)] = Some(0.0);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -14,6 +14,8 @@ pub(in crate::direct) struct Carried {
     pub(in crate::direct) defect_multipliers: Vec<Vec<f64>>,
     /// Scaled multipliers of the terminal constraints (the same rows on every mesh).
     pub(in crate::direct) terminal_multipliers: Vec<f64>,
+    /// Multipliers of the path rows per unit weight at the nodes (empty without them).
+    pub(in crate::direct) path_densities: Vec<Vec<f64>>,
     pub(in crate::direct) bound_densities: Vec<Vec<f64>>,
     pub(in crate::direct) time_bound: f64,
 }
@@ -32,6 +34,7 @@ impl Carried {
             midpoints: Vec::new(),
             defect_multipliers: Vec::new(),
             terminal_multipliers: Vec::new(),
+            path_densities: Vec::new(),
             bound_densities: Vec::new(),
             time_bound: 0.0,
         }
@@ -56,6 +59,14 @@ pub(in crate::direct) fn start_on(
         let mut lambda =
             interpolate(&carried.midpoints, &carried.defect_multipliers, &midpoints).concat();
         lambda.extend(&carried.terminal_multipliers);
+        if carried.path_densities.is_empty() {
+            lambda.resize(tr.constraints(), 0.0);
+        } else {
+            let density = interpolate(&carried.trajectory.s, &carried.path_densities, &mesh.nodes);
+            for (k, row) in density.iter().enumerate() {
+                lambda.extend(row.iter().map(|d| d * mesh.weight(k)));
+            }
+        }
         lambda
     };
     let mut bounds = vec![0.0; l.len()];
@@ -64,6 +75,9 @@ pub(in crate::direct) fn start_on(
         for k in 0..l.nodes {
             for a in 0..l.per_node() {
                 bounds[k * l.per_node() + a] = density[k][a] * mesh.weight(k);
+            }
+            for c in 0..l.path {
+                bounds[l.slack(k, c)] = density[k][l.per_node() + c] * mesh.weight(k);
             }
         }
     }
@@ -86,13 +100,25 @@ pub(in crate::direct) fn carry(tr: &Transcription, settled: &Settled) -> Carried
             .collect(),
         terminal_multipliers: settled
             .multipliers
-            .get(l.defects()..)
+            .get(l.defects()..l.defects() + l.targets)
             .unwrap_or(&[])
             .to_vec(),
+        path_densities: match settled.multipliers.len() == l.rows() && l.path > 0 {
+            true => (0..l.nodes)
+                .map(|k| {
+                    (0..l.path)
+                        .map(|c| settled.multipliers[l.path_row(k, c)] / mesh.weight(k))
+                        .collect()
+                })
+                .collect(),
+            false => Vec::new(),
+        },
         bound_densities: (0..l.nodes)
             .map(|k| {
                 (0..l.per_node())
-                    .map(|a| settled.bounds[k * l.per_node() + a] / mesh.weight(k))
+                    .map(|a| settled.bounds[k * l.per_node() + a])
+                    .chain((0..l.path).map(|c| settled.bounds[l.slack(k, c)]))
+                    .map(|b| b / mesh.weight(k))
                     .collect()
             })
             .collect(),

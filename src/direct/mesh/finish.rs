@@ -54,7 +54,7 @@ pub(super) fn finish(
                     .enumerate()
                     .map(|(r, d)| (d * tr.scaling.state_scale[r % tr.layout.states]).abs())
                     .fold(0.0, f64::max),
-                terminal
+                terminal[..tr.layout.targets]
                     .iter()
                     .zip(&tr.terminal_scale)
                     .map(|(g, c)| (g * c).abs())
@@ -63,11 +63,12 @@ pub(super) fn finish(
         }
         Err(_) => (f64::NAN, f64::NAN),
     };
+    let (path_multipliers, path_violation) = path_results(&tr, &y, &multipliers);
     let (defect_multipliers, control_bound_multipliers) =
         unscale_multipliers(&tr, &multipliers, &bounds);
     let ts = tr.scaling.time_scale;
     let terminal_multipliers = multipliers
-        .get(tr.layout.defects()..)
+        .get(tr.layout.defects()..tr.layout.defects() + tr.layout.targets)
         .unwrap_or(&[])
         .iter()
         .zip(&tr.terminal_scale)
@@ -84,6 +85,8 @@ pub(super) fn finish(
         terminal_multipliers,
         max_defect,
         terminal_violation,
+        path_multipliers,
+        path_violation,
         kkt_residual: kkt,
         second_order,
         control_variation_weight: tr.variation_weight,
@@ -104,4 +107,33 @@ pub(super) fn finish(
         restoration: None,
         time_rescales: Vec::new(),
     }
+}
+
+/// The path constraints' multiplier densities `μ_c(t_k) = ν̂_{k,c} T_ref / (c_c ω_k T)` (the
+/// scaled row `g/c_c + ŝ`, the objective `T̂ = T / T_ref`) and the largest `g_c(X_k)` (0 when
+/// none is positive).
+fn path_results(tr: &Transcription, y: &[f64], multipliers: &[f64]) -> (Vec<Vec<f64>>, f64) {
+    let l = tr.layout;
+    if l.path == 0 {
+        return (Vec::new(), 0.0);
+    }
+    let t = tr.final_time(y);
+    // A row whose slack is fixed is a constant (its states fixed too): its multiplier
+    // enters no stationarity condition and means nothing.
+    let density = |k: usize, c: usize| match multipliers.get(l.path_row(k, c)) {
+        Some(nu) if tr.fixed[l.slack(k, c)].is_none() => {
+            nu * tr.scaling.time_scale / (tr.path_scale[c] * tr.mesh.weight(k) * t)
+        }
+        _ => 0.0,
+    };
+    let multipliers = (0..l.nodes)
+        .map(|k| (0..l.path).map(|c| density(k, c)).collect())
+        .collect();
+    let mut violation = 0.0f64;
+    for k in 0..l.nodes {
+        let x: Vec<f64> = (0..l.states).map(|i| tr.state_value(y, k, i)).collect();
+        let (g, _) = tr.model.path.evaluate(&x);
+        violation = g.iter().fold(violation, |m, &v| m.max(v));
+    }
+    (multipliers, violation)
 }

@@ -454,11 +454,7 @@ fn solve_over(
     let mut levels: Vec<usize> = meshes.iter().map(Mesh::intervals).collect();
     let mut carried = Carried {
         trajectory: first,
-        midpoints: Vec::new(),
-        defect_multipliers: Vec::new(),
-        terminal_multipliers: Vec::new(),
-        bound_densities: Vec::new(),
-        time_bound: 0.0,
+        ..Carried::empty()
     };
     let mut mesh_statistics = Vec::new();
     let mut result = None;

@@ -41,7 +41,6 @@ pub fn solve_direct(
     observer: &mut dyn ScpObserver,
 ) -> Result<DirectSolution, InvalidSetting> {
     options.validate()?;
-    crate::direct::refuse_path_constraints(problem)?;
     Ok(solve_validated(problem, model, options, observer))
 }
 

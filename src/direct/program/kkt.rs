@@ -31,32 +31,54 @@ const PIVOT_TOLERANCE: f64 = 1e-300;
 /// defect row i followed by state i of node k+1 — the pair is one 2 × 2 pivot,
 /// `[[·, ∂ζ̂ₖᵢ/∂xₖ₊₁,ᵢ], [·, ·]]` with the near-unit coupling of the trapezoid, so that neither a
 /// state without curvature nor a multiplier is ever a pivot on its own — then the controls
-/// of node k+1; T̂ last.
+/// of node k+1, then each path row of the node followed by its slack (another 2 × 2 pivot,
+/// coupled by 1); T̂ last.
 #[derive(Clone, Copy, Debug)]
 struct StageOrder {
     states: usize,
     per_node: usize,
+    nodes: usize,
+    /// Path constraints per node.
+    path: usize,
     unknowns: usize,
     dim: usize,
     /// Defect rows; the terminal-constraint rows after them sit just before T̂.
     defects: usize,
-    rows: usize,
+    /// Defect and terminal rows; the path rows follow.
+    terminal_end: usize,
 }
 
 impl StageOrder {
     fn stage(&self) -> usize {
-        2 * self.states + (self.per_node - self.states)
+        2 * self.states + (self.per_node - self.states) + 2 * self.path
+    }
+
+    /// Position of node k's first entry, and of its path rows' first.
+    fn node_start(&self, k: usize) -> (usize, usize) {
+        if k == 0 {
+            return (0, self.per_node);
+        }
+        let start = self.per_node + 2 * self.path + (k - 1) * self.stage();
+        (start, start + self.states + self.per_node)
     }
 
     fn unknown(&self, v: usize) -> usize {
         if v + 1 == self.unknowns {
             return self.dim - 1;
         }
+        let node_unknowns = self.nodes * self.per_node;
+        if v >= node_unknowns {
+            let (k, c) = (
+                (v - node_unknowns) / self.path,
+                (v - node_unknowns) % self.path,
+            );
+            return self.node_start(k).1 + 2 * c + 1;
+        }
         let (node, a) = (v / self.per_node, v % self.per_node);
         if node == 0 {
             return a;
         }
-        let base = self.per_node + (node - 1) * self.stage();
+        let base = self.node_start(node).0;
         if a < self.states {
             base + 2 * a + 1
         } else {
@@ -65,11 +87,18 @@ impl StageOrder {
     }
 
     fn row(&self, r: usize) -> usize {
+        if r >= self.terminal_end {
+            let (k, c) = (
+                (r - self.terminal_end) / self.path,
+                (r - self.terminal_end) % self.path,
+            );
+            return self.node_start(k).1 + 2 * c;
+        }
         if r >= self.defects {
-            return self.dim - 1 - (self.rows - r);
+            return self.dim - 1 - (self.terminal_end - r);
         }
         let (k, i) = (r / self.states, r % self.states);
-        self.per_node + k * self.stage() + 2 * i
+        self.node_start(k + 1).0 + 2 * i
     }
 }
 
@@ -91,6 +120,8 @@ fn pattern(
             entries.push((order.dim - 1, order.unknown(j * p + a)));
         }
     }
+    // The slacks: no curvature, only the bounds' diagonal.
+    entries.extend((nodes * p..order.unknowns - 1).map(|v| (order.unknown(v), order.unknown(v))));
     entries.extend(
         objective
             .iter()
@@ -211,13 +242,15 @@ impl Kkt {
         let order = StageOrder {
             states: l.states,
             per_node: l.per_node(),
+            nodes: l.nodes,
+            path: l.path,
             unknowns,
             dim,
             defects: l.defects(),
-            rows,
+            terminal_end: l.defects() + l.targets,
         };
         let mut pair = vec![false; dim];
-        for r in 0..l.defects() {
+        for r in (0..l.defects()).chain(order.terminal_end..rows) {
             pair[order.row(r) + 1] = true;
         }
         let jac = &tr.jacobian;
@@ -539,9 +572,21 @@ mod tests {
         got
     }
 
+    const OBSTACLE: &str = include_str!("../../../problems/constrained/point_obstacle.toml");
+
     #[test]
     fn the_stage_ordered_matrix_is_the_kkt_matrix() {
-        let problem = Problem::parse("manipulator3.toml", SEED).unwrap();
+        the_stage_ordered_matrix_is_the_kkt_matrix_of(SEED);
+    }
+
+    /// With path rows and slacks (a nonlinear constraint: its curvature is in the blocks).
+    #[test]
+    fn the_stage_ordered_matrix_with_path_rows_is_the_kkt_matrix() {
+        the_stage_ordered_matrix_is_the_kkt_matrix_of(OBSTACLE);
+    }
+
+    fn the_stage_ordered_matrix_is_the_kkt_matrix_of(text: &str) {
+        let problem = Problem::parse("problem.toml", text).unwrap();
         let model = Model::new(&problem);
         let mesh = Mesh::uniform(6);
         let mut tr = Transcription::new(

@@ -48,12 +48,18 @@ impl<'t, 'm> Nlp<'t, 'm> {
             for a in 0..l.per_node() {
                 weight[k * l.per_node() + a] = tr.mesh.weight(k);
             }
+            for c in 0..l.path {
+                weight[l.slack(k, c)] = tr.mesh.weight(k);
+            }
         }
-        // A terminal constraint weighs as a defect of the mean interval.
+        // A terminal constraint weighs as a defect of the mean interval, a path row as its
+        // node (its multiplier is a density in time, like the costates').
+        let terminal_end = l.defects() + l.targets;
         let row_weight = (0..tr.constraints())
-            .map(|r| match r < l.defects() {
-                true => tr.mesh.step(r / l.states),
-                false => 1.0 / tr.mesh.intervals() as f64,
+            .map(|r| match r {
+                r if r < l.defects() => tr.mesh.step(r / l.states),
+                r if r < terminal_end => 1.0 / tr.mesh.intervals() as f64,
+                r => tr.mesh.weight((r - terminal_end) / l.path),
             })
             .collect();
         Nlp {
