@@ -137,3 +137,55 @@ fn transcribe_reports_the_constrained_direct_solution_and_refuses_the_polish() {
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert!(json["direct"].get("path_constraints").is_none());
 }
+
+/// A wall no admissible motion respects: from x = 0 at speed 1 toward the wall at 0.3, full
+/// braking (u = −1) still travels v²/2 = 0.5 (analytic), so x ≤ 0.3 cannot hold. Without the
+/// wall the optimum (u = −1, then +1) reaches x = 0.5 at t = 1, T = 1 + √2.
+#[test]
+fn a_limit_no_motion_meets_is_reported_infeasible_with_its_name() {
+    let dir = scratch("path-infeasible");
+    let file = write(
+        &dir,
+        "wall.toml",
+        "name = \"wall\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n[controls]\nu = { min = -1, max = 1 }\n\
+         [initial]\nx = 0.0\nv = 1.0\n[final]\nx = 0.0\nv = 0.0\n[path]\nconstraints = [\"x - 0.3\"]\n\
+         [transcription]\nintervals = 50\n",
+    );
+    let out = rigid_tmin(&["transcribe", &file]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("infeasible: no motion meeting the state constraints"),
+        "{stderr}"
+    );
+    // The relaxed motion's x peaks near 0.5: the wall is crossed by about 0.2.
+    assert!(stderr.contains("x - 0.3 <= 0 (crossed by 0.19"), "{stderr}");
+    assert!(
+        stderr.contains("a limit of x - 0.3 <= 0 must give"),
+        "{stderr}"
+    );
+    // No portfolio: no start changes a constraint that admits no motion.
+    assert!(!stderr.contains("portfolio"), "{stderr}");
+    let out = rigid_tmin(&["transcribe", &file, "--json", "--no-structure"]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let why = &json["direct"]["infeasible_state_constraints"];
+    assert_eq!(why["constraints"][0]["constraint"], "x - 0.3 <= 0");
+    let relaxed = why["relaxed_time"].as_f64().expect("number");
+    assert!((relaxed - (1.0 + 2f64.sqrt())).abs() < 1e-2, "{relaxed}");
+    let crossed = why["constraints"][0]["relaxed_violation"]
+        .as_f64()
+        .expect("number");
+    assert!((crossed - 0.2).abs() < 1e-2, "{crossed}");
+    // A state bound is named as written.
+    let bounded = write(
+        &dir,
+        "bound.toml",
+        "name = \"bound\"\n[dynamics]\nx = \"v\"\nv = \"u\"\n[controls]\nu = { min = -1, max = 1 }\n\
+         [initial]\nx = 0.0\nv = 1.0\n[final]\nx = 0.0\nv = 0.0\n[state_bounds]\nx = { max = 0.3 }\n\
+         [transcription]\nintervals = 50\n",
+    );
+    let out = rigid_tmin(&["transcribe", &bounded]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("x <= 0.3 (crossed by 0.19"), "{stderr}");
+}

@@ -25,5 +25,31 @@ pub(super) fn words(advice: &Advice) -> String {
         Advice::OffTheSymmetry => "a start off the symmetry the straight line keeps (--guess, or [guess] controls with non-zero values)".into(),
         Advice::MidpointControls => "a start with the controls at the middle of their bounds (--controls midpoint)".into(),
         Advice::Portfolio => "other starts (--starts 8): the control profiles and T guesses of a portfolio".into(),
+        Advice::InfeasibleStateConstraints { relaxed_time, culprits } => format!(
+            "a limit of {} must give: no start or mesh helps while the constraints stand as written",
+            culprits.iter().map(|c| c.0.as_str()).collect::<Vec<_>>().join(", ")
+        ) + &format!(" (without the state constraints T = {})", Fixed(*relaxed_time, 6)),
     }
+}
+
+/// The error line of a direct solve whose state constraints are why it failed, or `None`.
+pub(super) fn infeasible(advice: &[Advice]) -> Option<String> {
+    advice.iter().find_map(|a| match a {
+        Advice::InfeasibleStateConstraints { relaxed_time, culprits } => {
+            let crossed: Vec<String> = culprits
+                .iter()
+                .map(|(c, g, t)| match *g > 0.0 {
+                    true => format!("{c} (crossed by {} at t = {})", Fixed(*g, 6), Fixed(*t, 6)),
+                    false => format!("{c} (held at its limit by the last iterate)"),
+                })
+                .collect();
+            Some(format!(
+                "infeasible: no motion meeting the state constraints was found; the defects stay open with {} in force, while without the state constraints the target is reached at T = {} by a motion that breaks them: {}",
+                culprits.iter().map(|c| c.0.as_str()).collect::<Vec<_>>().join(", "),
+                Fixed(*relaxed_time, 6),
+                crossed.join("; ")
+            ))
+        }
+        _ => None,
+    })
 }

@@ -322,6 +322,14 @@ impl Outputs {
                 return ExitCode::from(EXIT_FAILED);
             }
         }
+        if let Some(line) = super::advice::infeasible(advice) {
+            eprintln!("error: {file}: {line}");
+            eprintln!("  the direct solve: {}", direct.describe());
+            for a in advice {
+                eprintln!("  what may help: {}", super::advice::words(a));
+            }
+            return ExitCode::from(EXIT_FAILED);
+        }
         if *direct != DirectStatus::Converged {
             eprintln!(
                 "error: {file}: the direct solve did not converge: {}{}",

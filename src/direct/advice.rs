@@ -1,13 +1,14 @@
 //! What might change the outcome of a direct solve that did not converge, given what the solve
 //! already tried (docs/numerics.md §2e): a suggestion the run has already followed — a larger
 //! T after the search for a feasible start in T, the midpoint of the bounds when that is the
-//! zero start, more starts after a portfolio — is not given.
+//! zero start, more starts after a portfolio — is not given. When the state constraints are
+//! found to be why the defects stayed open (`mesh::diagnosis`), that is the one thing said.
 //!
 //! The suggestions are typed ([`Advice`]): they name what to change in the problem's terms (the
 //! guess of T, the mesh, a setting), and the front end that has options for them (the command
 //! line's `--final-time`, `--intervals`, `--settings`) puts them in its own words.
 
-use super::{ControlGuess, DirectSolution, DirectStatus, Phase, ScpSettings};
+use super::{ConstraintDiagnosis, ControlGuess, DirectSolution, DirectStatus, Phase, ScpSettings};
 use crate::problem::Problem;
 
 /// What the run around the direct solve did.
@@ -59,6 +60,16 @@ pub enum Advice {
     MidpointControls,
     /// Other starts: the control profiles and T guesses of a portfolio.
     Portfolio,
+    /// The state constraints are why the defects stayed open: without them the target is
+    /// reached in `relaxed_time` on the same mesh, and that motion crosses `culprits`
+    /// (constraint, largest g, its time) — no start or mesh helps; a limit must give.
+    InfeasibleStateConstraints {
+        /// T of the problem without its state constraints.
+        relaxed_time: f64,
+        /// The constraints the failure is attributed to, with the relaxed optimum's largest
+        /// value of each and when (a value ≤ 0: ridden at its limit by the failed iterate).
+        culprits: Vec<(String, f64, f64)>,
+    },
 }
 
 /// Suggestions, most specific first; empty when the solve converged or nothing the user can
@@ -70,6 +81,21 @@ pub fn advice(
     tried: Tried,
 ) -> Vec<Advice> {
     let mut out = Vec::new();
+    if let Some(d @ ConstraintDiagnosis::Constraints { relaxed_time, .. }) =
+        &solution.constraint_diagnosis
+    {
+        let culprits: Vec<(String, f64, f64)> = d
+            .culprits()
+            .iter()
+            .map(|v| (v.constraint.clone(), v.relaxed_violation, v.relaxed_at))
+            .collect();
+        if !culprits.is_empty() {
+            return vec![Advice::InfeasibleStateConstraints {
+                relaxed_time: *relaxed_time,
+                culprits,
+            }];
+        }
+    }
     match &solution.status {
         DirectStatus::Converged | DirectStatus::SolverError { .. } => return out,
         DirectStatus::NotReachedInTime { .. } => out.push(Advice::CheckReachability),

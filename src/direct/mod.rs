@@ -36,6 +36,7 @@ pub use guess::{
 };
 pub use interior::crossover::SecondOrder;
 pub use mesh::degenerate::{blind_states, state_names, StartPerturbation};
+pub use mesh::diagnosis::{has_state_constraints, ConstraintDiagnosis, ConstraintVerdict};
 pub use mesh::rescale::solve_direct;
 pub(crate) use mesh::rescale::solve_validated;
 pub use mesh::solve_direct_on_mesh;
@@ -435,6 +436,10 @@ pub struct DirectSolution {
     /// The guesses of T of the repeats of a failed solve from the time scale it pointed at
     /// (docs/numerics.md §2f), in order; empty when the first solve stands.
     pub time_rescales: Vec<f64>,
+    /// Whether the state constraints are why the defects stayed open (the same problem
+    /// without them solved on the same mesh); `None` when the solve converged, was stopped,
+    /// or the problem has no state constraints.
+    pub constraint_diagnosis: Option<ConstraintDiagnosis>,
 }
 
 /// The convex subproblem of one SCP iteration at the scaled unknowns `y` of `tr` (trust-region

@@ -7,7 +7,8 @@
 //! solves the start as given and then
 //!
 //! * when that gives no certified extremal, a portfolio of [`PortfolioSettings::starts`]
-//!   (not when the polish was refused for the problem itself, which no start changes);
+//!   (not when the run failed for a reason of the problem itself, which no start changes:
+//!   path constraints the polish does not shoot yet, state constraints that admit no motion);
 //! * when it does and took less than [`PortfolioSettings::budget_s`], a small portfolio of
 //!   [`PortfolioSettings::default_starts`] (the start as given among them, its solution
 //!   reused): cheap problems are searched for a better extremal by default;
@@ -93,7 +94,7 @@ pub fn solve_run(
     if !(stages.run_structure && stages.run_polish) {
         return Ok((solution, None));
     }
-    if polish_refused_for_every_start(&solution) {
+    if no_start_changes(&solution) {
         return Ok((solution, None));
     }
     if solution.extremal().is_none() {
@@ -122,14 +123,21 @@ pub fn solve_run(
     Ok((solution, None))
 }
 
-/// Whether the polish was refused for a reason of the problem itself, which no other start
-/// changes (its path constraints' boundary arcs are not shot yet): a portfolio would repeat
-/// the refusal.
-fn polish_refused_for_every_start(solution: &Solution) -> bool {
-    matches!(
+/// Whether the run failed for a reason of the problem itself, which no other start changes:
+/// the polish refused it (its path constraints' boundary arcs are not shot yet), or its state
+/// constraints are why the defects stayed open (the problem without them reaches the target).
+/// A portfolio would repeat the failure.
+fn no_start_changes(solution: &Solution) -> bool {
+    let refused = matches!(
         solution.polish,
         Some(Err(crate::pipeline::StageError::Polish(
             crate::shooting::ShootingError::Setup(crate::shooting::SetupError::PathConstraints(_))
         )))
-    )
+    );
+    let infeasible = solution
+        .direct
+        .constraint_diagnosis
+        .as_ref()
+        .is_some_and(|d| !d.culprits().is_empty());
+    refused || infeasible
 }

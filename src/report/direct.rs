@@ -77,6 +77,30 @@ pub struct DirectSummary {
     /// The path constraints at the discrete solution (absent without them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub path_constraints: Option<PathSummary>,
+    /// When the state constraints are why the defects stayed open: the problem without them
+    /// and the constraints its motion breaks (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub infeasible_state_constraints: Option<InfeasibilitySummary>,
+}
+
+/// The state constraints that admit no motion found by the direct stage.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct InfeasibilitySummary {
+    /// T of the problem without its state constraints, on the same mesh.
+    pub relaxed_time: f64,
+    /// The constraints the failure is attributed to.
+    pub constraints: Vec<CulpritSummary>,
+}
+
+/// One state constraint the failure is attributed to.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CulpritSummary {
+    /// As written (`g <= 0`, or a bound as `x <= max`).
+    pub constraint: String,
+    /// Largest `g` along the motion without the state constraints (> 0: it breaks it).
+    pub relaxed_violation: f64,
+    /// When.
+    pub relaxed_at: f64,
 }
 
 /// The path constraints `g(x) ≤ 0` at the nodes of the discrete solution.
@@ -263,6 +287,7 @@ impl SolutionReport {
                     max_violation: s.terminal_violation,
                     multipliers: s.terminal_multipliers.clone(),
                 }),
+                infeasible_state_constraints: infeasibility(s),
                 path_constraints: (!problem.path_constraints.is_empty()).then(|| PathSummary {
                     constraints: problem
                         .path_constraints
@@ -512,4 +537,25 @@ fn describe_restoration(r: &crate::direct::Restoration) -> String {
         ),
         (None, _) => format!("{head}: none closed the defects"),
     }
+}
+
+/// The JSON of a diagnosis that blames the state constraints.
+fn infeasibility(s: &DirectSolution) -> Option<InfeasibilitySummary> {
+    let d = s.constraint_diagnosis.as_ref()?;
+    let crate::direct::ConstraintDiagnosis::Constraints { relaxed_time, .. } = d else {
+        return None;
+    };
+    let constraints: Vec<CulpritSummary> = d
+        .culprits()
+        .iter()
+        .map(|v| CulpritSummary {
+            constraint: v.constraint.clone(),
+            relaxed_violation: v.relaxed_violation,
+            relaxed_at: v.relaxed_at,
+        })
+        .collect();
+    (!constraints.is_empty()).then_some(InfeasibilitySummary {
+        relaxed_time: *relaxed_time,
+        constraints,
+    })
 }

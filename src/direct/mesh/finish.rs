@@ -106,6 +106,7 @@ pub(super) fn finish(
         start_perturbation: None,
         restoration: None,
         time_rescales: Vec::new(),
+        constraint_diagnosis: None,
     }
 }
 

@@ -8,6 +8,7 @@
 
 pub(in crate::direct) mod carry;
 pub(in crate::direct) mod degenerate;
+pub mod diagnosis;
 mod finish;
 pub(in crate::direct) mod level;
 pub(in crate::direct) mod rescale;

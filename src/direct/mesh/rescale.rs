@@ -53,9 +53,14 @@ pub(crate) fn solve_validated(
     observer: &mut dyn ScpObserver,
 ) -> DirectSolution {
     let guess = crate::direct::mesh::first_trajectory(problem, model, options).final_time;
-    with_time_rescales(options, guess, |o| {
+    let mut out = with_time_rescales(options, guess, |o| {
         crate::direct::mesh::solve_from_start(problem, model, o, observer)
-    })
+    });
+    use crate::direct::mesh::diagnosis::{diagnose, has_state_constraints, open_defects};
+    if open_defects(&out.status) && has_state_constraints(problem) {
+        out.constraint_diagnosis = Some(diagnose(problem, model, options, &out));
+    }
+    out
 }
 
 /// The guess of T for the repeat of a solve from `guess` that ended in `solution`, or
