@@ -78,6 +78,7 @@ impl TryFrom<String> for ArcShape {
             ArcKind::Free,
             ArcKind::Saturated,
             ArcKind::Coast,
+            ArcKind::Boundary,
         ]
         .into_iter()
         .find(|k| k.name() == kind)

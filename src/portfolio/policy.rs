@@ -124,14 +124,16 @@ pub fn solve_run(
 }
 
 /// Whether the run failed for a reason of the problem itself, which no other start changes:
-/// the polish refused it (its path constraints' boundary arcs are not shot yet), or its state
+/// the polish refused it (path constraints, or a boundary arc of a state bound: boundary arcs
+/// are not shot yet), or its state
 /// constraints are why the defects stayed open (the problem without them reaches the target).
 /// A portfolio would repeat the failure.
 fn no_start_changes(solution: &Solution) -> bool {
+    use crate::shooting::{SetupError, ShootingError};
     let refused = matches!(
         solution.polish,
         Some(Err(crate::pipeline::StageError::Polish(
-            crate::shooting::ShootingError::Setup(crate::shooting::SetupError::PathConstraints(_))
+            ShootingError::Setup(SetupError::PathConstraints(_) | SetupError::BoundaryArc { .. })
         )))
     );
     let infeasible = solution

@@ -288,20 +288,7 @@ impl SolutionReport {
                     multipliers: s.terminal_multipliers.clone(),
                 }),
                 infeasible_state_constraints: infeasibility(s),
-                path_constraints: (!problem.path_constraints.is_empty()).then(|| PathSummary {
-                    constraints: problem
-                        .path_constraints
-                        .iter()
-                        .map(|c| c.text.clone())
-                        .collect(),
-                    max_violation: s.path_violation,
-                    multipliers: problem
-                        .path_constraints
-                        .iter()
-                        .enumerate()
-                        .map(|(c, pc)| (pc.text.clone(), column(&s.path_multipliers, c)))
-                        .collect(),
-                }),
+                path_constraints: path_summary(problem, s),
             },
             trajectory: TrajectoryReport {
                 t: traj.s.iter().map(|x| x * traj.final_time).collect(),
@@ -455,23 +442,7 @@ impl SolutionReport {
                 m.constraints.len()
             );
         }
-        if let Some(p) = &d.path_constraints {
-            let _ = writeln!(
-                s,
-                "  path constraints  max g(x) {:.3e} over {} constraint(s)",
-                p.max_violation,
-                p.constraints.len()
-            );
-            for (text, mu) in &p.multipliers {
-                let largest = mu.iter().fold(0.0f64, |m, v| m.max(*v));
-                let active = mu.iter().filter(|v| **v > 1e-9 * largest).count();
-                let _ = writeln!(
-                    s,
-                    "    {text} <= 0: multiplier positive at {active} of {} nodes, largest {largest:.6e}",
-                    mu.len()
-                );
-            }
-        }
+        path_lines(&mut s, d);
         let _ = writeln!(s, "  KKT residual      {:.3e}", d.kkt_residual);
         if let Some(so) = &d.second_order {
             let verdict = if so.holds() {
@@ -537,6 +508,47 @@ fn describe_restoration(r: &crate::direct::Restoration) -> String {
         ),
         (None, _) => format!("{head}: none closed the defects"),
     }
+}
+
+/// The summary's lines on the path constraints.
+fn path_lines(s: &mut String, d: &DirectSummary) {
+    let Some(p) = &d.path_constraints else {
+        return;
+    };
+    let _ = writeln!(
+        s,
+        "  path constraints  max g(x) {:.3e} over {} constraint(s)",
+        p.max_violation,
+        p.constraints.len()
+    );
+    for (text, mu) in &p.multipliers {
+        let largest = mu.iter().fold(0.0f64, |m, v| m.max(*v));
+        let active = mu.iter().filter(|v| **v > 1e-9 * largest).count();
+        let _ = writeln!(
+            s,
+            "    {text} <= 0: multiplier positive at {active} of {} nodes, largest {largest:.6e}",
+            mu.len()
+        );
+    }
+}
+
+/// The path constraints at the discrete solution, when the problem has them.
+fn path_summary(problem: &Problem, s: &DirectSolution) -> Option<PathSummary> {
+    let column = |c: usize| s.path_multipliers.iter().map(|r| r[c]).collect::<Vec<_>>();
+    (!problem.path_constraints.is_empty()).then(|| PathSummary {
+        constraints: problem
+            .path_constraints
+            .iter()
+            .map(|c| c.text.clone())
+            .collect(),
+        max_violation: s.path_violation,
+        multipliers: problem
+            .path_constraints
+            .iter()
+            .enumerate()
+            .map(|(c, pc)| (pc.text.clone(), column(c)))
+            .collect(),
+    })
 }
 
 /// The JSON of a diagnosis that blames the state constraints.

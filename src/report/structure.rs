@@ -15,7 +15,7 @@ use std::fmt::Write;
 /// One arc as reported.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArcReport {
-    /// `bang`, `singular`, `interior` or `free`.
+    /// `bang`, `singular`, `interior`, `free`, `saturated`, `coast` or `boundary`.
     pub kind: crate::structure::ArcKind,
     /// The bound of a bang arc.
     pub bound: Option<f64>,
@@ -23,6 +23,9 @@ pub struct ArcReport {
     pub start: f64,
     /// End time.
     pub end: f64,
+    /// On a boundary arc, the state constraint it rides (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constraint: Option<String>,
 }
 
 /// One subsystem as reported.
@@ -68,6 +71,9 @@ pub struct StructureReport {
     pub switching_times: IndexMap<String, Vec<f64>>,
     /// Independent subsystems.
     pub subsystems: Vec<SubsystemReport>,
+    /// The isolated contacts of the state constraints (`constraint`, `time`); absent without.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub touch_points: Vec<crate::structure::boundary::TouchPoint>,
     /// The checks, failed first (`check`, `value`, `tolerance`, `passed`, `note`).
     pub checks: Vec<Value>,
     /// Whether every check passed.
@@ -151,6 +157,7 @@ fn control_arcs(analysis: &StructureAnalysis) -> IndexMap<String, Vec<ArcReport>
                     bound: a.bound,
                     start: a.start,
                     end: a.end,
+                    constraint: a.constraint.clone(),
                 })
                 .collect();
             (c.name.clone(), arcs)
@@ -205,6 +212,7 @@ impl StructureReport {
                 .map(|c| (c.name.clone(), c.switching_times.clone()))
                 .collect(),
             subsystems: subsystem_reports(problem, analysis),
+            touch_points: analysis.touch_points.clone(),
             checks: analysis.checks.iter().map(to_value).collect(),
             all_checks_passed: analysis.all_passed(),
             max_abs_hamiltonian: analysis.max_abs_hamiltonian,
@@ -258,7 +266,10 @@ impl StructureReport {
 }
 
 fn arc_text(a: &ArcReport) -> String {
-    crate::structure::arc_label(a.kind.name(), a.bound)
+    match &a.constraint {
+        Some(c) => format!("boundary({c})"),
+        None => crate::structure::arc_label(a.kind.name(), a.bound),
+    }
 }
 
 fn number(v: Option<f64>) -> String {

@@ -143,8 +143,17 @@ fn arc_lines(s: &mut String, report: &StructureReport) {
     }
 }
 
-/// The independent subsystems' own minimum times.
+/// The independent subsystems' own minimum times, and the touch points of the state
+/// constraints.
 fn subsystem_lines(s: &mut String, report: &StructureReport) {
+    for p in &report.touch_points {
+        let _ = writeln!(
+            s,
+            "  touch point  {} at t = {}",
+            p.constraint,
+            crate::numbers::Fixed(p.time, 6)
+        );
+    }
     if report.subsystems.len() > 1 {
         for g in &report.subsystems {
             let time = g.final_time.map_or_else(

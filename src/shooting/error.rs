@@ -34,6 +34,15 @@ pub enum SetupError {
     /// (the direct stage imposes them; `analyze` derives their boundary laws).
     #[error("the problem has {0} path constraint(s): the indirect polish does not shoot boundary arcs or certify path constraints yet (the direct solution above meets them at the nodes)")]
     PathConstraints(usize),
+    /// The structure has a boundary arc of a state constraint, which the polish does not
+    /// shoot yet.
+    #[error("{control} has a boundary arc of {constraint}: the indirect polish does not shoot boundary arcs of state constraints yet")]
+    BoundaryArc {
+        /// The control.
+        control: String,
+        /// The constraint.
+        constraint: String,
+    },
     /// The gradient of a group of the shot functions grows past the derivation bound.
     #[error("the gradient of {role} grows past {limit} nodes (the expressions of a long product or a deep composition swell with every derivative): the indirect polish cannot compile it")]
     TooLarge {

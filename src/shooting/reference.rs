@@ -117,6 +117,7 @@ fn reference_sequence(
                     start: edges[j],
                     end: edges[j + 1],
                     intervals: (0, 0),
+                    constraint: None,
                 }
             })
             .collect();

@@ -70,6 +70,12 @@ impl PhaseSequence {
                     // A coast of a norm group is its singular arc with the law u_g = 0.
                     ArcKind::Coast => ControlMode::Singular,
                     ArcKind::Free => return Err(SetupError::FreeControl(c.name.clone())),
+                    ArcKind::Boundary => {
+                        return Err(SetupError::BoundaryArc {
+                            control: c.name.clone(),
+                            constraint: arc.constraint.clone().unwrap_or_default(),
+                        })
+                    }
                 });
             }
             phases.push(modes);
@@ -190,6 +196,7 @@ mod tests {
             start,
             end,
             intervals: (0, 0),
+            constraint: None,
         }
     }
 

@@ -39,6 +39,9 @@ pub enum ArcKind {
     Saturated,
     /// A component of a norm-bounded group on an arc where the group's norm is 0.
     Coast,
+    /// On a boundary arc of a state constraint (`g ≡ 0`, control from its boundary law,
+    /// docs/numerics.md §18).
+    Boundary,
 }
 
 impl ArcKind {
@@ -51,6 +54,7 @@ impl ArcKind {
             ArcKind::Free => "free",
             ArcKind::Saturated => "saturated",
             ArcKind::Coast => "coast",
+            ArcKind::Boundary => "boundary",
         }
     }
 }
@@ -69,6 +73,10 @@ pub struct Arc {
     /// First and last mesh interval of the arc (internal bookkeeping for the checks).
     #[serde(skip)]
     pub intervals: (usize, usize),
+    /// On a boundary arc, the state constraint it rides (as written: `v - vmax <= 0`, a
+    /// bound as `q1 <= 2.6`); `None` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraint: Option<String>,
 }
 
 /// An arc in words: `bang(6)`, `singular`, `interior`, `free` (the bound printed as the
@@ -234,6 +242,7 @@ pub fn classify(series: &ControlSeries, settings: &ArcSettings) -> Vec<Arc> {
             start: 0.0,
             end: t_final,
             intervals: (first, last),
+            constraint: None,
         })
         .collect();
     for i in 1..out.len() {

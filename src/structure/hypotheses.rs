@@ -278,6 +278,7 @@ fn fast_turns(
                 start: before.start,
                 end: after.end,
                 intervals: (before.intervals.0, after.intervals.1),
+                constraint: None,
             };
             out.push(Change {
                 arcs: group
@@ -392,6 +393,7 @@ mod tests {
             start,
             end,
             intervals: (0, 0),
+            constraint: None,
         }
     }
 

@@ -9,6 +9,7 @@
 //! (eq. (10)) holds.
 
 mod arcs;
+pub mod boundary;
 mod checks;
 mod costates;
 mod hypotheses;
@@ -135,6 +136,9 @@ pub struct StructureAnalysis {
     pub hamiltonian_integral: f64,
     /// Per subsystem, its own minimum time.
     pub subsystems: Vec<SubsystemTime>,
+    /// The isolated contacts of the state constraints (their boundary arcs are arcs of kind
+    /// `boundary` of the controls they fix).
+    pub touch_points: Vec<boundary::TouchPoint>,
     /// The checks, failed ones first.
     pub checks: Vec<Check>,
 }
@@ -188,7 +192,7 @@ impl StructureAnalysis {
             .map(|k| (node_times[k + 1] - node_times[k]) * mid_h[k])
             .sum();
         let max_abs_hamiltonian = mid_h.iter().fold(0.0f64, |a, h| a.max(h.abs()));
-        let controls = control_structures(
+        let mut controls = control_structures(
             problem,
             system,
             traj,
@@ -197,6 +201,8 @@ impl StructureAnalysis {
             &subsystems,
             settings,
         );
+        let constraints = (problem, model, system.state_constraints.as_slice());
+        let touch_points = boundary::mark(constraints, traj, &mut controls, &settings.arcs);
         let mut analysis = StructureAnalysis {
             controls,
             hamiltonian: at_nodes.iter().map(|v| v.hamiltonian).collect(),
@@ -211,6 +217,7 @@ impl StructureAnalysis {
             max_abs_hamiltonian,
             hamiltonian_integral,
             subsystems,
+            touch_points,
             checks: Vec::new(),
         };
         analysis.checks = checks::run(problem, solution, &analysis, settings);
@@ -288,6 +295,7 @@ fn control_structures(
                     start: 0.0,
                     end: t_final,
                     intervals: (0, nodes - 2),
+                    constraint: None,
                 }]
             } else {
                 let series = ControlSeries {

@@ -63,6 +63,7 @@ pub fn classify_norm(
                 start: junction,
                 end: node_times[next_end],
                 intervals: (first, next_end - 1),
+                constraint: None,
             });
             i += 2;
             continue;
@@ -81,6 +82,7 @@ pub fn classify_norm(
             start: node_times[first],
             end: node_times[end],
             intervals: (first, end - 1),
+            constraint: None,
         });
         i += 1;
     }

@@ -196,6 +196,7 @@ mod tests {
                 start: w[0],
                 end: w[1],
                 intervals: (0, 0),
+                constraint: None,
             })
             .collect();
         ControlStructure {
