@@ -109,7 +109,7 @@ fn a_state_bound_and_the_same_path_constraint_have_one_discrete_optimum() {
 }
 
 #[test]
-fn transcribe_reports_the_constrained_direct_solution_and_refuses_the_polish() {
+fn transcribe_reports_the_path_constraints_of_the_direct_solution() {
     let dir = scratch("path-direct");
     let file = write(
         &dir,
@@ -127,11 +127,6 @@ fn transcribe_reports_the_constrained_direct_solution_and_refuses_the_polish() {
         Some(101)
     );
     assert!(path["max_violation"].as_f64().expect("number") <= 1e-12);
-    // The polish does not shoot boundary arcs yet: not certified, exit 1, said so.
-    let out = rigid_tmin(&["transcribe", &file, "--starts", "1"]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("does not shoot boundary arcs"), "{stderr}");
     // A catalogue problem's JSON has no such key.
     let out = rigid_tmin(&["transcribe", "problems/double_integrator.toml", "--json"]);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");

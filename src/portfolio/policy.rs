@@ -124,8 +124,7 @@ pub fn solve_run(
 }
 
 /// Whether the run failed for a reason of the problem itself, which no other start changes:
-/// the polish refused it (path constraints, or a boundary arc of a state bound: boundary arcs
-/// are not shot yet), or its state
+/// the polish refused a boundary arc it does not shoot, or its state
 /// constraints are why the defects stayed open (the problem without them reaches the target).
 /// A portfolio would repeat the failure.
 fn no_start_changes(solution: &Solution) -> bool {
@@ -133,7 +132,7 @@ fn no_start_changes(solution: &Solution) -> bool {
     let refused = matches!(
         solution.polish,
         Some(Err(crate::pipeline::StageError::Polish(
-            ShootingError::Setup(SetupError::PathConstraints(_) | SetupError::BoundaryArc { .. })
+            ShootingError::Setup(SetupError::BoundaryArc { .. })
         )))
     );
     let infeasible = solution

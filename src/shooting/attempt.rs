@@ -236,6 +236,9 @@ pub(super) fn condition_scale(
         Condition::Terminal(_) => 1.0,
         Condition::Hamiltonian => 1.0,
         Condition::Switch { control, .. } => control_scale(control),
+        // g in its own units (as the terminal rows); ν as at a switch.
+        Condition::BoundaryEntry { index: 0, .. } => 1.0,
+        Condition::BoundaryEntry { control, .. } => control_scale(control),
         Condition::SingularEntry {
             control,
             derivative,

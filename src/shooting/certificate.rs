@@ -10,6 +10,11 @@
 //! condition `λ(T) ∈ span ∇g` over the free final states. Each check has a value, a
 //! tolerance and a verdict.
 
+#[path = "certificate_boundary.rs"]
+mod certificate_boundary;
+#[path = "certificate_manifold.rs"]
+mod certificate_manifold;
+
 use super::dop853::DenseOutput;
 use crate::pmp::switching_scale;
 #[path = "group_certificate.rs"]
@@ -120,68 +125,6 @@ fn visit(
     Ok(())
 }
 
-/// The checks of a target manifold at the final point `z_end` of the extremal: the largest
-/// `|gⱼ(x(T))|` relative to `maxᵢ |∂gⱼ/∂xᵢ| · max_t |xᵢ|`, and the part of `λ(T)` over the
-/// free final states `free` that the normals do not span (the least-squares residual of
-/// `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ`, found afresh, not the shooting's own μ) relative to the largest
-/// free costate on the grid. Empty without a target manifold.
-fn manifold_checks(
-    flow: &mut Flow,
-    samples: &[PhaseSamples],
-    free: &[usize],
-    tolerance: f64,
-) -> Vec<Check> {
-    let n = flow.variables.n();
-    let Some(z_end) = samples.last().and_then(|s| s.values.last()).cloned() else {
-        return Vec::new();
-    };
-    let Some(target) = flow.target.as_mut() else {
-        return Vec::new();
-    };
-    let mut largest = vec![0.0f64; 2 * n];
-    for z in samples.iter().flat_map(|s| &s.values) {
-        for (m, v) in largest.iter_mut().zip(z) {
-            *m = m.max(v.abs());
-        }
-    }
-    let g = target.constraints(&z_end).values;
-    let normals = target.normals(&z_end).values;
-    let on_manifold = g
-        .iter()
-        .enumerate()
-        .map(|(j, gj)| {
-            let size = (0..n).fold(0.0f64, |m, i| {
-                m.max((normals[j * n + i] * largest[i]).abs())
-            });
-            gj.abs() / size.max(1e-300)
-        })
-        .fold(0.0f64, f64::max);
-    let mu = target.fit_multipliers(&z_end, free);
-    let costate_size = free.iter().fold(0.0f64, |m, &i| m.max(largest[n + i]));
-    let transversal = free
-        .iter()
-        .map(|&i| {
-            let spanned: f64 = (0..mu.len()).map(|j| mu[j] * normals[j * n + i]).sum();
-            (z_end[n + i] - spanned).abs()
-        })
-        .fold(0.0f64, f64::max)
-        / costate_size.max(1e-300);
-    vec![
-        Check::at_most(
-            CheckKind::TargetManifold,
-            "on the target manifold: max |g(x(T))| relative to |∇g|·|x|".into(),
-            on_manifold,
-            tolerance,
-        ),
-        Check::at_most(
-            CheckKind::ManifoldTransversality,
-            "transversality: λ(T) in the span of ∇g over the free final states (residual relative to max |λ|)".into(),
-            transversal,
-            tolerance,
-        ),
-    ]
-}
-
 /// Builds the certificate. `(boundary, continuity)` are the largest final-condition residual
 /// and the largest continuity residual of the converged shooting problem;
 /// `warm_starts` are the interior-arc controls at the phase starts (continuation along the
@@ -226,19 +169,7 @@ pub fn certify(
                 sequence,
                 warm_starts,
             };
-            match mode {
-                ControlMode::Fixed(bound) => out.push(visitor.bang(&arc, bound, tolerances)?),
-                ControlMode::Singular => match flow_group(&visitor, k) {
-                    Some(g) => out.extend(
-                        visitor
-                            .group_singular(&arc, group_scale[g], tolerances.singular)?
-                            .unwrap_or_default(),
-                    ),
-                    None => out.extend(visitor.singular(&arc, tolerances)?),
-                },
-                ControlMode::Interior => out.extend(visitor.interior(&arc)?),
-                ControlMode::Saturated => out.extend(visitor.saturated(&arc, tolerances)?),
-            }
+            out.extend(visitor.arc_checks(&arc, mode, &group_scale, tolerances)?);
         }
     }
     let final_conditions = match flow.target.is_some() {
@@ -251,7 +182,19 @@ pub fn certify(
         boundary,
         tolerances.boundary,
     ));
-    out.extend(manifold_checks(flow, samples, free, tolerances.boundary));
+    out.extend(certificate_manifold::manifold_checks(
+        flow,
+        samples,
+        free,
+        tolerances.boundary,
+    ));
+    out.extend(certificate_boundary::state_constraint_checks(
+        flow,
+        sequence,
+        samples,
+        warm_starts,
+        tolerances.boundary,
+    )?);
     out.push(Check::at_most(
         CheckKind::Continuity,
         "continuity of (x, λ) at the shooting nodes: max residual".into(),
@@ -388,6 +331,28 @@ struct Visitor<'a> {
 }
 
 impl Visitor<'_> {
+    /// The checks of one arc, by its mode.
+    fn arc_checks(
+        &mut self,
+        arc: &ArcSamples,
+        mode: ControlMode,
+        group_scale: &[f64],
+        tolerances: &CertificateTolerances,
+    ) -> Result<Vec<Check>, FlowError> {
+        Ok(match mode {
+            ControlMode::Fixed(bound) => vec![self.bang(arc, bound, tolerances)?],
+            ControlMode::Singular => match flow_group(self, arc.control) {
+                Some(g) => self
+                    .group_singular(arc, group_scale[g], tolerances.singular)?
+                    .unwrap_or_default(),
+                None => self.singular(arc, tolerances)?,
+            },
+            ControlMode::Interior => self.interior(arc)?,
+            ControlMode::Saturated => self.saturated(arc, tolerances)?.into_iter().collect(),
+            ControlMode::Boundary(c) => self.boundary(arc, c, tolerances.singular)?,
+        })
+    }
+
     fn visit(&mut self, arc: &ArcSamples, f: &mut SampleVisitor) -> Result<(), FlowError> {
         visit(self.flow, &arc.inside, self.warm_starts, f)
     }

@@ -55,26 +55,52 @@ impl ShootingProblem<'_> {
                     phase + 1
                 )
             }
+            Condition::BoundaryEntry {
+                constraint,
+                control: k,
+                phase,
+                index,
+            } => {
+                let name = &self.flow.state_constraints()[constraint].name;
+                boundary_entry(name, (&control(k), index), (&at(phase), phase))
+            }
             Condition::SingularEntry {
                 control: k,
                 phase,
                 derivative,
-            } => {
-                let what = match derivative {
-                    0 => format!("ν({})", control(k)),
-                    1 => format!("dν({})/dt", control(k)),
-                    j => format!("d^{j}ν({})/dt^{j}", control(k)),
-                };
-                if phase == 0 {
-                    format!("{what} = 0 at t = 0 (singular arc from the start)")
-                } else {
-                    format!(
-                        "{what} = 0 at the entry of the singular arc at{} (start of phase {})",
-                        at(phase),
-                        phase + 1
-                    )
-                }
-            }
+            } => singular_entry((&control(k), derivative), (&at(phase), phase)),
         }
+    }
+}
+
+/// The words of an entry condition of a boundary arc of `constraint`.
+fn boundary_entry(
+    constraint: &str,
+    (control, index): (&str, usize),
+    (at, phase): (&str, usize),
+) -> String {
+    let what = match index {
+        0 => format!("{constraint}: g = 0"),
+        _ => format!("ν({control}) = 0"),
+    };
+    format!(
+        "{what} at the entry of the boundary arc of {constraint} at{at} (start of phase {})",
+        phase + 1
+    )
+}
+
+/// The words of an entry condition `dʲνᵏ/dtʲ = 0` of a singular arc of `control`.
+fn singular_entry((control, derivative): (&str, usize), (at, phase): (&str, usize)) -> String {
+    let what = match derivative {
+        0 => format!("ν({control})"),
+        1 => format!("dν({control})/dt"),
+        j => format!("d^{j}ν({control})/dt^{j}"),
+    };
+    match phase {
+        0 => format!("{what} = 0 at t = 0 (singular arc from the start)"),
+        _ => format!(
+            "{what} = 0 at the entry of the singular arc at{at} (start of phase {})",
+            phase + 1
+        ),
     }
 }

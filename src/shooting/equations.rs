@@ -22,47 +22,13 @@
 //! squares residual then says by how much it misses. The Jacobian is exact: `∂Φ/∂z` from the
 //! variational equations, `∂Φ/∂τ = F(Φ)`.
 
+use super::conditions::junction_conditions;
+pub use super::conditions::Condition;
 use super::dop853::{integrate, DenseOutput, Settings, Statistics};
 use super::error::ShootingError;
 use super::flow::{ControlMode, Flow, Function, PhaseField};
 use super::target::EndValues;
 use nalgebra::DMatrix;
-
-/// One condition of the shooting problem.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Condition {
-    /// Component `component` of `z` is continuous at the start of phase `phase` (≥ 1).
-    Continuity {
-        /// The phase.
-        phase: usize,
-        /// Index into `z = (x, λ)`.
-        component: usize,
-    },
-    /// `xᵢ(T)` equals its target (index into the shot states).
-    FinalState(usize),
-    /// `λᵢ(T) = 0` for a free final state; `λᵢ(T) = Σⱼ μⱼ ∂gⱼ/∂xᵢ` on a target manifold.
-    Transversality(usize),
-    /// `gⱼ(x(T)) = 0`: terminal constraint j of the target manifold.
-    Terminal(usize),
-    /// `H(T) = 0`.
-    Hamiltonian,
-    /// `νᵏ = 0` at the start of phase `phase`.
-    Switch {
-        /// Shot control index.
-        control: usize,
-        /// The phase that starts at the junction.
-        phase: usize,
-    },
-    /// `d^jνᵏ/dt^j = 0` at the start of the singular arc that begins with phase `phase`.
-    SingularEntry {
-        /// Shot control index.
-        control: usize,
-        /// The phase that starts the singular arc (0: at t = 0).
-        phase: usize,
-        /// `j`.
-        derivative: usize,
-    },
-}
 
 /// The shooting problem of one phase sequence.
 pub struct ShootingProblem<'a> {
@@ -132,7 +98,6 @@ impl<'a> ShootingProblem<'a> {
         integrator: Settings,
     ) -> ShootingProblem<'a> {
         let n = initial_state.len();
-        let m = flow.variables.m();
         let mut conditions = Vec::new();
         for phase in 1..phases.len() {
             for component in 0..2 * n {
@@ -148,41 +113,7 @@ impl<'a> ShootingProblem<'a> {
         let targets = flow.target.as_ref().map_or(0, |t| t.len());
         conditions.extend((0..targets).map(Condition::Terminal));
         conditions.push(Condition::Hamiltonian);
-        for (j, modes) in phases.iter().enumerate() {
-            for k in 0..m {
-                let before = if j == 0 { None } else { Some(phases[j - 1][k]) };
-                let after = modes[k];
-                let entry = after == ControlMode::Singular && before != Some(after);
-                if entry {
-                    let q2 = flow.entry_conditions(k);
-                    for derivative in 0..q2 {
-                        conditions.push(Condition::SingularEntry {
-                            control: k,
-                            phase: j,
-                            derivative,
-                        });
-                    }
-                    continue;
-                }
-                let switch = match (before, after) {
-                    (Some(ControlMode::Fixed(a)), ControlMode::Fixed(b)) => a != b,
-                    (Some(ControlMode::Fixed(_)), ControlMode::Interior) => true,
-                    (Some(ControlMode::Interior), ControlMode::Fixed(_)) => true,
-                    // Two saturated phases with every mode unchanged meet where ν_g passes
-                    // through 0 and the direction of the group turns over.
-                    (Some(ControlMode::Saturated), ControlMode::Saturated) => {
-                        phases[j - 1] == phases[j]
-                    }
-                    _ => false,
-                };
-                if switch {
-                    conditions.push(Condition::Switch {
-                        control: k,
-                        phase: j,
-                    });
-                }
-            }
-        }
+        conditions.extend(junction_conditions(flow, &phases));
         let rows = conditions.len();
         let reversed = (0..phases.len())
             .map(|j| j > 0 && flow.leaves_group_singular(&phases[j - 1], &phases[j]))
@@ -463,18 +394,26 @@ impl<'a> ShootingProblem<'a> {
                 let at = (phase, &modes[..]);
                 self.junction_value(Function::Switching, at, control, sweep, &mut jacobian)?
             }
-            Condition::SingularEntry {
-                control,
-                phase,
-                derivative,
-            } => {
-                let modes = self.phases[phase].clone();
-                let at = (phase, &modes[..]);
-                let entry = Function::Entry(control);
-                self.junction_value(entry, at, derivative, sweep, &mut jacobian)?
+            Condition::BoundaryEntry { .. } | Condition::SingularEntry { .. } => {
+                match condition.entry() {
+                    Some(entry) => self.entry_value(entry, sweep, &mut jacobian)?,
+                    None => return Ok(None),
+                }
             }
         };
         Ok(Some(value))
+    }
+
+    /// Component `index` of an arc's entry conditions `function` at the start of phase `j`,
+    /// with the phase's own modes.
+    fn entry_value(
+        &mut self,
+        (function, j, index): (Function, usize, usize),
+        sweep: &PhaseSweep,
+        jacobian: &mut Option<(&mut DMatrix<f64>, usize)>,
+    ) -> Result<f64, ShootingError> {
+        let modes = self.phases[j].clone();
+        self.junction_value(function, (j, &modes[..]), index, sweep, jacobian)
     }
 
     /// The jump `z_j(t_j) - z_{j-1}(t_j)` of `component` at the start of phase `j`; with

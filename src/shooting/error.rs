@@ -30,13 +30,9 @@ pub enum SetupError {
         /// The switching times they need.
         needed: usize,
     },
-    /// The problem has path constraints, whose boundary arcs the polish does not shoot yet
-    /// (the direct stage imposes them; `analyze` derives their boundary laws).
-    #[error("the problem has {0} path constraint(s): the indirect polish does not shoot boundary arcs or certify path constraints yet (the direct solution above meets them at the nodes)")]
-    PathConstraints(usize),
-    /// The structure has a boundary arc of a state constraint, which the polish does not
-    /// shoot yet.
-    #[error("{control} has a boundary arc of {constraint}: the indirect polish does not shoot boundary arcs of state constraints yet")]
+    /// The structure has a boundary arc the polish cannot shoot: only arcs of order 1 whose
+    /// law fixes this control are shot (docs/numerics.md §18).
+    #[error("{control} has a boundary arc of {constraint}, which the indirect polish does not shoot (it shoots boundary arcs of order 1 whose law fixes the control on the arc)")]
     BoundaryArc {
         /// The control.
         control: String,
@@ -74,6 +70,8 @@ pub enum TapeRole {
     GroupKelley(String),
     /// The terminal constraints of the target manifold and their normals `∂g/∂x`.
     TargetManifold,
+    /// The law, field, entry conditions and multiplier of a boundary arc of a constraint.
+    BoundaryArc(String),
 }
 
 impl std::fmt::Display for TapeRole {
@@ -90,6 +88,7 @@ impl std::fmt::Display for TapeRole {
             TapeRole::GroupSingularLaw(g) => write!(f, "the singular law of the norm group {g}"),
             TapeRole::GroupKelley(g) => write!(f, "Kelley's matrix of the norm group {g}"),
             TapeRole::TargetManifold => write!(f, "the terminal constraints"),
+            TapeRole::BoundaryArc(c) => write!(f, "the boundary arc of {c}"),
         }
     }
 }
@@ -162,6 +161,13 @@ pub enum FlowError {
     SingularLawNotFinite {
         /// The control.
         control: String,
+    },
+    /// A boundary arc of a state constraint whose boundary arcs cannot be shot (not of
+    /// order 1 with a law for one shot control).
+    #[error("state constraint {constraint} has no boundary arc the polish can shoot (order 1, with a boundary law for one control)")]
+    NoBoundaryArc {
+        /// Its index in the analysis.
+        constraint: usize,
     },
     /// A function of a singular arc asked of a control that has none.
     #[error("{control} has no singular arc")]

@@ -10,6 +10,8 @@
 //! theorem). [`PhaseField`] integrates `z` and, optionally, the variational equations
 //! `Φ̇ = (∂F/∂z) Φ`, `Φ(0) = I`, alongside.
 
+#[path = "boundary_arc.rs"]
+pub mod boundary_arc;
 #[path = "phase_field.rs"]
 mod phase_field;
 #[path = "saturated.rs"]
@@ -34,6 +36,9 @@ pub enum ControlMode {
     Interior,
     /// A component of a norm-bounded group at its bound: `u_g = F ν_g / ‖ν_g‖`.
     Saturated,
+    /// On a boundary arc of state constraint `c` (its index in the analysis): the boundary
+    /// law ([`boundary_arc`]).
+    Boundary(usize),
 }
 
 impl ControlMode {
@@ -49,6 +54,7 @@ impl ControlMode {
             ControlMode::Singular => crate::structure::ArcKind::Singular,
             ControlMode::Interior => crate::structure::ArcKind::Interior,
             ControlMode::Saturated => crate::structure::ArcKind::Saturated,
+            ControlMode::Boundary(_) => crate::structure::ArcKind::Boundary,
         }
     }
 
@@ -82,6 +88,12 @@ pub enum Function {
     Kelley(usize),
     /// Kelley's matrix `L = (−1)^q B` of norm group `g` (row-major `m_g × m_g`).
     GroupKelley(usize),
+    /// `[g, νᵏ]` of state constraint `c`: the entry conditions of its boundary arc.
+    BoundaryEntry(usize),
+    /// `[μ, g]` of state constraint `c` on its boundary arc.
+    BoundaryMultiplier(usize),
+    /// `[g]` of state constraint `c`.
+    Constraint(usize),
 }
 
 /// The compiled functions of the shot subsystem.
@@ -121,6 +133,9 @@ pub struct Flow {
     // Scratch of `resolve`, which runs at every integrator stage.
     scratch_nu: Vec<f64>,
     scratch_grad: Vec<f64>,
+    /// Per state constraint of the analysis, its tapes (empty until
+    /// [`Flow::set_state_constraints`]).
+    boundary: Vec<boundary_arc::ConstraintTapes>,
 }
 
 /// The compiled functions of the singular arcs of the shot controls, one entry per control.
@@ -207,37 +222,6 @@ fn canonical_field(system: &PontryaginSystem, variables: &ShotVariables) -> Vec<
     field_exprs
 }
 
-/// The norm groups whose components are shot: the group's index in the system, its
-/// components in shot-control indices, and its bound.
-fn shot_norm_groups(
-    system: &PontryaginSystem,
-    variables: &ShotVariables,
-) -> Vec<(usize, Vec<usize>, f64)> {
-    (system.norm_groups.iter().enumerate())
-        .filter_map(|(g, (components, bound))| {
-            let shot: Vec<usize> = components
-                .iter()
-                .filter_map(|k| variables.controls.iter().position(|c| c == k))
-                .collect();
-            (!shot.is_empty()).then_some((g, shot, *bound))
-        })
-        .collect()
-}
-
-/// Each shot group's name, its components' names: `(ux, uy)`.
-fn group_names(norm_groups: &[(Vec<usize>, f64)], control_names: &[String]) -> Vec<String> {
-    norm_groups
-        .iter()
-        .map(|(components, _)| {
-            let names: Vec<&str> = components
-                .iter()
-                .map(|&k| control_names[k].as_str())
-                .collect();
-            format!("({})", names.join(", "))
-        })
-        .collect()
-}
-
 impl Flow {
     /// Compiles the functions of the subsystem `variables` of `system`; `control_names` and
     /// `bounds` are those of the shot controls.
@@ -267,7 +251,7 @@ impl Flow {
             singular.push(&mut context, system, &variables, k, name)?;
         }
         let target = super::target::TargetTapes::new(&mut context, system, &variables)?;
-        let shot_groups = shot_norm_groups(system, &variables);
+        let shot_groups = saturated::shot_norm_groups(system, &variables);
         let groups = saturated::GroupTapes::new(
             &mut context,
             system,
@@ -280,7 +264,7 @@ impl Flow {
             .into_iter()
             .map(|(_, shot, bound)| (shot, bound))
             .collect();
-        let norm_group_names = group_names(&norm_groups, &control_names);
+        let norm_group_names = saturated::group_names(&norm_groups, &control_names);
         let m = variables.m();
         Ok(Flow {
             warm: bounds.iter().map(|b| 0.5 * (b.0 + b.1)).collect(),
@@ -290,6 +274,7 @@ impl Flow {
             gradient: vec![0.0; 2 * n * (2 * n + m)],
             scratch_nu: vec![0.0; m],
             scratch_grad: vec![0.0; m * (2 * n + m)],
+            boundary: Vec::new(),
             control_names,
             bounds,
             target,
@@ -353,6 +338,9 @@ impl Flow {
             self.resolve_interior(z, &interior)?;
         }
         for k in 0..m {
+            if let ControlMode::Boundary(c) = modes[k] {
+                self.resolve_boundary(z, k, c)?;
+            }
             if modes[k] != ControlMode::Singular || self.groups.group_of[k].is_some() {
                 continue;
             }
@@ -478,10 +466,21 @@ impl Flow {
         jacobian: Option<&mut [f64]>,
     ) -> Result<(), FlowError> {
         self.resolve(z, modes)?;
+        let boundary = modes.iter().find_map(|m| match m {
+            ControlMode::Boundary(c) => Some(*c),
+            _ => None,
+        });
+        let field = match boundary {
+            Some(c) => match self.boundary.get_mut(c).and_then(|t| t.arc.as_mut()) {
+                Some(t) => &mut t.field,
+                None => return Err(FlowError::NoBoundaryArc { constraint: c }),
+            },
+            None => &mut self.field,
+        };
         match jacobian {
-            None => self.field.evaluate(z, &self.u, self.lambda0, dz_out),
+            None => field.evaluate(z, &self.u, self.lambda0, dz_out),
             Some(jac) => {
-                self.field.evaluate_with_gradient(
+                field.evaluate_with_gradient(
                     z,
                     &self.u,
                     self.lambda0,
@@ -530,6 +529,19 @@ impl Flow {
                     .as_mut()
                     .ok_or(FlowError::NormGroupSingular { group, reason })?
             }
+            Function::BoundaryEntry(c) | Function::BoundaryMultiplier(c) => {
+                let arc = (self.boundary.get_mut(c).and_then(|t| t.arc.as_mut()))
+                    .ok_or(FlowError::NoBoundaryArc { constraint: c })?;
+                match which {
+                    Function::BoundaryEntry(_) => &mut arc.entry,
+                    _ => &mut arc.multiplier,
+                }
+            }
+            Function::Constraint(c) => self
+                .boundary
+                .get_mut(c)
+                .and_then(|t| t.value.as_mut())
+                .ok_or(FlowError::NoBoundaryArc { constraint: c })?,
         };
         let r = tape.outputs();
         let mut values = vec![0.0; r];

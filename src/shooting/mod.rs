@@ -17,6 +17,7 @@
 
 mod attempt;
 pub mod certificate;
+mod conditions;
 mod continuation;
 mod describe;
 pub mod dop853;
@@ -190,9 +191,6 @@ pub fn polish(
     observer: &mut dyn NewtonObserver,
 ) -> Result<IndirectSolution, ShootingError> {
     settings.validate().map_err(ShootingError::Settings)?;
-    if !problem.path_constraints.is_empty() {
-        return Err(SetupError::PathConstraints(problem.path_constraints.len()).into());
-    }
     let started = Instant::now();
     // The union of the critical subsystems (ties are all shot); the whole system when the
     // analysis marked none.
@@ -213,15 +211,24 @@ pub fn polish(
         states: critical.0,
         controls: critical.1,
     };
-    let flow = shot_flow(problem, system, &shot)?;
+    let mut flow = shot_flow(problem, system, &shot)?;
+    let constraints: Vec<String> = (system.state_constraints.iter())
+        .map(|a| crate::structure::boundary::constraint_name(problem, &a.source))
+        .collect();
+    flow.set_state_constraints(flow::boundary_arc::constraint_tapes(
+        system,
+        &shot,
+        &constraints,
+    )?);
     let structures: Vec<_> = shot
         .controls
         .iter()
         .map(|&k| &analysis.controls[k])
         .collect();
     let final_time = guess.trajectory.final_time;
-    let sequence =
-        PhaseSequence::from_structure(&structures, final_time, settings.collapse * final_time)?;
+    let merge = settings.collapse * final_time;
+    let sequence = PhaseSequence::from_structure(&structures, &constraints, final_time, merge)?;
+    check_boundary_arcs(&flow, &sequence, &structures, &constraints)?;
     let mut context = Shot::new(problem, flow, guess, settings, observer);
     let first = context.solve(&sequence)?;
     let (attempt, repairs) = repair::repair(&mut context, first)?;
@@ -424,4 +431,28 @@ fn grid_functions(
         out.hamiltonian.push(hs);
     }
     Ok(out)
+}
+
+/// Every boundary arc of the sequence is one the polish can shoot: of a constraint with tapes,
+/// on the control its law fixes.
+fn check_boundary_arcs(
+    flow: &Flow,
+    sequence: &PhaseSequence,
+    structures: &[&crate::structure::ControlStructure],
+    constraints: &[String],
+) -> Result<(), SetupError> {
+    for modes in &sequence.phases {
+        for (k, mode) in modes.iter().enumerate() {
+            let flow::ControlMode::Boundary(c) = *mode else {
+                continue;
+            };
+            if !flow.has_boundary_arc(c) || flow.boundary_control(c) != Some(k) {
+                return Err(SetupError::BoundaryArc {
+                    control: structures[k].name.clone(),
+                    constraint: constraints[c].clone(),
+                });
+            }
+        }
+    }
+    Ok(())
 }

@@ -128,7 +128,7 @@ fn reference_sequence(
         });
     }
     let refs: Vec<&ControlStructure> = structures.iter().collect();
-    PhaseSequence::from_structure(&refs, final_time, collapse * final_time)
+    PhaseSequence::from_structure(&refs, &[], final_time, collapse * final_time)
 }
 
 /// Shoots the published structure of the shot controls, quietly and outside the totals;
@@ -249,6 +249,7 @@ fn condition_kind(condition: &Condition) -> &'static str {
         Condition::Hamiltonian => "hamiltonian",
         Condition::Switch { .. } => "switch",
         Condition::SingularEntry { .. } => "singular_entry",
+        Condition::BoundaryEntry { .. } => "boundary_entry",
         Condition::Continuity { .. } => "continuity",
     }
 }

@@ -416,7 +416,9 @@ fn judge(
                 None
             }
         }
-        ControlMode::Interior | ControlMode::Saturated => None,
+        // The repair of boundary arcs (inserting one where a constraint is broken) is not
+        // done yet: their certificate judges them.
+        ControlMode::Interior | ControlMode::Saturated | ControlMode::Boundary(_) => None,
     }
 }
 
@@ -451,15 +453,23 @@ fn worst_run(
                 _ => break,
             }
         }
-        let start = if first == 0 {
-            0.0
-        } else {
-            0.5 * (samples[first - 1].0 + samples[first].0)
+        // Halfway to the neighbouring good samples — past a junction of the phases when the
+        // run begins or ends at one (the last sample of a phase and the first of the next are
+        // at the same time): an inserted arc whose junction coincided with another control's
+        // would leave the shooting one unknown short to place the two apart.
+        let start = match first {
+            0 => 0.0,
+            f if f >= 2 && samples[f - 1].0 == samples[f].0 => {
+                0.5 * (samples[f - 2].0 + samples[f - 1].0)
+            }
+            f => 0.5 * (samples[f - 1].0 + samples[f].0),
         };
-        let end = if i + 1 >= samples.len() {
-            t_final
-        } else {
-            0.5 * (samples[i].0 + samples[i + 1].0)
+        let end = match i + 1 {
+            n if n >= samples.len() => t_final,
+            n if n + 1 < samples.len() && samples[n].0 == samples[i].0 => {
+                0.5 * (samples[n].0 + samples[n + 1].0)
+            }
+            n => 0.5 * (samples[i].0 + samples[n].0),
         };
         if worst.as_ref().is_none_or(|w| largest > w.size) {
             worst = Some(Violation {

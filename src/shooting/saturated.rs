@@ -269,3 +269,37 @@ impl Flow {
         Ok(())
     }
 }
+
+/// The norm groups whose components are shot: the group's index in the system, its
+/// components in shot-control indices, and its bound.
+pub(super) fn shot_norm_groups(
+    system: &PontryaginSystem,
+    variables: &ShotVariables,
+) -> Vec<(usize, Vec<usize>, f64)> {
+    (system.norm_groups.iter().enumerate())
+        .filter_map(|(g, (components, bound))| {
+            let shot: Vec<usize> = components
+                .iter()
+                .filter_map(|k| variables.controls.iter().position(|c| c == k))
+                .collect();
+            (!shot.is_empty()).then_some((g, shot, *bound))
+        })
+        .collect()
+}
+
+/// Each shot group's name, its components' names: `(ux, uy)`.
+pub(super) fn group_names(
+    norm_groups: &[(Vec<usize>, f64)],
+    control_names: &[String],
+) -> Vec<String> {
+    norm_groups
+        .iter()
+        .map(|(components, _)| {
+            let names: Vec<&str> = components
+                .iter()
+                .map(|&k| control_names[k].as_str())
+                .collect();
+            format!("({})", names.join(", "))
+        })
+        .collect()
+}

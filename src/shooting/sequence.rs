@@ -35,9 +35,11 @@ impl PhaseSequence {
     }
 
     /// Merges the arcs of `controls` (the shot controls, in order) into phases. Junctions
-    /// closer than `merge` are taken as one.
+    /// closer than `merge` are taken as one. A boundary arc becomes the mode of the state
+    /// constraint it names in `constraints` (the analysis' constraints as written).
     pub fn from_structure(
         controls: &[&ControlStructure],
+        constraints: &[String],
         final_time: f64,
         merge: f64,
     ) -> Result<PhaseSequence, SetupError> {
@@ -71,10 +73,16 @@ impl PhaseSequence {
                     ArcKind::Coast => ControlMode::Singular,
                     ArcKind::Free => return Err(SetupError::FreeControl(c.name.clone())),
                     ArcKind::Boundary => {
-                        return Err(SetupError::BoundaryArc {
-                            control: c.name.clone(),
-                            constraint: arc.constraint.clone().unwrap_or_default(),
-                        })
+                        let named = arc.constraint.clone().unwrap_or_default();
+                        match constraints.iter().position(|n| *n == named) {
+                            Some(index) => ControlMode::Boundary(index),
+                            None => {
+                                return Err(SetupError::BoundaryArc {
+                                    control: c.name.clone(),
+                                    constraint: named,
+                                })
+                            }
+                        }
                     }
                 });
             }
@@ -219,7 +227,7 @@ mod tests {
             ],
             switching_times: vec![2.7, 3.3],
         };
-        let s = PhaseSequence::from_structure(&[&u1, &u2], 3.9, 1e-9).expect("phases");
+        let s = PhaseSequence::from_structure(&[&u1, &u2], &[], 3.9, 1e-9).expect("phases");
         assert_eq!(s.starts, vec![0.0, 2.7, 3.1, 3.3]);
         assert_eq!(
             s.phases[0],

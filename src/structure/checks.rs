@@ -90,6 +90,26 @@ pub enum CheckKind {
     TargetManifold,
     /// `λ(T)` in the span of the constraints' normals over the free final states.
     ManifoldTransversality,
+    /// `g ≤ 0` of a state constraint along the whole extremal.
+    StateConstraint {
+        /// The constraint as written.
+        constraint: String,
+    },
+    /// `g = 0` and `νᵏ = 0` along a boundary arc of the constraint.
+    BoundaryArc {
+        /// The constraint as written.
+        constraint: String,
+    },
+    /// The multiplier `μ ≥ 0` along a boundary arc of the constraint.
+    BoundaryMultiplier {
+        /// The constraint as written.
+        constraint: String,
+    },
+    /// The boundary law of `control` within its bounds.
+    BoundaryBounds {
+        /// The control.
+        control: String,
+    },
 }
 
 /// One verified condition.
