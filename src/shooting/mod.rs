@@ -211,15 +211,10 @@ pub fn polish(
         states: critical.0,
         controls: critical.1,
     };
-    let mut flow = shot_flow(problem, system, &shot)?;
-    let constraints: Vec<String> = (system.state_constraints.iter())
-        .map(|a| crate::structure::boundary::constraint_name(problem, &a.source))
+    let flow = shot_flow(problem, system, &shot)?;
+    let constraints: Vec<String> = (flow.state_constraints().iter())
+        .map(|c| c.name.clone())
         .collect();
-    flow.set_state_constraints(flow::boundary_arc::constraint_tapes(
-        system,
-        &shot,
-        &constraints,
-    )?);
     let structures: Vec<_> = shot
         .controls
         .iter()
@@ -267,7 +262,18 @@ fn shot_flow(
         .iter()
         .map(|&k| (problem.controls[k].min, problem.controls[k].max))
         .collect();
-    Flow::new(system, shot.clone(), names, bounds)
+    let mut flow = Flow::new(system, shot.clone(), names, bounds)?;
+    // Every flow carries the state constraints: the polish and a sweep's continuation alike
+    // shoot their boundary arcs and certify `g ≤ 0`.
+    let constraints: Vec<String> = (system.state_constraints.iter())
+        .map(|a| crate::structure::boundary::constraint_name(problem, &a.source))
+        .collect();
+    flow.set_state_constraints(flow::boundary_arc::constraint_tapes(
+        system,
+        shot,
+        &constraints,
+    )?);
+    Ok(flow)
 }
 
 /// The polished solution of the last `attempt`: its conditions' residuals, the dense grid
