@@ -192,6 +192,14 @@ fn bad_keys_values_and_shards_exit_2_naming_the_key() {
             "initial.p1=1,x",
             "--vary initial.p1: `x` is not a finite number",
         ),
+        (
+            "state_bounds.q9.max=1",
+            "--vary state_bounds.q9.max: unknown state `q9`; states: q1 q2 q3 p1 p2 p3",
+        ),
+        (
+            "state_bounds.q1.mid=1",
+            "--vary state_bounds.q1.mid: a state has the bounds min and max",
+        ),
     ] {
         let out = rigid_tmin(&["sweep", "problems/manipulator3.toml", "--vary", vary]);
         assert_eq!(out.status.code(), Some(2), "{vary}");

@@ -208,11 +208,7 @@ fn points(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
     let _ = writeln!(out, "|{}", "---|".repeat(header.len()));
     for p in &result.points {
         let mut row: Vec<String> = p.values.iter().map(|v| v.shown()).collect();
-        row.push(
-            p.final_time
-                .map(|t| format!("{t_fixed}", t_fixed = crate::numbers::Fixed(t, 10)))
-                .unwrap_or_default(),
-        );
+        row.push(time_cell(p));
         row.push(structure_label(distinct, &p.structure));
         for k in 0..spec.controls.len() {
             row.push(match p.structure.get(k) {
@@ -240,6 +236,18 @@ fn points(out: &mut String, result: &SweepResult, distinct: &[&Structure]) {
         let cells: Vec<String> = row.iter().map(|c| markdown_cell(c)).collect();
         let _ = writeln!(out, "| {} |", cells.join(" | "));
     }
+}
+
+/// The T of a point's row, marked `(direct)` when it is the direct solution's because the
+/// polish gave none (not polished, or not converged): a number the certificate never saw.
+fn time_cell(p: &PointRecord) -> String {
+    let Some(t) = p.final_time else {
+        return String::new();
+    };
+    let unpolished = matches!(p.verdict, Verdict::PolishFailed | Verdict::StructureFailed)
+        && p.direct_final_time == Some(t);
+    let mark = if unpolished { " (direct)" } else { "" };
+    format!("{}{mark}", crate::numbers::Fixed(t, 10))
 }
 
 fn format_values(v: &[f64]) -> String {

@@ -2,7 +2,9 @@
 //! how the points are cut into continuation chunks.
 //!
 //! A key names one number of the file: `parameters.NAME`, `initial.NAME`, `final.NAME` (a
-//! fixed final value) or `controls.NAME.min` / `controls.NAME.max`. Values are `START:STOP:COUNT`
+//! fixed final value), `controls.NAME.min` / `controls.NAME.max` or `state_bounds.NAME.min` /
+//! `state_bounds.NAME.max` (a bound of a state, which the file need not give: a state bound is
+//! optional on either side, so the value is added where the file has none). Values are `START:STOP:COUNT`
 //! (COUNT equally spaced values, both ends included) or a list `a,b,c`. With several keys the
 //! grid is their Cartesian product, the last key varying fastest; continuation runs along the
 //! last key, so every *line* (the other keys fixed) is one continuation path, cut into chunks
@@ -29,10 +31,21 @@ pub enum SweepKey {
         /// `max` rather than `min`.
         upper: bool,
     },
+    /// `state_bounds.NAME.min` (`upper` false) or `state_bounds.NAME.max`.
+    StateBound {
+        /// The state.
+        state: String,
+        /// `max` rather than `min`.
+        upper: bool,
+    },
 }
 
+/// What a key may be, for the message of one that is none of them.
+const KEY_FORMS: &str = "expected parameters.NAME, initial.NAME, final.NAME, controls.NAME.min|max or state_bounds.NAME.min|max";
+
 impl SweepKey {
-    /// Reads `parameters.NAME`, `initial.NAME`, `final.NAME`, `controls.NAME.min|max`.
+    /// Reads `parameters.NAME`, `initial.NAME`, `final.NAME`, `controls.NAME.min|max`,
+    /// `state_bounds.NAME.min|max`.
     pub fn parse(text: &str) -> Result<SweepKey, SweepError> {
         let bad = |reason: &str| SweepError::Key {
             key: text.to_string(),
@@ -40,9 +53,7 @@ impl SweepKey {
         };
         let parts: Vec<&str> = text.split('.').collect();
         if parts.iter().any(|p| p.trim().is_empty()) {
-            return Err(bad(
-                "expected parameters.NAME, initial.NAME, final.NAME or controls.NAME.min|max",
-            ));
+            return Err(bad(KEY_FORMS));
         }
         match parts.as_slice() {
             ["parameters", name] => Ok(SweepKey::Parameter(name.to_string())),
@@ -59,9 +70,14 @@ impl SweepKey {
             ["controls", _, other] => Err(bad(&format!(
                 "a control has the bounds min and max, not `{other}`"
             ))),
-            _ => Err(bad(
-                "expected parameters.NAME, initial.NAME, final.NAME or controls.NAME.min|max",
-            )),
+            ["state_bounds", name, side @ ("min" | "max")] => Ok(SweepKey::StateBound {
+                state: name.to_string(),
+                upper: *side == "max",
+            }),
+            ["state_bounds", _, other] => Err(bad(&format!(
+                "a state has the bounds min and max, not `{other}`"
+            ))),
+            _ => Err(bad(KEY_FORMS)),
         }
     }
 
@@ -74,17 +90,25 @@ impl SweepKey {
             SweepKey::ControlBound { control, upper } => {
                 vec!["controls", control, if *upper { "max" } else { "min" }]
             }
+            SweepKey::StateBound { state, upper } => {
+                vec!["state_bounds", state, if *upper { "max" } else { "min" }]
+            }
         }
     }
 
     /// Checks that the file has this number (a number or, for a bound or parameter, an
-    /// expression that the value replaces).
+    /// expression that the value replaces). A state bound the file does not give is added by
+    /// [`SweepKey::set`]; its state is checked by [`SweepKey::check_state`].
     pub fn check(&self, table: &toml::Table) -> Result<(), SweepError> {
         let path = self.path();
+        let optional = matches!(self, SweepKey::StateBound { .. });
         let mut node = table;
         for (depth, part) in path.iter().enumerate() {
             let last = depth + 1 == path.len();
             let found = node.get(*part);
+            if found.is_none() && optional {
+                return Ok(());
+            }
             let missing = || SweepError::Key {
                 key: self.to_string(),
                 reason: if depth == 0 {
@@ -113,13 +137,31 @@ impl SweepKey {
         Ok(())
     }
 
-    /// Sets the number in `table` (which [`SweepKey::check`] accepted).
+    /// That a state bound names a state of the problem (`states`, in file order): the file
+    /// need not bound it, but a bound of no state cannot be added. Other keys pass.
+    pub fn check_state(&self, states: &[&str]) -> Result<(), SweepError> {
+        match self {
+            SweepKey::StateBound { state, .. } if !states.contains(&state.as_str()) => {
+                Err(SweepError::Key {
+                    key: self.to_string(),
+                    reason: format!("unknown state `{state}`; states: {}", states.join(" ")),
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Sets the number in `table` (which [`SweepKey::check`] accepted), adding the tables of a
+    /// state bound the file does not give.
     pub fn set(&self, table: &mut toml::Table, value: f64) {
         let path = self.path();
         let mut node = table;
         for part in &path[..path.len() - 1] {
-            match node.get_mut(*part) {
-                Some(toml::Value::Table(t)) => node = t,
+            let entry = node
+                .entry(part.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            match entry {
+                toml::Value::Table(t) => node = t,
                 _ => return,
             }
         }
@@ -339,6 +381,49 @@ mod tests {
         }
         SweepKey::parse("controls.u.max").unwrap().set(&mut t, 3.0);
         assert_eq!(t["controls"]["u"]["max"].as_float(), Some(3.0));
+    }
+
+    #[test]
+    fn a_state_bound_is_read_checked_and_added_where_the_file_has_none() {
+        let key = SweepKey::parse("state_bounds.v.max").unwrap();
+        assert_eq!(
+            key,
+            SweepKey::StateBound {
+                state: "v".into(),
+                upper: true
+            }
+        );
+        assert_eq!(key.to_string(), "state_bounds.v.max");
+        let e = SweepKey::parse("state_bounds.v.mid")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("min and max, not `mid`"), "{e}");
+        // No [state_bounds] at all: accepted, and the table is added.
+        let mut t: toml::Table = toml::from_str("[final]\nx = 1.0\n").unwrap();
+        key.check(&t).unwrap();
+        key.check_state(&["x", "v"]).unwrap();
+        let e = SweepKey::parse("state_bounds.w.min")
+            .unwrap()
+            .check_state(&["x", "v"])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "state_bounds.w.min: unknown state `w`; states: x v");
+        key.set(&mut t, 1.5);
+        assert_eq!(t["state_bounds"]["v"]["max"].as_float(), Some(1.5));
+        // The other side of a bound the file gives is added next to it; a value that is no
+        // number is refused.
+        let mut t: toml::Table = toml::from_str("[state_bounds]\nv = { max = 2 }\n").unwrap();
+        let min = SweepKey::parse("state_bounds.v.min").unwrap();
+        min.check(&t).unwrap();
+        min.set(&mut t, -1.0);
+        assert_eq!(t["state_bounds"]["v"]["min"].as_float(), Some(-1.0));
+        assert_eq!(t["state_bounds"]["v"]["max"].as_integer(), Some(2));
+        let t: toml::Table = toml::from_str("[state_bounds]\nv = { max = true }\n").unwrap();
+        assert!(key
+            .check(&t)
+            .unwrap_err()
+            .to_string()
+            .contains("is not a number"));
     }
 
     #[test]

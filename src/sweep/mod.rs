@@ -312,8 +312,10 @@ impl Sweep {
         if axes.len() > 2 {
             return Err(SweepError::TooManyKeys(axes.len()));
         }
+        let states: Vec<&str> = base.states.iter().map(|s| s.name.as_str()).collect();
         for (i, a) in axes.iter().enumerate() {
             a.key.check(&table)?;
+            a.key.check_state(&states)?;
             if axes[..i].iter().any(|b| b.key == a.key) {
                 return Err(SweepError::Key {
                     key: a.key.to_string(),

@@ -280,6 +280,9 @@ pub fn solve_continued(
     {
         return None;
     }
+    if breaches_state_bound(problem, &indirect) {
+        return None;
+    }
     let mut record = empty_record(index, values, PointStart::Continuation);
     if !polished(&mut record, problem, &indirect) {
         return None;
@@ -304,5 +307,34 @@ pub fn solve_continued(
             value: values.last().copied().unwrap_or(0.0),
             previous: Some((from.value, from.start.clone())),
         }),
+    })
+}
+
+/// Whether the continued extremal leaves a `[state_bounds]` interval anywhere on its sample
+/// grid (beyond rounding), or bounds a state it does not shoot (so that the bound cannot be
+/// seen). The shooting equations know nothing of state bounds: continued from a neighbour
+/// where a bound was inactive to one where it bites, the free extremal goes straight through
+/// it, and its certificate (which checks only the PMP of the free flow) would pass. A breach
+/// means a boundary arc or touch point is born: the structure changed, the whole pipeline
+/// re-detects it.
+fn breaches_state_bound(problem: &Problem, indirect: &IndirectSolution) -> bool {
+    const ROUNDING: f64 = 1e-8;
+    problem.state_bounds.iter().enumerate().any(|(i, b)| {
+        if b.min.is_none() && b.max.is_none() {
+            return false;
+        }
+        let Some(k) = indirect.shot.states.iter().position(|&s| s == i) else {
+            return true;
+        };
+        let out = |x: f64| {
+            b.min.is_some_and(|m| x < m - ROUNDING * (1.0 + m.abs()))
+                || b.max.is_some_and(|m| x > m + ROUNDING * (1.0 + m.abs()))
+                || !x.is_finite()
+        };
+        indirect
+            .samples
+            .iter()
+            .flat_map(|phase| &phase.values)
+            .any(|z| z.get(k).is_none_or(|&x| out(x)))
     })
 }
