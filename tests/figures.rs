@@ -140,3 +140,78 @@ fn plot_rejects_a_file_that_is_not_a_solution() {
     assert!(!dir.join("states.svg").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The elements of `svg` (parsed) that are bands of boundary arcs, and the texts of its
+/// dashed-line labels and legend.
+fn boundary_marks(svg: &str) -> (usize, Vec<String>) {
+    let doc = roxmltree::Document::parse(svg).expect("XML");
+    let bands = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("band") && n.attribute("fill") == Some("#ff7f0e"))
+        .count();
+    let texts = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(str::to_string))
+        .collect();
+    (bands, texts)
+}
+
+/// `transcribe --out` of `text` (a problem that ends not certified: exit 1), its figures.
+fn figures_of(name: &str, text: &str) -> (String, String) {
+    let dir = temp(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("problem.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let status = Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
+        .args(["transcribe", &file.to_string_lossy(), "--out"])
+        .arg(&out)
+        .output()
+        .expect("runs");
+    assert_eq!(
+        status.status.code(),
+        Some(1),
+        "not certified: a boundary arc"
+    );
+    let read = |f: &str| std::fs::read_to_string(out.join(f)).expect("figure written");
+    let figures = (read("states.svg"), read("controls.svg"));
+    let json = read("solution.json");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        json.contains("\"state_bounds\""),
+        text.contains("[state_bounds]")
+    );
+    figures
+}
+
+#[test]
+fn a_speed_limit_is_drawn_as_a_dashed_line_and_its_boundary_arc_shaded() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/constrained/di_speed_limit.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    // As a bound of v: its limit is a line of the state panel, its arc shaded on both figures.
+    let bounded = text.replace(
+        "[path]\nconstraints = [\"v - vmax\"]\n",
+        "[state_bounds]\nv = { max = 1.0 }\n",
+    );
+    let (states, controls) = figures_of("di-bound", &bounded);
+    let (bands, texts) = boundary_marks(&states);
+    assert_eq!(bands, 1, "one boundary arc on the one state panel");
+    assert!(texts.iter().any(|t| t == "v max"), "{texts:?}");
+    assert!(texts.iter().any(|t| t == "boundary: v <= 1"), "{texts:?}");
+    let (bands, texts) = boundary_marks(&controls);
+    assert_eq!(bands, 1);
+    assert!(texts.iter().any(|t| t == "boundary: v <= 1"), "{texts:?}");
+    // As a path constraint: no line to draw on a state panel, the arc still shaded.
+    let (states, _) = figures_of("di-path", &text);
+    let (bands, texts) = boundary_marks(&states);
+    assert_eq!(bands, 1);
+    assert!(!texts.iter().any(|t| t.contains(" max")), "{texts:?}");
+    assert!(
+        texts.iter().any(|t| t == "boundary: v - vmax <= 0"),
+        "{texts:?}"
+    );
+}

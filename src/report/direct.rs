@@ -184,6 +184,9 @@ pub struct TrajectoryReport {
     pub controls: IndexMap<String, Vec<f64>>,
 }
 
+/// The bounds of the bounded states: name → `(min, max)`, `None` for a side not bounded.
+pub type StateBounds = IndexMap<String, (Option<f64>, Option<f64>)>;
+
 /// The whole `solution.json` / `--json` object.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SolutionReport {
@@ -217,12 +220,29 @@ pub struct SolutionReport {
     /// Bounds of every control, `[min, max]` (for the figures).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control_bounds: Option<IndexMap<String, (f64, f64)>>,
+    /// `[state_bounds]`, `[min, max]` with `null` for a side not bounded (for the figures;
+    /// absent without state bounds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_bounds: Option<StateBounds>,
     /// The distinct extremals of a portfolio of starts, best first (absent for one start).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub extremals: Option<Vec<super::portfolio::ExtremalReport>>,
     /// The portfolio's starts and comparison (absent for one start).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub portfolio: Option<super::portfolio::PortfolioReport>,
+}
+
+/// The bounded states of `problem` with their bounds, or `None` when no state is bounded (so
+/// that the JSON of a problem without `[state_bounds]` is unchanged).
+fn state_bounds(problem: &Problem) -> Option<StateBounds> {
+    let bounds: IndexMap<_, _> = problem
+        .states
+        .iter()
+        .zip(&problem.state_bounds)
+        .filter(|(_, b)| b.min.is_some() || b.max.is_some())
+        .map(|(s, b)| (s.name.clone(), (b.min, b.max)))
+        .collect();
+    (!bounds.is_empty()).then_some(bounds)
 }
 
 /// Why a `solution.json` cannot start another solve.
@@ -324,6 +344,7 @@ impl SolutionReport {
                     .map(|c| (c.name.clone(), (c.min, c.max)))
                     .collect(),
             ),
+            state_bounds: state_bounds(problem),
             extremals: None,
             portfolio: None,
         }

@@ -9,14 +9,31 @@
 //! costates `nu_*`), else one panel per independent subsystem. Controls carry their bounds as
 //! dashed lines and their arcs as shaded bands; switching functions carry the zero line and
 //! the switching times. The indirect costates (λ0 = -1) are rescaled to the report's
-//! normalisation.
+//! normalisation. State panels carry the limits of `[state_bounds]` as dashed lines, and state
+//! and control panels shade the boundary arcs of the state constraints (`[path]` and
+//! `[state_bounds]`, from the structure stage); a path constraint has no line of its own.
 
 use super::direct::SolutionReport;
 use super::svg::{palette, Band, Figure, Panel, Scale, Series, Style};
 use indexmap::IndexMap;
 
-/// Label and colour of an arc's band: bang arcs at the upper and lower bound differ.
-fn arc_band(kind: &str, bound: Option<f64>, bounds: Option<(f64, f64)>) -> (String, &'static str) {
+/// Colour of the bands of boundary arcs (a state constraint active).
+const BOUNDARY_COLOR: &str = "#ff7f0e";
+
+/// Legend label of a boundary arc's band: the constraint it rides, when named.
+fn boundary_label(constraint: Option<&str>) -> String {
+    match constraint {
+        Some(c) => format!("boundary: {c}"),
+        None => "boundary".into(),
+    }
+}
+
+/// Label and colour of an arc's band: bang arcs at the upper and lower bound differ, a
+/// boundary arc names its constraint.
+fn arc_band(
+    (kind, bound, constraint): (&str, Option<f64>, Option<&str>),
+    bounds: Option<(f64, f64)>,
+) -> (String, &'static str) {
     match kind {
         "bang" => {
             let upper = match (bound, bounds) {
@@ -32,6 +49,7 @@ fn arc_band(kind: &str, bound: Option<f64>, bounds: Option<(f64, f64)>) -> (Stri
         }
         "singular" => ("singular".into(), "#d62728"),
         "interior" => ("interior".into(), "#2ca02c"),
+        "boundary" => (boundary_label(constraint), BOUNDARY_COLOR),
         other => (other.to_string(), "#7f7f7f"),
     }
 }
@@ -233,10 +251,11 @@ fn costate_scale(report: &SolutionReport) -> f64 {
 fn state_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Vec<Panel> {
     let tr = &report.trajectory;
     let indirect = report.indirect_trajectory.as_ref();
+    let bands = boundary_bands(report);
     groups
         .iter()
         .map(|g| {
-            panel(
+            let mut p = panel(
                 g.join(", "),
                 "state",
                 overlay(
@@ -245,9 +264,55 @@ fn state_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Vec<Panel> {
                     &tr.states,
                     indirect.map(|i| (i.t.as_slice(), &i.states, 1.0)),
                 ),
-            )
+            );
+            p.horizontal_lines = state_bound_lines(report, g);
+            p.bands = bands.clone();
+            p
         })
         .collect()
+}
+
+/// The finite `[state_bounds]` of the states of one panel, as `(value, "NAME min|max")`.
+fn state_bound_lines(report: &SolutionReport, group: &[String]) -> Vec<(f64, String)> {
+    let Some(bounds) = report.state_bounds.as_ref() else {
+        return Vec::new();
+    };
+    let mut lines = Vec::new();
+    for name in group {
+        if let Some((lo, hi)) = bounds.get(name) {
+            for (value, side) in [(lo, "min"), (hi, "max")] {
+                if let Some(v) = value.filter(|v| v.is_finite()) {
+                    lines.push((v, format!("{name} {side}")));
+                }
+            }
+        }
+    }
+    lines
+}
+
+/// The boundary arcs of the structure stage, once each (a boundary arc of a constraint of
+/// order q is an arc of every control in g⁽q⁾): the intervals where a state constraint is
+/// active, shaded on every state panel.
+fn boundary_bands(report: &SolutionReport) -> Vec<Band> {
+    let Some(structure) = report.structure.as_ref() else {
+        return Vec::new();
+    };
+    let mut bands: Vec<Band> = Vec::new();
+    for a in structure.controls.values().flatten() {
+        if a.kind != crate::structure::ArcKind::Boundary
+            || a.start.partial_cmp(&a.end) != Some(std::cmp::Ordering::Less)
+        {
+            continue;
+        }
+        let label = boundary_label(a.constraint.as_deref());
+        let seen = bands
+            .iter()
+            .any(|b| b.x0 == a.start && b.x1 == a.end && b.label == label);
+        if !seen {
+            bands.push(Band::new(a.start, a.end, label, BOUNDARY_COLOR));
+        }
+    }
+    bands
 }
 
 /// `costates.svg`: the costates λ (or ν for momenta) of each state group, if the report has them.
@@ -274,8 +339,9 @@ fn costate_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Option<Vec
     Some(panels)
 }
 
-/// One arc as drawn: kind name, bound it rides (if bang), start and end time.
-type ArcSpan = (String, Option<f64>, f64, f64);
+/// One arc as drawn: kind name, bound it rides (if bang), start and end time, and the
+/// state constraint it rides (if boundary).
+type ArcSpan = (String, Option<f64>, f64, f64, Option<String>);
 
 /// The arcs of each control, from the extremal if polished, else from the structure stage.
 fn control_arcs(report: &SolutionReport) -> IndexMap<String, Vec<ArcSpan>> {
@@ -288,7 +354,7 @@ fn control_arcs(report: &SolutionReport) -> IndexMap<String, Vec<ArcSpan>> {
                 .map(|(k, v)| {
                     let list: Vec<ArcSpan> = v
                         .iter()
-                        .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end))
+                        .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end, None))
                         .collect();
                     (k.clone(), list)
                 })
@@ -301,7 +367,10 @@ fn control_arcs(report: &SolutionReport) -> IndexMap<String, Vec<ArcSpan>> {
                     .map(|(k, v)| {
                         let list: Vec<ArcSpan> = v
                             .iter()
-                            .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end))
+                            .map(|a| {
+                                let c = a.constraint.clone();
+                                (a.kind.name().to_string(), a.bound, a.start, a.end, c)
+                            })
                             .collect();
                         (k.clone(), list)
                     })
@@ -359,8 +428,8 @@ fn control_panels(report: &SolutionReport) -> Vec<Panel> {
 /// The shaded bands of a control's arcs, coloured by kind and by the bound a bang arc rides.
 fn arc_bands(arcs: &[ArcSpan], bounds: Option<(f64, f64)>) -> Vec<Band> {
     arcs.iter()
-        .map(|(kind, bound, a, b)| {
-            let (label, color) = arc_band(kind, *bound, bounds);
+        .map(|(kind, bound, a, b, constraint)| {
+            let (label, color) = arc_band((kind, *bound, constraint.as_deref()), bounds);
             Band {
                 x0: *a,
                 x1: *b,
