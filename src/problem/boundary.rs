@@ -412,7 +412,7 @@ pub(super) fn reference(
     v: &mut Validator,
     r: &RawReference,
     states: &[State],
-    (controls, grouped): (&[Control], &[bool]),
+    (controls, grouped, constrained): (&[Control], &[bool], bool),
 ) -> Result<Reference, ProblemError> {
     let final_time = match &r.final_time {
         Some(t) => {
@@ -449,8 +449,12 @@ pub(super) fn reference(
         Some(t) => Some(super::reference::table(v, t, states)?),
         None => None,
     };
-    let structure =
-        super::reference::structure(v, &r.structure, (controls, grouped), &switching_times)?;
+    let structure = super::reference::structure(
+        v,
+        &r.structure,
+        (controls, grouped, constrained),
+        &switching_times,
+    )?;
     Ok(Reference {
         source: r.source.clone(),
         final_time,

@@ -192,7 +192,7 @@ pub struct Reference {
 }
 
 /// One arc of a published structure.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum ReferenceArc {
     /// At this bound.
     Bang(f64),
@@ -206,6 +206,9 @@ pub enum ReferenceArc {
     Coast,
     /// Not determined (a control of a non-critical subsystem).
     Free,
+    /// A boundary arc of a state constraint: the one named (as written after `boundary(`),
+    /// or any.
+    Boundary(Option<String>),
 }
 
 /// How the costates of a published table are scaled: the costates of a minimum-time problem are

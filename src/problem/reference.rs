@@ -331,12 +331,14 @@ fn table_rows(
 /// `[reference] structure = { u1 = ["bang(-1)", "bang(1)"], u2 = ["singular", ...] }`: per
 /// control its arcs in time order, each `bang(<bound>)` (an expression of parameters equal to
 /// the control's min or max), `singular`, `interior`, `free`, or for a component of a
-/// norm-bounded group `saturated` or `coast`. When the control also has
+/// norm-bounded group `saturated` or `coast`, or (with state constraints: `constrained`)
+/// `boundary` or `boundary(CONSTRAINT)`, an arc on which a state constraint is active (the
+/// one named, `g(x) <= 0` as the structure stage names it). When the control also has
 /// `switching_times`, there must be exactly one more arc than switching times.
 pub(super) fn structure(
     v: &mut Validator,
     raw: &NamedTable<Vec<Spanned<String>>>,
-    (controls, grouped): (&[Control], &[bool]),
+    (controls, grouped, constrained): (&[Control], &[bool], bool),
     switching_times: &IndexMap<String, Vec<f64>>,
 ) -> Result<IndexMap<String, Vec<ReferenceArc>>, ProblemError> {
     let mut out = IndexMap::new();
@@ -356,7 +358,12 @@ pub(super) fn structure(
         let control = &controls[index];
         let mut list = Vec::new();
         for arc in arcs.get_ref() {
-            list.push(reference_arc(v, arc, control, grouped[index])?);
+            list.push(reference_arc(
+                v,
+                arc,
+                control,
+                (grouped[index], constrained),
+            )?);
         }
         if list.is_empty() {
             return Err(v.src.error(
@@ -384,14 +391,24 @@ pub(super) fn structure(
 }
 
 /// One arc of `[reference] structure` for `control`: `singular`, `interior`, `free`,
-/// `saturated` or `coast` (only in a norm group), or `bang(<bound>)` at its min or max.
+/// `saturated` or `coast` (only in a norm group), `boundary` or `boundary(CONSTRAINT)` (only
+/// with state constraints), or `bang(<bound>)` at its min or max.
 fn reference_arc(
     v: &mut Validator,
     arc: &Spanned<String>,
     control: &Control,
-    grouped: bool,
+    (grouped, constrained): (bool, bool),
 ) -> Result<ReferenceArc, ProblemError> {
     let text = arc.get_ref().trim();
+    if let Some(constraint) = boundary_arc(text) {
+        if !constrained {
+            return Err(v.src.error(
+                arc.span(),
+                format!("reference.structure.{}: `{text}` is an arc on which a state constraint is active, and the problem has none ([path] constraints, [state_bounds])", control.name),
+            ));
+        }
+        return Ok(ReferenceArc::Boundary(constraint));
+    }
     let parsed = match text {
         "singular" => ReferenceArc::Singular,
         "interior" => ReferenceArc::Interior,
@@ -411,7 +428,7 @@ fn reference_arc(
                 .ok_or_else(|| {
                     v.src.error(
                         arc.span(),
-                        format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior`, `saturated`, `coast` or `free`", control.name),
+                        format!("reference.structure.{}: unknown arc `{text}`; an arc is `bang(<bound>)`, `singular`, `interior`, `saturated`, `coast`, `boundary` or `free`", control.name),
                     )
                 })?;
             let bound = v.constant(
@@ -440,4 +457,14 @@ fn reference_arc(
         }
     };
     Ok(parsed)
+}
+
+/// `boundary` (`Some(None)`), `boundary(CONSTRAINT)` (`Some(Some(CONSTRAINT))`, trimmed), or
+/// `None` for any other arc.
+fn boundary_arc(text: &str) -> Option<Option<String>> {
+    if text == "boundary" {
+        return Some(None);
+    }
+    let inner = text.strip_prefix("boundary(")?.strip_suffix(')')?.trim();
+    Some((!inner.is_empty()).then(|| inner.to_string()))
 }

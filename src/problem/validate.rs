@@ -359,7 +359,15 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
             let grouped: Vec<bool> = (0..controls.len())
                 .map(|k| norm_groups.iter().any(|g| g.controls.contains(&k)))
                 .collect();
-            Some(reference(&mut v, r, &states, (&controls, &grouped))?)
+            // A boundary arc of `[reference] structure` needs a state constraint to ride.
+            let constrained = !path_constraints.is_empty()
+                || state_bounds.iter().any(|b| *b != StateBound::default());
+            Some(reference(
+                &mut v,
+                r,
+                &states,
+                (&controls, &grouped, constrained),
+            )?)
         }
     };
     let solver = solver_table(src, &raw);

@@ -455,6 +455,20 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
             v.tolerance
         );
     }
+    for m in &r.structure {
+        let _ = writeln!(
+            s,
+            "\nPublished arcs of {}: {}; ours: {}: {}.",
+            m.control,
+            crate::structure::arc_sequence(m.reference.iter().cloned()),
+            crate::structure::arc_sequence(m.ours.iter().cloned()),
+            if m.matches {
+                "the same"
+            } else {
+                "**they differ**"
+            }
+        );
+    }
     if let Some(t) = &r.table {
         let _ = writeln!(
             s,

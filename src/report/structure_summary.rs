@@ -229,6 +229,24 @@ fn refinement_lines(
 
 /// `[reference]` against the direct solution.
 fn reference_lines(s: &mut String, reference: Option<&ReferenceComparison>) {
+    reference_values(s, reference);
+    for m in reference.iter().flat_map(|r| &r.structure) {
+        let verdict = if m.matches {
+            "the published arcs".to_string()
+        } else {
+            format!(
+                "differs: published {}, ours {}",
+                m.reference.join(" "),
+                m.ours.join(" ")
+            )
+        };
+        let _ = writeln!(s, "  reference structure of {}: {verdict}", m.control);
+    }
+}
+
+/// The values of `[reference]` (T, switching and subsystem times, the table) against the
+/// direct solution.
+fn reference_values(s: &mut String, reference: Option<&ReferenceComparison>) {
     if let Some(r) = reference.filter(|r| r.values.iter().all(|v| v.tolerance == 0.0)) {
         let list: Vec<String> = r
             .values

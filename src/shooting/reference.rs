@@ -63,6 +63,8 @@ fn describe_arc(a: &ReferenceArc) -> String {
         ReferenceArc::Saturated => "saturated".into(),
         ReferenceArc::Coast => "coast".into(),
         ReferenceArc::Free => "free".into(),
+        ReferenceArc::Boundary(None) => "boundary".into(),
+        ReferenceArc::Boundary(Some(c)) => format!("boundary({c})"),
     }
 }
 
@@ -88,6 +90,16 @@ fn reference_sequence(
             .structure
             .get(name)
             .ok_or_else(|| SetupError::MissingReferenceArcs(name.clone()))?;
+        // A boundary arc is not shot yet (its control law and multiplier are not in the
+        // shooting equations): refused by name, as the polish refuses one it detects.
+        if let Some(ReferenceArc::Boundary(c)) =
+            arcs.iter().find(|a| matches!(a, ReferenceArc::Boundary(_)))
+        {
+            return Err(SetupError::BoundaryArc {
+                control: name.clone(),
+                constraint: c.clone().unwrap_or_else(|| "a state constraint".into()),
+            });
+        }
         let times = r.switching_times.get(name).cloned().unwrap_or_default();
         if times.len() + 1 != arcs.len() {
             return Err(SetupError::SwitchCount {
@@ -109,7 +121,7 @@ fn reference_sequence(
                     ReferenceArc::Interior => (ArcKind::Interior, None),
                     ReferenceArc::Saturated => (ArcKind::Saturated, None),
                     ReferenceArc::Coast => (ArcKind::Coast, None),
-                    ReferenceArc::Free => (ArcKind::Free, None),
+                    ReferenceArc::Free | ReferenceArc::Boundary(_) => (ArcKind::Free, None),
                 };
                 Arc {
                     kind,

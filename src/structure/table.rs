@@ -1,5 +1,6 @@
 //! Comparison with the problem file's `[reference]`: the final time, the switching times, the
-//! subsystem times, and a published table of states and costates.
+//! subsystem times, a published table of states and costates, and (for a problem with state
+//! constraints, whose published structure the polish cannot shoot) the published arcs.
 //!
 //! A table entry printed with d decimals is exact to `½·10⁻ᵈ`, and so is its time. An entry
 //! agrees with the solution when `|printed - ours(t)| ≤ ½·10⁻ᵈ (1 + |d ours/dt|) + ε(t)`, ε
@@ -7,10 +8,11 @@
 //! Every entry that disagrees by more than that is listed: the published table is at fault
 //! there, or the solution is.
 
-use super::{CostateEstimate, StructureAnalysis};
+use super::{arc_label, Arc, ArcKind, CostateEstimate, StructureAnalysis};
 use crate::direct::DirectSolution;
 use crate::pmp::costate_name;
 use crate::problem::Problem;
+use crate::problem::ReferenceArc;
 use serde::{Deserialize, Serialize};
 
 /// The flagged entries of one column that are listed (`TableComparison::flagged`); the
@@ -99,6 +101,97 @@ pub struct ReferenceComparison {
     pub table: Option<TableComparison>,
     /// The file's note.
     pub note: Option<String>,
+    /// The published arcs of `[reference] structure` against the solution's, per control:
+    /// only for a problem with state constraints (without them the polish shoots the
+    /// published structure as it stands, a stronger check); absent otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub structure: Vec<StructureMatch>,
+}
+
+/// The published arcs of one control against the solution's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StructureMatch {
+    /// The control.
+    pub control: String,
+    /// The published arcs, in time order (`bang(1)`, `boundary`, …).
+    pub reference: Vec<String>,
+    /// The solution's arcs, in time order (a boundary arc with its constraint).
+    pub ours: Vec<String>,
+    /// Whether they are the same arcs in the same order (a bound to rounding, a boundary
+    /// arc's constraint when the published one names it).
+    pub matches: bool,
+}
+
+/// Whether a published arc is the solution's arc `ours`.
+fn same_arc(published: &ReferenceArc, ours: &Arc) -> bool {
+    // `v - vmax <= 0` as `v-vmax`, `q1 <= 2.6` as `q1<=2.6`: written either way.
+    let bare = |c: &str| {
+        let c: String = c.chars().filter(|ch| !ch.is_whitespace()).collect();
+        c.strip_suffix("<=0").map(str::to_string).unwrap_or(c)
+    };
+    match (published, ours.kind) {
+        (ReferenceArc::Bang(b), ArcKind::Bang) => ours
+            .bound
+            .is_some_and(|o| (o - b).abs() <= 1e-9 * (1.0 + b.abs())),
+        (ReferenceArc::Boundary(None), ArcKind::Boundary) => true,
+        (ReferenceArc::Boundary(Some(c)), ArcKind::Boundary) => {
+            ours.constraint.as_deref().map(bare) == Some(bare(c))
+        }
+        (ReferenceArc::Singular, k) => k == ArcKind::Singular,
+        (ReferenceArc::Interior, k) => k == ArcKind::Interior,
+        (ReferenceArc::Saturated, k) => k == ArcKind::Saturated,
+        (ReferenceArc::Coast, k) => k == ArcKind::Coast,
+        (ReferenceArc::Free, k) => k == ArcKind::Free,
+        _ => false,
+    }
+}
+
+/// `[reference] structure` against `source`'s arcs, for a problem with state constraints.
+fn compare_structure(problem: &Problem, source: &dyn ReferenceSource) -> Vec<StructureMatch> {
+    let constrained = !problem.path_constraints.is_empty()
+        || problem
+            .state_bounds
+            .iter()
+            .any(|b| b.min.is_some() || b.max.is_some());
+    let Some(r) = problem.reference.as_ref().filter(|_| constrained) else {
+        return Vec::new();
+    };
+    r.structure
+        .iter()
+        .filter_map(|(control, published)| {
+            let ours = source.arcs(control)?;
+            let matches = published.len() == ours.len()
+                && published.iter().zip(&ours).all(|(p, o)| same_arc(p, o));
+            Some(StructureMatch {
+                control: control.clone(),
+                reference: published.iter().map(describe_reference_arc).collect(),
+                ours: ours.iter().map(describe_arc).collect(),
+                matches,
+            })
+        })
+        .collect()
+}
+
+/// A published arc in words, as the file writes it.
+fn describe_reference_arc(a: &ReferenceArc) -> String {
+    match a {
+        ReferenceArc::Bang(b) => arc_label("bang", Some(*b)),
+        ReferenceArc::Singular => "singular".into(),
+        ReferenceArc::Interior => "interior".into(),
+        ReferenceArc::Saturated => "saturated".into(),
+        ReferenceArc::Coast => "coast".into(),
+        ReferenceArc::Free => "free".into(),
+        ReferenceArc::Boundary(None) => "boundary".into(),
+        ReferenceArc::Boundary(Some(c)) => format!("boundary({c})"),
+    }
+}
+
+/// The solution's arc in words, a boundary arc with its constraint.
+fn describe_arc(a: &Arc) -> String {
+    match (&a.kind, &a.constraint) {
+        (ArcKind::Boundary, Some(c)) => format!("boundary({c})"),
+        (kind, _) => arc_label(kind.name(), a.bound),
+    }
 }
 
 /// Node values of a table column (a state or a costate) from a solution.
@@ -144,6 +237,10 @@ pub trait ReferenceSource {
     /// Why the table's costate normalisation could not be applied (the costates are then
     /// compared unscaled), if it could not.
     fn normalization_failure(&self) -> Option<String> {
+        None
+    }
+    /// The arcs of `control` in time order, when the solution has them.
+    fn arcs(&self, _control: &str) -> Option<Vec<Arc>> {
         None
     }
 }
@@ -210,6 +307,14 @@ impl ReferenceSource for DirectSource<'_> {
 
     fn final_time(&self) -> f64 {
         self.solution.trajectory.final_time
+    }
+
+    fn arcs(&self, control: &str) -> Option<Vec<Arc>> {
+        self.analysis
+            .controls
+            .iter()
+            .find(|c| c.name == control)
+            .map(|c| c.arcs.clone())
     }
 
     fn switching_times(&self, control: &str) -> Vec<f64> {
@@ -356,6 +461,7 @@ pub fn compare_reference(
         values,
         table,
         note: r.note.clone(),
+        structure: compare_structure(problem, source),
     })
 }
 
