@@ -157,7 +157,8 @@ fn boundary_marks(svg: &str) -> (usize, Vec<String>) {
     (bands, texts)
 }
 
-/// `transcribe --out` of `text` (a problem that ends not certified: exit 1), its figures.
+/// `transcribe --out` of `text` (a problem whose boundary arc is shot and certified), its
+/// figures.
 fn figures_of(name: &str, text: &str) -> (String, String) {
     let dir = temp(name);
     std::fs::create_dir_all(&dir).unwrap();
@@ -169,11 +170,7 @@ fn figures_of(name: &str, text: &str) -> (String, String) {
         .arg(&out)
         .output()
         .expect("runs");
-    assert_eq!(
-        status.status.code(),
-        Some(1),
-        "not certified: a boundary arc"
-    );
+    assert_eq!(status.status.code(), Some(0), "certified");
     let read = |f: &str| std::fs::read_to_string(out.join(f)).expect("figure written");
     let figures = (read("states.svg"), read("controls.svg"));
     let json = read("solution.json");

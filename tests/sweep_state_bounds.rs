@@ -1,8 +1,8 @@
 //! Sweeps of a state bound (`state_bounds.NAME.min|max`): the double integrator of
 //! `problems/constrained/di_speed_limit.toml` with its speed limit written as a bound of `v`
-//! instead of a path constraint, over the limit. Every point ends not certified (the polish does
-//! not shoot boundary arcs yet) where the limit bites and keeps its direct T, which meets the analytic minimum time
-//! T = vmax + L/vmax (L = 4) while the limit bites (vmax ≤ 2) and 2 sqrt(L) = 4 above.
+//! instead of a path constraint, over the limit. Every point is certified at the analytic
+//! minimum time T = vmax + L/vmax (L = 4) while the limit bites (vmax ≤ 2) and 2 sqrt(L) = 4
+//! above, and the boundary arc dies where the free extremal's peak speed 2 meets the limit.
 
 use rigid_tmin::pipeline::PipelineSettings;
 use rigid_tmin::sweep::{Axis, Sweep, SweepError, SweepSettings, Verdict};
@@ -38,7 +38,7 @@ fn analytic(vmax: f64) -> f64 {
 }
 
 #[test]
-fn a_sweep_of_a_speed_limit_keeps_the_direct_t_where_the_limit_bites_and_says_so() {
+fn a_sweep_of_a_speed_limit_certifies_every_point_and_locates_where_the_arc_dies() {
     let text = bounded();
     assert!(text.contains("[state_bounds]") && !text.contains("[path]"));
     let values = [1.0, 1.5, 3.0];
@@ -47,30 +47,27 @@ fn a_sweep_of_a_speed_limit_keeps_the_direct_t_where_the_limit_bites_and_says_so
         .run_all(1, &|_| {});
     assert_eq!(result.points.len(), 3);
     for (p, vmax) in result.points.iter().zip(values) {
-        let direct = p.direct_final_time.expect("a direct T at every point");
-        // The mesh's error in T at N = 100: about 1e-3 at the corners of the speed profile.
         let t = analytic(vmax);
-        assert!(
-            (direct - t).abs() < 2e-3 * t,
-            "vmax {vmax}: {direct} vs {t}"
-        );
-        if vmax < 2.0 {
-            // The limit bites: a boundary arc the polish does not shoot, the direct T kept.
-            assert_eq!(p.final_time, Some(direct), "{p:?}");
-            assert_eq!(p.verdict, Verdict::PolishFailed, "{p:?}");
+        if let Some(direct) = p.direct_final_time {
+            // The mesh's error in T at N = 100: about 1e-3 at the corners of the speed profile.
             assert!(
-                p.reason.as_deref().unwrap_or("").contains("boundary arc"),
-                "{p:?}"
+                (direct - t).abs() < 2e-3 * t,
+                "vmax {vmax}: {direct} vs {t}"
             );
-        } else {
-            // The limit never reached: the free bang-bang extremal, certified at T = 4 (and
-            // not continued to the points where it would cross the limit).
-            assert_eq!(p.verdict, Verdict::Certified, "{p:?}");
-            assert!((p.final_time.unwrap() - 4.0).abs() < 1e-9, "{p:?}");
         }
+        assert_eq!(p.verdict, Verdict::Certified, "{p:?}");
+        let polished = p.final_time.expect("T");
+        assert!(
+            (polished - t).abs() < 1e-9,
+            "vmax {vmax}: {polished} vs {t}"
+        );
+        let boundary = p.structure[0].arcs.iter().any(|a| a == "boundary");
+        assert_eq!(boundary, vmax < 2.0, "{p:?}");
     }
-    let md = rigid_tmin::report::sweep::markdown(&result);
-    assert!(md.contains("(direct)"), "{md}");
+    // The boundary arc dies where the limit stops biting: vmax = 2, the free extremal's peak.
+    assert_eq!(result.changes.len(), 1, "{:#?}", result.changes);
+    let c = &result.changes[0];
+    assert!((c.located - 2.0).abs() < 1e-5, "{c:?}");
     // The same sweep through the path constraint's parameter.
     let text = std::fs::read_to_string(FILE).unwrap();
     let by_parameter = sweep(&text, "parameters.vmax=1.5")

@@ -353,23 +353,15 @@ pub(super) fn validate(src: &SourceFile) -> Result<Problem, ProblemError> {
     let guess_final_time = positive_final_time_guess(&mut v, &raw)?;
     let guess_controls = super::boundary::guess_controls(&mut v, &raw.guess.controls, &controls)?;
     let intervals = transcription_intervals(src, &raw)?;
-    let reference = match &raw.reference {
-        None => None,
-        Some(r) => {
-            let grouped: Vec<bool> = (0..controls.len())
-                .map(|k| norm_groups.iter().any(|g| g.controls.contains(&k)))
-                .collect();
-            // A boundary arc of `[reference] structure` needs a state constraint to ride.
-            let constrained = !path_constraints.is_empty()
-                || state_bounds.iter().any(|b| *b != StateBound::default());
-            Some(reference(
-                &mut v,
-                r,
-                &states,
-                (&controls, &grouped, constrained),
-            )?)
-        }
-    };
+    // A boundary arc of `[reference] structure` needs a state constraint to ride.
+    let constrained =
+        !path_constraints.is_empty() || state_bounds.iter().any(|b| *b != StateBound::default());
+    let reference = published_reference(
+        &mut v,
+        &raw,
+        &states,
+        (&controls, &norm_groups, constrained),
+    )?;
     let solver = solver_table(src, &raw);
 
     check_finite_at_initial_state(&v, &states, &controls, &initial)?;
@@ -596,4 +588,21 @@ fn read_matrix(
         matrix.push(built);
     }
     Ok(matrix)
+}
+
+/// `[reference]` when the file has one (`constrained`: whether a state constraint exists for
+/// a published boundary arc to ride).
+fn published_reference(
+    v: &mut Validator,
+    raw: &RawProblem,
+    states: &[State],
+    (controls, norm_groups, constrained): (&[Control], &[NormGroup], bool),
+) -> Result<Option<Reference>, ProblemError> {
+    let Some(r) = &raw.reference else {
+        return Ok(None);
+    };
+    let grouped: Vec<bool> = (0..controls.len())
+        .map(|k| norm_groups.iter().any(|g| g.controls.contains(&k)))
+        .collect();
+    reference(v, r, states, (controls, &grouped, constrained)).map(Some)
 }

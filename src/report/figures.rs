@@ -344,6 +344,22 @@ fn costate_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Option<Vec
 type ArcSpan = (String, Option<f64>, f64, f64, Option<String>);
 
 /// The arcs of each control, from the extremal if polished, else from the structure stage.
+/// The constraint a polished boundary arc of `control` rides: that of the structure stage's
+/// boundary arc of the control overlapping it (the polish keeps modes, not names).
+fn ridden_constraint(
+    report: &SolutionReport,
+    control: &str,
+    (kind, start, end): (crate::structure::ArcKind, f64, f64),
+) -> Option<String> {
+    if kind != crate::structure::ArcKind::Boundary {
+        return None;
+    }
+    let arcs = report.structure.as_ref()?.controls.get(control)?;
+    arcs.iter()
+        .filter(|a| a.kind == kind && a.start < end && a.end > start)
+        .find_map(|a| a.constraint.clone())
+}
+
 fn control_arcs(report: &SolutionReport) -> IndexMap<String, Vec<ArcSpan>> {
     report
         .indirect
@@ -354,7 +370,10 @@ fn control_arcs(report: &SolutionReport) -> IndexMap<String, Vec<ArcSpan>> {
                 .map(|(k, v)| {
                     let list: Vec<ArcSpan> = v
                         .iter()
-                        .map(|a| (a.kind.name().to_string(), a.bound, a.start, a.end, None))
+                        .map(|a| {
+                            let c = ridden_constraint(report, k, (a.kind, a.start, a.end));
+                            (a.kind.name().to_string(), a.bound, a.start, a.end, c)
+                        })
                         .collect();
                     (k.clone(), list)
                 })

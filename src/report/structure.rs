@@ -435,6 +435,24 @@ fn refinement_markdown(s: &mut String, r: &RefinementCheck) {
     }
 }
 
+/// The published arcs of each control against ours.
+fn published_arcs_markdown(s: &mut String, r: &ReferenceComparison) {
+    for m in &r.structure {
+        let verdict = if m.matches {
+            "the same"
+        } else {
+            "**they differ**"
+        };
+        let _ = writeln!(
+            s,
+            "\nPublished arcs of {}: {}; ours: {}: {verdict}.",
+            m.control,
+            crate::structure::arc_sequence(m.reference.iter().cloned()),
+            crate::structure::arc_sequence(m.ours.iter().cloned()),
+        );
+    }
+}
+
 fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
     let _ = writeln!(s, "\n## Against the reference\n\nSource: {}\n", r.source);
     let _ = writeln!(
@@ -455,20 +473,7 @@ fn reference_markdown(s: &mut String, r: &ReferenceComparison) {
             v.tolerance
         );
     }
-    for m in &r.structure {
-        let _ = writeln!(
-            s,
-            "\nPublished arcs of {}: {}; ours: {}: {}.",
-            m.control,
-            crate::structure::arc_sequence(m.reference.iter().cloned()),
-            crate::structure::arc_sequence(m.ours.iter().cloned()),
-            if m.matches {
-                "the same"
-            } else {
-                "**they differ**"
-            }
-        );
-    }
+    published_arcs_markdown(s, r);
     if let Some(t) = &r.table {
         let _ = writeln!(
             s,
