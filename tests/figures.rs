@@ -212,3 +212,34 @@ fn a_speed_limit_is_drawn_as_a_dashed_line_and_its_boundary_arc_shaded() {
         "{texts:?}"
     );
 }
+
+/// The obstacle of `point_obstacle.toml`, touched at its top at t = 2√1.3 = 2.2804 (analytic):
+/// a vertical line at the touch on the state panels, named by the constraint.
+#[test]
+fn a_touch_point_is_marked_on_the_state_panels() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/constrained/point_obstacle.toml"
+    );
+    let dir = temp("touch");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out");
+    Command::new(env!("CARGO_BIN_EXE_rigid-tmin"))
+        .args(["transcribe", path, "--starts", "1", "--out"])
+        .arg(&out)
+        .output()
+        .expect("runs");
+    let states = std::fs::read_to_string(out.join("states.svg")).expect("figure written");
+    let _ = std::fs::remove_dir_all(&dir);
+    let doc = roxmltree::Document::parse(&states).expect("SVG");
+    let labels: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .filter(|t| t.starts_with("touch: "))
+        .collect();
+    assert!(
+        labels.contains(&"touch: r^2 - (x - cx)^2 - (y - cy)^2 <= 0"),
+        "{labels:?}"
+    );
+}

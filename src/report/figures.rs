@@ -267,9 +267,19 @@ fn state_panels(report: &SolutionReport, groups: &[Vec<String>]) -> Vec<Panel> {
             );
             p.horizontal_lines = state_bound_lines(report, g);
             p.bands = bands.clone();
+            p.vertical_lines = touch_lines(report);
             p
         })
         .collect()
+}
+
+/// The touch points of the state constraints (structure stage), as `(t, "touch: CONSTRAINT")`.
+fn touch_lines(report: &SolutionReport) -> Vec<(f64, String)> {
+    report.structure.as_ref().map_or_else(Vec::new, |s| {
+        (s.touch_points.iter())
+            .map(|p| (p.time, format!("touch: {}", p.constraint)))
+            .collect()
+    })
 }
 
 /// The finite `[state_bounds]` of the states of one panel, as `(value, "NAME min|max")`.
