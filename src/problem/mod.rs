@@ -211,6 +211,22 @@ pub enum ReferenceArc {
     Boundary(Option<String>),
 }
 
+impl ReferenceArc {
+    /// The arc in words, as the file writes it: `bang(6)`, `singular`, `boundary(v - vmax)`.
+    pub fn describe(&self) -> String {
+        match self {
+            ReferenceArc::Bang(b) => format!("bang({})", crate::expr::format_number(*b)),
+            ReferenceArc::Singular => "singular".into(),
+            ReferenceArc::Interior => "interior".into(),
+            ReferenceArc::Saturated => "saturated".into(),
+            ReferenceArc::Coast => "coast".into(),
+            ReferenceArc::Free => "free".into(),
+            ReferenceArc::Boundary(None) => "boundary".into(),
+            ReferenceArc::Boundary(Some(c)) => format!("boundary({c})"),
+        }
+    }
+}
+
 /// How the costates of a published table are scaled: the costates of a minimum-time problem are
 /// determined only up to a positive factor (H is homogeneous in `(lambda0, costates)`), so a
 /// table fixes one costate at one instant, as in `lambda_q1(3.115) = -10`.

@@ -154,13 +154,6 @@ impl Flow {
         self.boundary.get(c)?.arc.as_ref().map(|t| t.control)
     }
 
-    pub(super) fn boundary_tapes(&mut self, c: usize) -> Result<&mut BoundaryTapes, FlowError> {
-        match self.boundary.get_mut(c) {
-            Some(ConstraintTapes { arc: Some(t), .. }) => Ok(t),
-            _ => Err(FlowError::NoBoundaryArc { constraint: c }),
-        }
-    }
-
     /// Control `k` at `z` from the boundary law of constraint `c`, and its total derivative
     /// in `z` through the other controls (as a singular law's).
     pub(super) fn resolve_boundary(
@@ -170,13 +163,16 @@ impl Flow {
         c: usize,
     ) -> Result<(), FlowError> {
         let (m, dz, width) = (self.variables.m(), self.dimension(), self.variables.width());
-        let (u, lambda0) = (self.u.clone(), self.lambda0);
-        let mut grad = vec![0.0; width];
+        // Runs at every integrator stage: the resolve scratch, no allocation.
+        let grad = &mut self.scratch_grad[..width];
         let mut value = [0.0];
-        let tapes = self.boundary_tapes(c)?;
-        tapes
-            .law
-            .evaluate_with_gradient(z, &u, lambda0, &mut value, &mut grad);
+        arc_of(&mut self.boundary, c)?.law.evaluate_with_gradient(
+            z,
+            &self.u,
+            self.lambda0,
+            &mut value,
+            grad,
+        );
         if !value[0].is_finite() {
             return Err(FlowError::NotFinite);
         }
@@ -189,5 +185,17 @@ impl Flow {
             self.du[k * dz + col] = d;
         }
         Ok(())
+    }
+}
+
+/// The boundary-arc tapes of constraint `c` (a function of the field, so that the flow's
+/// other fields stay free to borrow beside it).
+pub(super) fn arc_of(
+    constraints: &mut [ConstraintTapes],
+    c: usize,
+) -> Result<&mut BoundaryTapes, FlowError> {
+    match constraints.get_mut(c) {
+        Some(ConstraintTapes { arc: Some(t), .. }) => Ok(t),
+        _ => Err(FlowError::NoBoundaryArc { constraint: c }),
     }
 }

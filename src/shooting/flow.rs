@@ -471,10 +471,7 @@ impl Flow {
             _ => None,
         });
         let field = match boundary {
-            Some(c) => match self.boundary.get_mut(c).and_then(|t| t.arc.as_mut()) {
-                Some(t) => &mut t.field,
-                None => return Err(FlowError::NoBoundaryArc { constraint: c }),
-            },
+            Some(c) => &mut boundary_arc::arc_of(&mut self.boundary, c)?.field,
             None => &mut self.field,
         };
         match jacobian {
@@ -530,8 +527,7 @@ impl Flow {
                     .ok_or(FlowError::NormGroupSingular { group, reason })?
             }
             Function::BoundaryEntry(c) | Function::BoundaryMultiplier(c) => {
-                let arc = (self.boundary.get_mut(c).and_then(|t| t.arc.as_mut()))
-                    .ok_or(FlowError::NoBoundaryArc { constraint: c })?;
+                let arc = boundary_arc::arc_of(&mut self.boundary, c)?;
                 match which {
                     Function::BoundaryEntry(_) => &mut arc.entry,
                     _ => &mut arc.multiplier,

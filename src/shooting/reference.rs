@@ -55,19 +55,6 @@ pub struct ReferenceStructureCheck {
     pub dropped: Vec<DroppedCondition>,
 }
 
-fn describe_arc(a: &ReferenceArc) -> String {
-    match a {
-        ReferenceArc::Bang(b) => format!("bang({})", crate::expr::format_number(*b)),
-        ReferenceArc::Singular => "singular".into(),
-        ReferenceArc::Interior => "interior".into(),
-        ReferenceArc::Saturated => "saturated".into(),
-        ReferenceArc::Coast => "coast".into(),
-        ReferenceArc::Free => "free".into(),
-        ReferenceArc::Boundary(None) => "boundary".into(),
-        ReferenceArc::Boundary(Some(c)) => format!("boundary({c})"),
-    }
-}
-
 /// The published structure as a phase sequence of the shot controls, or why there is none.
 fn reference_sequence(
     problem: &Problem,
@@ -167,7 +154,10 @@ fn run(shot: &mut Shot) -> Result<ReferenceStructureCheck, ShootingError> {
     let structure: IndexMap<String, Vec<String>> = (shot.flow.variables.controls.iter())
         .map(|&k| {
             let name = problem.controls[k].name.clone();
-            let arcs = r.structure[&name].iter().map(describe_arc).collect();
+            let arcs = r.structure[&name]
+                .iter()
+                .map(ReferenceArc::describe)
+                .collect();
             (name, arcs)
         })
         .collect();

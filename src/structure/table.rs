@@ -164,26 +164,12 @@ fn compare_structure(problem: &Problem, source: &dyn ReferenceSource) -> Vec<Str
                 && published.iter().zip(&ours).all(|(p, o)| same_arc(p, o));
             Some(StructureMatch {
                 control: control.clone(),
-                reference: published.iter().map(describe_reference_arc).collect(),
+                reference: published.iter().map(ReferenceArc::describe).collect(),
                 ours: ours.iter().map(describe_arc).collect(),
                 matches,
             })
         })
         .collect()
-}
-
-/// A published arc in words, as the file writes it.
-fn describe_reference_arc(a: &ReferenceArc) -> String {
-    match a {
-        ReferenceArc::Bang(b) => arc_label("bang", Some(*b)),
-        ReferenceArc::Singular => "singular".into(),
-        ReferenceArc::Interior => "interior".into(),
-        ReferenceArc::Saturated => "saturated".into(),
-        ReferenceArc::Coast => "coast".into(),
-        ReferenceArc::Free => "free".into(),
-        ReferenceArc::Boundary(None) => "boundary".into(),
-        ReferenceArc::Boundary(Some(c)) => format!("boundary({c})"),
-    }
 }
 
 /// The solution's arc in words, a boundary arc with its constraint.

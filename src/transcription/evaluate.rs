@@ -30,6 +30,9 @@ pub struct Evaluation {
     pub defects: Vec<f64>,
     /// Values of `∂ζ̂/∂ŷ`, one per triplet of `jacobian_triplets`.
     pub jacobian: Vec<f64>,
+    /// Non-zeros of `∂g/∂x` of the path constraints per node (unscaled, in the model's order),
+    /// kept from the rows' evaluation for the Jacobian.
+    pub path_gradients: Vec<f64>,
 }
 
 /// The Hessian of the Lagrangian `T̂ + Σ yᵀζ̂` of the defects in scaled unknowns (the
@@ -126,6 +129,7 @@ impl Transcription<'_> {
             ju: vec![0.0; nodes * self.model.jacobian_controls.entries.len()],
             defects: vec![0.0; self.constraints()],
             jacobian: vec![0.0; self.jacobian.slot.len()],
+            path_gradients: vec![0.0; nodes * self.model.path.jacobian.entries.len()],
         }
     }
 
@@ -171,7 +175,7 @@ impl Transcription<'_> {
         let (f, defects) = (&out.f, &mut out.defects);
         self.defects_from_rates(y, f, defects);
         self.terminal_into(y, defects)?;
-        self.path_into(y, defects)?;
+        self.path_into(y, defects, Some(&mut out.path_gradients))?;
         self.jacobian_values(y, out);
         if out.jacobian.iter().any(|v| !v.is_finite()) {
             return Err(self.non_finite(y, self.layout.nodes - 1));
@@ -218,7 +222,7 @@ impl Transcription<'_> {
         }
         self.defects_from_rates(y, rates, defects);
         self.terminal_into(y, defects)?;
-        self.path_into(y, defects)
+        self.path_into(y, defects, None)
     }
 
     /// Unscaled states of node k.
@@ -228,15 +232,25 @@ impl Transcription<'_> {
             .collect()
     }
 
-    /// The path rows `ĝ_c(X_k) + ŝ_{k,c}` with `ĝ = g / c_c`; a value that is not finite
-    /// (a state outside a constraint's domain) is reported as its node's.
-    fn path_into(&self, y: &[f64], rows: &mut [f64]) -> Result<(), NonFiniteDynamics> {
+    /// The path rows `ĝ_c(X_k) + ŝ_{k,c}` with `ĝ = g / c_c`, and the non-zeros of `∂g/∂x` per
+    /// node into `gradients` when given; a value that is not finite (a state outside a
+    /// constraint's domain) is reported as its node's.
+    fn path_into(
+        &self,
+        y: &[f64],
+        rows: &mut [f64],
+        mut gradients: Option<&mut [f64]>,
+    ) -> Result<(), NonFiniteDynamics> {
         let l = self.layout;
         if l.path == 0 {
             return Ok(());
         }
+        let nnz = self.model.path.jacobian.entries.len();
         for k in 0..l.nodes {
-            let (g, _) = self.model.path.evaluate(&self.node_states(y, k));
+            let (g, entries) = self.model.path.evaluate(&self.node_states(y, k));
+            if let Some(out) = gradients.as_deref_mut() {
+                out[k * nnz..(k + 1) * nnz].copy_from_slice(&entries);
+            }
             for (c, gc) in g.iter().enumerate() {
                 if !gc.is_finite() {
                     return Err(self.non_finite(y, k));
@@ -340,8 +354,10 @@ impl Transcription<'_> {
         } else {
             self.layout.nodes
         };
+        let nnz = path.jacobian.entries.len();
         for k in 0..nodes {
-            let (_, entries) = path.evaluate(&self.node_states(y, k));
+            // The gradients of the rows' own evaluation (`path_into`).
+            let entries = &e.path_gradients[k * nnz..(k + 1) * nnz];
             let jac = &path.jacobian;
             for ((&c, &i), d) in jac.rows.iter().zip(&jac.cols).zip(entries) {
                 push(d * sc.state_scale[i] / self.path_scale[c]);

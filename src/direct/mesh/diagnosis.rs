@@ -169,14 +169,12 @@ fn scale(problem: &Problem, c: usize) -> f64 {
 fn largest(problem: &Problem, model: &Model, c: usize, s: &DirectSolution) -> (f64, f64) {
     let traj = &s.trajectory;
     let paths = problem.path_constraints.len();
+    let bound = c.checked_sub(paths).map(|b| bounds(problem)[b]);
     let mut best = (f64::NEG_INFINITY, 0.0);
     for (k, x) in traj.states.iter().enumerate() {
-        let g = match c < paths {
-            true => model.path.evaluate(x).0[c],
-            false => {
-                let (i, sign, limit) = bounds(problem)[c - paths];
-                sign * (x[i] - limit)
-            }
+        let g = match bound {
+            None => model.path.evaluate(x).0[c],
+            Some((i, sign, limit)) => sign * (x[i] - limit),
         };
         if g > best.0 {
             best = (g, traj.s[k] * traj.final_time);
